@@ -1,0 +1,59 @@
+cmake_minimum_required(VERSION 3.20)
+project(boostdesign VERSION 0.1.0 LANGUAGES C CXX)
+
+option(BOOSTDESIGN_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(BOOSTDESIGN_BUILD_BENCH "Build the Google Benchmark target" ON)
+option(BOOSTDESIGN_WERROR "Treat warnings as errors" OFF)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(NLopt 2.7 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+
+# Warning set for our own targets only (never pushed onto dependencies).
+add_library(boostdesign_warnings INTERFACE)
+target_compile_options(boostdesign_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+  $<$<BOOL:${BOOSTDESIGN_WERROR}>:-Werror>)
+
+file(GLOB BOOSTDESIGN_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
+list(REMOVE_ITEM BOOSTDESIGN_SOURCES ${PROJECT_SOURCE_DIR}/src/main.cpp)
+add_library(boostdesign STATIC ${BOOSTDESIGN_SOURCES})
+target_include_directories(boostdesign PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_compile_definitions(boostdesign PUBLIC BOOSTDESIGN_VERSION="${PROJECT_VERSION}")
+target_link_libraries(boostdesign
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE PkgConfig::IPOPT NLopt::nlopt boostdesign_warnings)
+# Eigen's headers trip -Wshadow etc. under some versions: mark them as system headers.
+get_target_property(_eigen_inc Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+target_include_directories(boostdesign SYSTEM PUBLIC ${_eigen_inc})
+set_target_properties(boostdesign PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+add_executable(boostdesign_cli src/main.cpp)
+set_target_properties(boostdesign_cli PROPERTIES OUTPUT_NAME boostdesign)
+target_link_libraries(boostdesign_cli PRIVATE boostdesign CLI11::CLI11 boostdesign_warnings)
+
+if(BOOSTDESIGN_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(BOOSTDESIGN_BUILD_BENCH)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_subdirectory(bench)
+  else()
+    message(STATUS "boostdesign: Google Benchmark not found, bench/ skipped")
+  endif()
+endif()
+
+message(STATUS "boostdesign ${PROJECT_VERSION}: build type ${CMAKE_BUILD_TYPE}, "
+  "tests ${BOOSTDESIGN_BUILD_TESTS}, bench ${BOOSTDESIGN_BUILD_BENCH}, Werror ${BOOSTDESIGN_WERROR}, "
+  "Ipopt ${IPOPT_VERSION}, NLopt ${NLopt_VERSION}, Eigen ${Eigen3_VERSION}")

@@ -1,0 +1,126 @@
+// The design configuration: one struct, its defaults as named constants, one loader
+// that validates every field and reports errors with their JSON path (STYLE.md item 2).
+#pragma once
+
+#include <Eigen/Dense>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "boostdesign/model.hpp"
+
+namespace boostdesign {
+
+// Defaults, in one place. Units in the names.
+namespace defaults {
+inline constexpr double kLmiMarginRel = 1e-6;        // strictness margin of "fast-sliding"
+inline constexpr int kScheduleGridVin = 9;           // h schedule points over vin
+inline constexpr int kScheduleGridIload = 5;         // h schedule points over iLoad
+inline constexpr double kEstimatorGamma = 2.5;       // θ = γ λ
+inline constexpr int kEstimatorFilterOrder = 1;      // r
+inline constexpr int kPolynomialOrder = 1;           // k for "polynomial" when not given
+inline constexpr double kNoisePower = 1e-10;         // band-limited white noise power
+inline constexpr double kNoiseHighpass_Hz = 100e3;   // first-order high-pass cut-off
+inline constexpr unsigned kNoiseSeed = 1;
+inline constexpr int kStepsPerSwitchingPeriod = 100; // Ts = 1/(100 fs), DESIGN.md §6
+inline constexpr double kValidationVoTolRel = 0.005; // |vo - vo*| / vo*
+inline constexpr double kValidationFsTolRel = 0.10;  // |fs - fs_target| / fs_target
+inline constexpr double kValidationPTolRel = 0.02;   // |p̂ - p| relative
+}  // namespace defaults
+
+enum class LmiObjective {
+  AnalyticCenter,  // log-barrier analytic center of the feasible set (DESIGN.md §3)
+  FastSliding,     // P maximizing the slowest sliding pole inside the feasible set (§4b)
+};
+
+enum class ExoModelKind {
+  Constant,    // A_p = 0, C_p = I2
+  Polynomial,  // k-th order time polynomial per channel (Remark 4)
+  General,     // user-given A_p, C_p
+};
+
+enum class NoiseSeenBy { Both, Estimator, Controller, None };
+
+struct ControllerSettings {
+  double alpha_per_s = 0.0;  // LMI decay rate α, 1/s
+  double fs_Hz = 0.0;        // target switching frequency
+};
+
+struct EstimatorSettings {
+  ExoModelKind model = ExoModelKind::Constant;
+  int order = 0;                 // polynomial order k (Polynomial only; 0 for Constant)
+  Eigen::MatrixXd A_p;           // m×m exo-system (always filled after loading)
+  Eigen::MatrixXd C_p;           // 2×m
+  double lambda_per_s = 0.0;     // estimator poles at -λ, 1/s
+  double gamma = defaults::kEstimatorGamma;  // θ = γλ, γ > 1
+  int r = defaults::kEstimatorFilterOrder;   // number of first-order filters, ≥ 1
+};
+
+struct LmiSettings {
+  LmiObjective objective = LmiObjective::AnalyticCenter;
+  double margin_rel = defaults::kLmiMarginRel;  // strict-feasibility margin kept by fast-sliding
+};
+
+struct HysteresisSettings {
+  int grid_vin = defaults::kScheduleGridVin;
+  int grid_iload = defaults::kScheduleGridIload;
+};
+
+struct NoiseSettings {
+  double power = defaults::kNoisePower;           // variance per sample = power / Ts
+  double highpass_Hz = defaults::kNoiseHighpass_Hz;
+  NoiseSeenBy seen_by = NoiseSeenBy::Both;
+  unsigned seed = defaults::kNoiseSeed;
+};
+
+struct SimulationSettings {
+  double Ts_s = 0.0;            // simulation step (default 1/(100 fs))
+  double controller_period_s = 0.0;  // controller sample period (default Ts)
+  bool event_located = false;   // locate switching instants inside the step
+  bool h_scheduled = true;      // controller updates h from p̂ via the schedule
+  bool has_initial_state = false;
+  double iL0_A = 0.0;           // initial state (default power-up: iL = 0, vo = vin)
+  double vo0_V = 0.0;
+  int decimation = 0;           // output every N steps (0: automatic)
+  NoiseSettings noise;
+};
+
+struct ValidationSettings {
+  double vo_tol_rel = defaults::kValidationVoTolRel;
+  double fs_tol_rel = defaults::kValidationFsTolRel;
+  double p_tol_rel = defaults::kValidationPTolRel;
+};
+
+struct Config {
+  std::string name;
+  Circuit circuit;
+  ControllerSettings controller;
+  EstimatorSettings estimator;
+  LmiSettings lmi;
+  HysteresisSettings hysteresis;
+  SimulationSettings simulation;
+  ValidationSettings validation;
+  nlohmann::json extra;  // sections owned by later modules (scenarios, firmware), validated there
+};
+
+// A bad config: names the JSON path, the offending value and the violated rule.
+class ConfigError : public std::runtime_error {
+ public:
+  ConfigError(std::string path, std::string value, std::string rule);
+  const std::string& path() const { return path_; }
+  const std::string& value() const { return value_; }
+  const std::string& rule() const { return rule_; }
+
+ private:
+  std::string path_, value_, rule_;
+};
+
+// Parse + validate. Throws ConfigError.
+Config parse_config(const nlohmann::json& j);
+// Read a file (malformed JSON reported with line/column) then parse_config.
+Config load_config(const std::string& path);
+// The fully resolved config: every default filled in, units normalised to SI numbers.
+nlohmann::json resolved_config(const Config& cfg);
+
+}  // namespace boostdesign

@@ -1,0 +1,81 @@
+// The whole synthesis pipeline of DESIGN.md §2–§5: circuit bounds in, certified design out.
+#pragma once
+
+#include <complex>
+#include <string>
+#include <vector>
+
+#include "boostdesign/config.hpp"
+#include "boostdesign/estimator.hpp"
+#include "boostdesign/hysteresis.hpp"
+#include "boostdesign/lmi.hpp"
+#include "boostdesign/model.hpp"
+
+namespace boostdesign {
+
+enum class DesignStatus {
+  Done,           // certified design
+  Infeasible,     // α above ᾱ (or no common P at all)
+  SolverFailure,  // both solvers failed
+};
+
+struct LmiVertex {
+  double sigma = 0.0;   // duty-cycle vertex σ*
+  double Ro_ohm = 0.0;  // load-resistance vertex
+};
+
+struct SlidingPoint {
+  double vin_V = 0.0;
+  double iload_A = 0.0;
+  double pole_per_s = 0.0;
+  double settling_time_s = 0.0;  // 4 / |pole|
+};
+
+struct Design {
+  Config config;
+  DutyBounds duty;
+  Vector2 x_star;           // equilibrium at the nominal p
+  Vector2 x_star_residual;  // A(σ*)x* + G p
+
+  std::vector<LmiVertex> vertices;
+  LmiProblem lmi_problem;
+  LmiSolution lmi;                 // the emitted P (certified)
+  LmiSolution analytic_center;     // primary solve (Ipopt, or the NLopt fallback)
+  LmiSolution crosscheck;          // the other solver's analytic center
+  double crosscheck_rel_diff = 0.0;
+  DecayRateBound alpha_bound;
+  Matrix2 P;                       // = lmi.P as a fixed-size matrix
+
+  std::vector<SlidingPoint> sliding;                 // for the emitted P
+  std::vector<SlidingPoint> sliding_analytic_center; // for the analytic center's P
+
+  ExoModel exo;
+  Eigen::MatrixXd kappa;  // m×2
+  Eigen::Matrix2d theta;
+  std::vector<std::complex<double>> estimator_poles;
+
+  double fs_target_Hz = 0.0;
+  double h_nominal = 0.0;
+  HysteresisSchedule schedule;
+  FrequencyRange fs_range_fixed_h;
+};
+
+struct DesignResult {
+  DesignStatus status = DesignStatus::SolverFailure;
+  std::string message;  // why, when status != Done
+  Design design;
+};
+
+// Runs the pipeline. Throws ConfigError only for configs that parse but cannot be
+// designed for structural reasons (e.g. an unobservable exo-model).
+DesignResult synthesize(const Config& cfg);
+
+// x*(p) in the form firmware evaluates without division by a variable other than p1:
+//   iL* = (c0 + c1 p2) / p1,  vo* = vo_ref   (DESIGN.md §2 expanded).
+struct EquilibriumCoefficients {
+  double c0 = 0.0;  // vo*^2 / Ro, W
+  double c1 = 0.0;  // vo*, V
+};
+EquilibriumCoefficients equilibrium_coefficients(const Circuit& c);
+
+}  // namespace boostdesign

@@ -1,0 +1,70 @@
+// Switched affine model of the DC-DC boost converter (DESIGN.md §1–§2).
+// State x = [iL (A), vo (V)]', parameters p = [vin (V), iLoad (A)]', switch σ ∈ {0,1}.
+#pragma once
+
+#include <Eigen/Dense>
+
+namespace boostdesign {
+
+using Matrix2 = Eigen::Matrix2d;
+using Vector2 = Eigen::Vector2d;
+
+// A closed interval with a nominal value inside it (same unit for all three).
+struct Range {
+  double nominal = 0.0;
+  double min = 0.0;
+  double max = 0.0;
+};
+
+// Electrical bounds of one converter. All SI.
+struct Circuit {
+  double L_H = 0.0;     // inductance, H
+  double C_F = 0.0;     // output capacitance, F
+  Range Ro_ohm;         // load resistance, Ω (min == max when the load is known)
+  Range vin_V;          // input voltage p1, V
+  Range iload_A;        // extra load current p2, A
+  double vo_ref_V = 0.0;  // output voltage reference vo*, V
+};
+
+// A_σ for a given load resistance (DESIGN.md §1).
+Matrix2 mode_matrix(const Circuit& c, int sigma, double Ro_ohm);
+// G, the parameter input matrix (DESIGN.md §1).
+Matrix2 input_matrix(const Circuit& c);
+// D = A1 - A0 (independent of Ro).
+Matrix2 switch_difference(const Circuit& c);
+// Averaged model A(σ̄) = σ̄ A1 + (1-σ̄) A0.
+Matrix2 averaged_matrix(const Circuit& c, double sigma_bar, double Ro_ohm);
+
+// Steady-state duty σ* = 1 - vin/vo* (DESIGN.md §2; needs vin < vo*).
+double sigma_star(const Circuit& c, double vin_V);
+
+struct DutyBounds {
+  double sigma_star_min = 0.0;  // 1 - vin+/vo*
+  double sigma_star_max = 0.0;  // 1 - vin-/vo*
+  double sigma_star_nominal = 0.0;
+};
+DutyBounds duty_bounds(const Circuit& c);
+
+// x*(p) = -A(σ*)^-1 G p at the nominal Ro (DESIGN.md §2, not the paper's printed
+// formula: see Errata 1). p = [vin, iLoad].
+Vector2 equilibrium(const Circuit& c, const Vector2& p);
+// Same, for an explicit load resistance.
+Vector2 equilibrium(const Circuit& c, const Vector2& p, double Ro_ohm);
+// Residual A(σ*)x* + G p of an equilibrium (≈ 0 for a correct x*).
+Vector2 equilibrium_residual(const Circuit& c, const Vector2& p, const Vector2& x_star,
+                             double Ro_ohm);
+
+// Nominal parameter vector [vin.nominal, iload.nominal].
+Vector2 nominal_parameters(const Circuit& c);
+
+// The corners of the operating box vin × iLoad, in the order
+// (min,min), (min,max), (max,min), (max,max).
+struct OperatingPoint {
+  double vin_V = 0.0;
+  double iload_A = 0.0;
+};
+
+// Affine drift of mode σ at x*: b_σ = A_σ x* + G p (DESIGN.md §4).
+Vector2 mode_drift(const Circuit& c, int sigma, const Vector2& x_star, const Vector2& p);
+
+}  // namespace boostdesign

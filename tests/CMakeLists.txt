@@ -1,0 +1,18 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One executable per tests/test_*.cpp, all linking the library directly.
+file(GLOB BOOSTDESIGN_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(src ${BOOSTDESIGN_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE boostdesign GTest::gtest_main boostdesign_warnings)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE
+    BOOSTDESIGN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    BOOSTDESIGN_CLI="$<TARGET_FILE:boostdesign_cli>"
+    BOOSTDESIGN_C_COMPILER="${CMAKE_C_COMPILER}"
+    BOOSTDESIGN_CXX_COMPILER="${CMAKE_CXX_COMPILER}")
+  add_dependencies(${name} boostdesign_cli)
+  gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} DISCOVERY_TIMEOUT 60)
+endforeach()
