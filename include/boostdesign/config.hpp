@@ -92,6 +92,13 @@ struct ValidationSettings {
   double p_tol_rel = defaults::kValidationPTolRel;
 };
 
+enum class Precision { Float, Double };
+
+struct FirmwareSettings {
+  double f_ctrl_Hz = 0.0;  // firmware control rate (default: the simulation rate 1/Ts)
+  Precision precision = Precision::Float;
+};
+
 struct Config {
   std::string name;
   Circuit circuit;
@@ -101,6 +108,7 @@ struct Config {
   HysteresisSettings hysteresis;
   SimulationSettings simulation;
   ValidationSettings validation;
+  FirmwareSettings firmware;
   nlohmann::json extra;  // sections owned by later modules (scenarios, firmware), validated there
 };
 

@@ -8,6 +8,7 @@
 #include "boostdesign/config.hpp"
 #include "boostdesign/estimator.hpp"
 #include "boostdesign/hysteresis.hpp"
+#include "boostdesign/boost_lmi.hpp"
 #include "boostdesign/lmi.hpp"
 #include "boostdesign/model.hpp"
 
@@ -17,11 +18,6 @@ enum class DesignStatus {
   Done,           // certified design
   Infeasible,     // α above ᾱ (or no common P at all)
   SolverFailure,  // both solvers failed
-};
-
-struct LmiVertex {
-  double sigma = 0.0;   // duty-cycle vertex σ*
-  double Ro_ohm = 0.0;  // load-resistance vertex
 };
 
 struct SlidingPoint {
