@@ -3,6 +3,16 @@
 // as the analytic center of the feasible set (log-barrier), solved with Ipopt, cross-checked
 // with NLopt, and certified by an independent eigenvalue computation.
 // General in the state dimension n and the number of vertices.
+//
+// Scaled formulation. With T = diag(state_scale) and ω = time_scale_per_s the solvers work on
+//   Â_v = T^-1 (A_v + α I) T / ω,   P̃ = T' P T,
+// because (A+αI)'P + P(A+αI) = T^-T (Â_v' P̃ + P̃ Â_v) T^-1 · ω (a congruence and a positive
+// factor: same signs of eigenvalues). The unknowns are the n(n+1)/2 entries of P̃, the
+// normalization is trace(P̃) = 1, and the answer is mapped back as P = T^-T P̃ T^-1.
+//
+// Thread safety: every function is reentrant (no mutable globals). Ipopt 3.11's MUMPS
+// linear solver is not reentrant, so the Ipopt solve itself is serialised by one mutex;
+// everything else (phase 1, bisection, NLopt, certificates) runs concurrently.
 #pragma once
 
 #include <Eigen/Dense>
@@ -15,10 +25,10 @@ using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
 struct LmiProblem {
-  std::vector<MatrixXd> vertices;  // A_v, n×n, physical units
-  double alpha_per_s = 0.0;        // required decay rate α ≥ 0
-  VectorXd state_scale;            // T = diag(state_scale): per-unit bases (n), e.g. [I_base, V_base]
-  double time_scale_per_s = 1.0;   // ω_base: the scaled problem uses (A + αI)/ω_base
+  std::vector<MatrixXd> vertices;  // A_v, n×n, physical units (1/s)
+  double alpha_per_s = 0.0;        // required decay rate α, 1/s
+  VectorXd state_scale;            // T = diag(state_scale): per-unit bases (n), e.g. [I_base A, V_base V]
+  double time_scale_per_s = 1.0;   // ω_base, 1/s: the scaled problem uses (A + αI)/ω_base
 };
 
 enum class LmiStatus {
@@ -30,52 +40,83 @@ const char* to_string(LmiStatus s);
 
 // Independent check in physical units (Eigen's self-adjoint eigen solver).
 struct Certificate {
-  double min_eig_P = 0.0;             // λ_min(P) (> 0 required)
+  double min_eig_P = 0.0;             // λ_min(P) (> 0 required), units of P
   std::vector<double> max_eig_lmi;    // λ_max(A_v'P + P A_v + 2αP), one per vertex (< 0 required)
-  bool valid = false;                 // every condition strictly satisfied
+  bool valid = false;                 // P symmetric, finite, every condition strictly satisfied
 };
 Certificate certify(const MatrixXd& P, const std::vector<MatrixXd>& vertices, double alpha_per_s);
 
 struct SolverInfo {
-  std::string name;       // "ipopt" or "nlopt:<algorithm>"
+  std::string name;       // "ipopt", "nlopt:LD_LBFGS", "nlopt:LN_COBYLA", ...
   std::string status;     // solver's own status text
-  int iterations = 0;
+  int iterations = 0;     // Ipopt iterations / NLopt objective evaluations
+  int phase1_iterations = 0;  // Newton steps of the phase-1 start
   double time_s = 0.0;    // wall time of the solve (report only, never in outputs that must be byte-stable)
 };
 
 struct LmiSolution {
   LmiStatus status = LmiStatus::SolverFailure;
-  MatrixXd P;             // physical units; normalization: trace(T' P T) = 1
-  MatrixXd P_scaled;      // P̃ = T' P T, per-unit coordinates
-  Certificate certificate;
+  MatrixXd P;             // physical units (n×n, state order of the vertices)
+  MatrixXd P_scaled;      // P̃ = T' P T, per-unit coordinates, trace 1
+  std::string normalization;   // e.g. "trace(T' P T) = 1, T = diag(100.6, 450)"
+  Certificate certificate;     // of P in physical units
   SolverInfo solver;
-  double barrier_value = 0.0;  // objective at the solution (scaled problem)
-  std::string message;         // human explanation on failure
+  double barrier_value = 0.0;  // -log det P̃ - Σ_v log det(-(Â_v'P̃ + P̃Â_v)) at the solution
+  double centrality = 0.0;     // squared Newton decrement of that barrier on trace P̃ = 1 (0 at the center)
+  std::string message;         // human explanation (always set)
 };
 
-// Analytic center with Ipopt (TNLP, exact gradient and Hessian). Phase 1 first.
+// Analytic center with Ipopt (TNLP, exact gradient and Hessian), started from phase 1.
 LmiSolution solve_analytic_center_ipopt(const LmiProblem& problem);
-// The same barrier problem solved independently with NLopt (normalization eliminated).
+// The same barrier problem solved independently with NLopt (LD_LBFGS; the normalization is
+// eliminated by writing the last diagonal entry of P̃ as 1 minus the others).
 LmiSolution solve_analytic_center_nlopt(const LmiProblem& problem);
 
-// Phase 1: min over P (trace-normalised, P ≻ 0) of max_v λ_max(scaled LMI). Feasible iff < 0.
+// Phase 1 (the strictly feasible start, DESIGN.md §3): the barrier method on
+//   min s over (P̃, s)  s.t.  trace P̃ = 1,  P̃ ≻ 0,  Â_v'P̃ + P̃Â_v ≺ s I  for all v.
+// Feasible iff s* < 0. It stops at the first iterate with s < 0 (re-checked by eigenvalues)
+// or when the duality-gap bound proves s* ≥ 0.
 struct FeasibilityResult {
   bool feasible = false;
-  double max_eig = 0.0;    // best max eigenvalue found (scaled problem)
-  MatrixXd P_scaled;       // a strictly feasible point when feasible
-  int iterations = 0;
+  bool conclusive = false; // false: numerical trouble, neither feasibility nor infeasibility shown
+  double max_eig = 0.0;    // max_v λ_max(Â_v'P̃ + P̃Â_v) at P_scaled (< 0 when feasible)
+  MatrixXd P_scaled;       // a strictly feasible point when feasible (trace 1)
+  int iterations = 0;      // Newton steps
+  std::string message;
 };
 FeasibilityResult find_feasible_point(const LmiProblem& problem);
 
-// Largest feasible α (ᾱ) by bisection on the feasibility problem, relative accuracy rel_tol.
+// Largest feasible α (ᾱ) by bisection on the feasibility problem (phase 1 above).
+// Bracket: α = 0 below (if infeasible there, feasible_at_zero = false and ᾱ = 0), and
+// above the smallest single-vertex bound min_v(-max Re λ(A_v)): for α at or beyond it
+// some A_v + αI has an eigenvalue with Re ≥ 0, so no P exists (Lyapunov). The bisection
+// stops when (upper - lower) ≤ rel_tol · upper.
 struct DecayRateBound {
-  double alpha_max_per_s = 0.0;
-  double alpha_upper_per_s = 0.0;  // smallest α proven infeasible in the bisection
-  int bisection_steps = 0;
+  double alpha_max_per_s = 0.0;    // largest α proven feasible (a strictly feasible P found)
+  double alpha_upper_per_s = 0.0;  // smallest α proven infeasible
+  double alpha_single_vertex_per_s = 0.0;  // min_v(-max Re λ(A_v)), the initial upper bracket
+  bool feasible_at_zero = false;   // a common P exists for α = 0
+  bool conclusive = true;          // every phase-1 test was conclusive
+  int bisection_steps = 0;         // feasibility tests after the bracket
+  int newton_steps = 0;            // phase-1 Newton steps in total
+  std::string message;
 };
-DecayRateBound max_decay_rate(const LmiProblem& problem, double rel_tol = 1e-4);
+inline constexpr double kDecayRateRelTolDefault = 1e-5;
+DecayRateBound max_decay_rate(const LmiProblem& problem, double rel_tol = kDecayRateRelTolDefault);
 
 // ‖P_a - P_b‖_F / ‖P_b‖_F.
 double relative_difference(const MatrixXd& P_a, const MatrixXd& P_b);
+
+// Diagnostics of the scaled barrier (tests and reports). The unknown vector lists the
+// entries of P̃ column by column over the upper triangle: (0,0), (0,1), (1,1), (0,2), ...
+struct BarrierDerivatives {
+  bool in_domain = false;  // P̃ ≻ 0 and every scaled LMI ≺ 0
+  double value = 0.0;      // -log det P̃ - Σ_v log det(-(Â_v'P̃ + P̃Â_v))
+  VectorXd gradient;       // n(n+1)/2
+  MatrixXd hessian;        // n(n+1)/2 square
+};
+BarrierDerivatives analytic_center_barrier(const LmiProblem& problem, const VectorXd& entries);
+VectorXd symmetric_entries(const MatrixXd& S);                 // upper triangle, order above
+MatrixXd symmetric_from_entries(const VectorXd& entries, int n);
 
 }  // namespace boostdesign

@@ -1,0 +1,104 @@
+#include "boostdesign/design.hpp"
+
+#include <sstream>
+
+#include "boostdesign/sliding.hpp"
+
+namespace boostdesign {
+namespace {
+
+std::vector<SlidingPoint> sliding_points(const Circuit& c, const Matrix2& P) {
+  std::vector<SlidingPoint> out;
+  for (const Vector2& p : report_points(c)) {
+    const double pole = sliding_pole(c, P, p);
+    out.push_back({p(0), p(1), pole, settling_time_2pct(pole)});
+  }
+  return out;
+}
+
+std::string format_number(double v) {
+  std::ostringstream ss;
+  ss.precision(6);
+  ss << v;
+  return ss.str();
+}
+
+// Ipopt first; NLopt is the fallback and otherwise the independent cross-check (issue 2).
+void solve_lmi(const LmiProblem& problem, Design& d) {
+  LmiSolution ipopt = solve_analytic_center_ipopt(problem);
+  LmiSolution nlopt = solve_analytic_center_nlopt(problem);
+  if (ipopt.status == LmiStatus::Solved) {
+    d.analytic_center = ipopt;
+    d.crosscheck = nlopt;
+  } else {
+    d.analytic_center = nlopt;
+    d.crosscheck = ipopt;
+  }
+  if (d.analytic_center.status == LmiStatus::Solved && d.crosscheck.status == LmiStatus::Solved)
+    d.crosscheck_rel_diff = relative_difference(d.crosscheck.P, d.analytic_center.P);
+  else
+    d.crosscheck_rel_diff = -1.0;  // reported as "no cross-check available"
+}
+
+}  // namespace
+
+EquilibriumCoefficients equilibrium_coefficients(const Circuit& c) {
+  // iL* = vo* (vo*/Ro + p2) / p1 (DESIGN.md §2).
+  return {c.vo_ref_V * c.vo_ref_V / c.Ro_ohm.nominal, c.vo_ref_V};
+}
+
+DesignResult synthesize(const Config& cfg) {
+  DesignResult result;
+  Design& d = result.design;
+  d.config = cfg;
+  const Circuit& c = cfg.circuit;
+
+  // §2: duty bounds and the nominal equilibrium, with its residual.
+  d.duty = duty_bounds(c);
+  const Vector2 p_nom = nominal_parameters(c);
+  d.x_star = equilibrium(c, p_nom);
+  d.x_star_residual = equilibrium_residual(c, p_nom, d.x_star, c.Ro_ohm.nominal);
+
+  // §5 first: an unobservable exo-model is a config error, not a design outcome.
+  d.exo = {cfg.estimator.A_p, cfg.estimator.C_p};
+  const Matrix2 G = input_matrix(c);
+  const EstimatorGain gain = estimator_gain(d.exo, G, cfg.estimator.lambda_per_s);
+  if (gain.status != GainStatus::Ok) throw ConfigError("estimator", "A_p/C_p", gain.message);
+  d.kappa = gain.kappa;
+  d.estimator_poles = estimator_poles(d.exo, G, d.kappa);
+  d.theta = filter_gain(cfg.estimator.lambda_per_s, cfg.estimator.gamma);
+
+  // §3: ᾱ always, then the analytic center at the requested α.
+  d.vertices = lmi_vertices(c);
+  d.lmi_problem = boost_lmi_problem(c, cfg.controller.alpha_per_s);
+  d.alpha_bound = max_decay_rate(d.lmi_problem);
+  solve_lmi(d.lmi_problem, d);
+  if (d.analytic_center.status != LmiStatus::Solved) {
+    const bool infeasible = d.analytic_center.status == LmiStatus::Infeasible ||
+                            d.crosscheck.status == LmiStatus::Infeasible;
+    result.status = infeasible ? DesignStatus::Infeasible : DesignStatus::SolverFailure;
+    result.message = infeasible
+        ? "controller.alpha = " + format_number(cfg.controller.alpha_per_s) +
+              " 1/s is not feasible: the largest feasible decay rate is alpha_max = " +
+              format_number(d.alpha_bound.alpha_max_per_s) + " 1/s"
+        : "both LMI solvers failed: ipopt: " + d.crosscheck.message + "; nlopt: " +
+              d.analytic_center.message;
+    return result;
+  }
+  d.lmi = d.analytic_center;
+  d.sliding_analytic_center = sliding_points(c, d.analytic_center.P);
+
+  d.P = d.lmi.P;
+  d.sliding = sliding_points(c, d.P);
+
+  // §4: hysteresis width for the target fs, its schedule, and what a fixed h would give.
+  d.fs_target_Hz = cfg.controller.fs_Hz;
+  d.h_nominal = hysteresis_width(c, d.P, p_nom, d.fs_target_Hz);
+  d.schedule = hysteresis_schedule(c, d.P, d.fs_target_Hz, cfg.hysteresis.grid_vin, cfg.hysteresis.grid_iload);
+  d.fs_range_fixed_h = fixed_h_frequency_range(c, d.P, d.h_nominal, d.schedule);
+
+  result.status = DesignStatus::Done;
+  return result;
+}
+
+}  // namespace boostdesign

@@ -1,0 +1,186 @@
+#include "boostdesign/estimator.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+#include <cmath>
+#include <vector>
+
+namespace boostdesign {
+namespace {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+// Observability matrix [c; cA; …; cA^(m-1)] stacked for a (possibly multi-row) output matrix.
+MatrixXd observability_matrix(const MatrixXd& A, const MatrixXd& H) {
+  const Eigen::Index m = A.rows();
+  MatrixXd O(H.rows() * m, m);
+  MatrixXd row_block = H;
+  for (Eigen::Index k = 0; k < m; ++k) {
+    O.middleRows(k * H.rows(), H.rows()) = row_block;
+    row_block = row_block * A;
+  }
+  return O;
+}
+
+bool full_rank(const MatrixXd& M, Eigen::Index rank_required) {
+  Eigen::JacobiSVD<MatrixXd> svd(M);
+  const VectorXd s = svd.singularValues();
+  if (s.size() < rank_required || s(0) == 0.0) return false;
+  return s(rank_required - 1) > 1e-9 * s(0);
+}
+
+// Single-output Ackermann for the observer: ℓ with eig(A - ℓ c) all at -1,
+// ℓ = φ(A) O^-1 e_m, φ(s) = (s + 1)^m. Works on the time-scaled A/λ (entries O(1)).
+VectorXd ackermann_unit(const MatrixXd& A, const MatrixXd& c) {
+  const Eigen::Index m = A.rows();
+  const MatrixXd O = observability_matrix(A, c);
+  const MatrixXd I = MatrixXd::Identity(m, m);
+  MatrixXd phi = I;
+  for (Eigen::Index k = 0; k < m; ++k) phi = phi * (A + I);
+  VectorXd e_m = VectorXd::Zero(m);
+  e_m(m - 1) = 1.0;
+  return phi * O.fullPivLu().solve(e_m);
+}
+
+// Partition of the exo-states into the two channels: a state belongs to channel i when it is
+// connected (through A_p, either direction) to a state that output i reads. Empty optional-like
+// result (both sets empty) when the model does not decouple.
+struct ChannelSplit {
+  std::vector<std::vector<Eigen::Index>> states;  // per channel
+  bool decoupled = false;
+};
+
+ChannelSplit split_channels(const MatrixXd& A, const MatrixXd& H) {
+  const Eigen::Index m = A.rows();
+  std::vector<int> owner(static_cast<size_t>(m), -1);
+  ChannelSplit split;
+  split.states.resize(2);
+  for (int ch = 0; ch < 2; ++ch) {
+    std::vector<Eigen::Index> stack;
+    for (Eigen::Index j = 0; j < m; ++j)
+      if (H(ch, j) != 0.0) stack.push_back(j);
+    while (!stack.empty()) {
+      const Eigen::Index j = stack.back();
+      stack.pop_back();
+      if (owner[static_cast<size_t>(j)] == ch) continue;
+      if (owner[static_cast<size_t>(j)] != -1) return split;  // shared by both channels
+      owner[static_cast<size_t>(j)] = ch;
+      split.states[static_cast<size_t>(ch)].push_back(j);
+      for (Eigen::Index k = 0; k < m; ++k)
+        if ((A(j, k) != 0.0 || A(k, j) != 0.0) && owner[static_cast<size_t>(k)] != ch) stack.push_back(k);
+    }
+  }
+  for (int o : owner)
+    if (o == -1) return split;  // a state no output sees
+  split.decoupled = true;
+  return split;
+}
+
+MatrixXd select(const MatrixXd& M, const std::vector<Eigen::Index>& rows,
+                const std::vector<Eigen::Index>& cols) {
+  MatrixXd out(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(cols.size()));
+  for (size_t i = 0; i < rows.size(); ++i)
+    for (size_t j = 0; j < cols.size(); ++j) out(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = M(rows[i], cols[j]);
+  return out;
+}
+
+// Osborne's diagonal balancing D^-1 M D: same eigenvalues, row and column norms equalised,
+// which matters here because κ G C_p mixes λ^k with 1/L and 1/C.
+MatrixXd balanced(MatrixXd M) {
+  const Eigen::Index n = M.rows();
+  for (int sweep = 0; sweep < 50; ++sweep) {
+    bool changed = false;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double c = M.col(i).norm() - std::fabs(M(i, i));
+      const double r = M.row(i).norm() - std::fabs(M(i, i));
+      if (c == 0.0 || r == 0.0) continue;
+      const double f = std::sqrt(r / c);
+      if (std::fabs(f - 1.0) < 1e-3) continue;
+      M.col(i) *= f;
+      M.row(i) /= f;
+      changed = true;
+    }
+    if (!changed) break;
+  }
+  return M;
+}
+
+}  // namespace
+
+ExoModel constant_exo_model() {
+  return {MatrixXd::Zero(2, 2), MatrixXd::Identity(2, 2)};
+}
+
+ExoModel polynomial_exo_model(int order_k) {
+  const Eigen::Index block = order_k + 1;
+  ExoModel exo{MatrixXd::Zero(2 * block, 2 * block), MatrixXd::Zero(2, 2 * block)};
+  for (Eigen::Index ch = 0; ch < 2; ++ch) {
+    for (Eigen::Index k = 0; k + 1 < block; ++k) exo.A_p(ch * block + k, ch * block + k + 1) = 1.0;
+    exo.C_p(ch, ch * block) = 1.0;
+  }
+  return exo;
+}
+
+bool is_observable(const ExoModel& exo, const Eigen::Matrix2d& G) {
+  const MatrixXd H = G * exo.C_p;
+  // Row-normalise H so that the 1/L vs 1/C scale does not masquerade as rank loss.
+  MatrixXd Hn = H;
+  for (Eigen::Index i = 0; i < Hn.rows(); ++i)
+    if (Hn.row(i).norm() > 0) Hn.row(i) /= Hn.row(i).norm();
+  const double a = std::max(1.0, exo.A_p.cwiseAbs().maxCoeff());
+  return full_rank(observability_matrix(exo.A_p / a, Hn), exo.A_p.rows());
+}
+
+EstimatorGain estimator_gain(const ExoModel& exo, const Eigen::Matrix2d& G, double lambda_per_s) {
+  EstimatorGain out;
+  const Eigen::Index m = exo.A_p.rows();
+  out.kappa = MatrixXd::Zero(m, 2);
+  if (!is_observable(exo, G)) {
+    out.status = GainStatus::Unobservable;
+    out.message = "(A_p, G C_p) is not observable: no estimator gain can place its poles";
+    return out;
+  }
+  const MatrixXd H = G * exo.C_p;
+  const MatrixXd A_unit = exo.A_p / lambda_per_s;  // eig(A - λ ℓ̃ c) = λ eig(A/λ - ℓ̃ c)
+  const ChannelSplit split = split_channels(exo.A_p, H);
+  if (split.decoupled) {
+    // Channel by channel: each is single-output observable (else the whole would not be).
+    for (Eigen::Index ch = 0; ch < 2; ++ch) {
+      const auto& idx = split.states[static_cast<size_t>(ch)];
+      const MatrixXd A_ch = select(A_unit, idx, idx);
+      const MatrixXd c_ch = select(H, {ch}, idx);
+      const VectorXd l = lambda_per_s * ackermann_unit(A_ch, c_ch);
+      for (size_t i = 0; i < idx.size(); ++i) out.kappa(idx[i], ch) = l(static_cast<Eigen::Index>(i));
+    }
+    return out;
+  }
+  // Coupled model: reduce to one output w'H that is observable alone, κ = ℓ w'.
+  const Eigen::Vector2d candidates[] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}, {1, 2}, {2, -1}};
+  for (const Eigen::Vector2d& w : candidates) {
+    const MatrixXd c = w.transpose() * H;
+    if (!full_rank(observability_matrix(A_unit, c / c.norm()), m)) continue;
+    out.kappa = lambda_per_s * ackermann_unit(A_unit, c) * w.transpose();
+    return out;
+  }
+  out.status = GainStatus::Unsupported;
+  out.message =
+      "the exo-model couples both channels and no single output combination is observable "
+      "(A_p not cyclic): repeated poles at -lambda cannot be placed by this construction";
+  return out;
+}
+
+std::vector<std::complex<double>> estimator_poles(const ExoModel& exo, const Eigen::Matrix2d& G,
+                                                  const Eigen::MatrixXd& kappa) {
+  const MatrixXd closed = balanced(exo.A_p - kappa * G * exo.C_p);
+  Eigen::EigenSolver<MatrixXd> es(closed);
+  std::vector<std::complex<double>> poles;
+  for (Eigen::Index i = 0; i < es.eigenvalues().size(); ++i) poles.push_back(es.eigenvalues()(i));
+  return poles;
+}
+
+Eigen::Matrix2d filter_gain(double lambda_per_s, double gamma) {
+  return gamma * lambda_per_s * Eigen::Matrix2d::Identity();
+}
+
+}  // namespace boostdesign

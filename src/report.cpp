@@ -1,0 +1,159 @@
+#include "boostdesign/report.hpp"
+
+#include <cstdio>
+#include <sstream>
+
+namespace boostdesign {
+namespace {
+
+using nlohmann::json;
+
+json matrix_json(const Eigen::MatrixXd& M) {
+  json rows = json::array();
+  for (Eigen::Index i = 0; i < M.rows(); ++i) {
+    json row = json::array();
+    for (Eigen::Index j = 0; j < M.cols(); ++j) row.push_back(M(i, j));
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+json solver_json(const SolverInfo& s, const ReportOptions& o) {
+  return {{"name", s.name},
+          {"status", s.status},
+          {"iterations", s.iterations},
+          {"time", o.include_timings ? json(s.time_s) : json(nullptr)}};
+}
+
+json certificate_json(const Certificate& c) {
+  return {{"min_eig_P", c.min_eig_P}, {"max_eig_lmi", c.max_eig_lmi}, {"valid", c.valid}};
+}
+
+json sliding_json(const std::vector<SlidingPoint>& points) {
+  json out = json::array();
+  for (const SlidingPoint& p : points)
+    out.push_back({{"vin", p.vin_V}, {"iload", p.iload_A}, {"pole", p.pole_per_s},
+                   {"settling_time", p.settling_time_s}});
+  return out;
+}
+
+double slowest(const std::vector<SlidingPoint>& points) {
+  double s = -HUGE_VAL;
+  for (const SlidingPoint& p : points) s = std::max(s, p.pole_per_s);
+  return s;
+}
+
+}  // namespace
+
+const char* to_string(DesignStatus s) {
+  switch (s) {
+    case DesignStatus::Done: return "done";
+    case DesignStatus::Infeasible: return "infeasible";
+    case DesignStatus::SolverFailure: return "solver-failure";
+  }
+  return "unknown";
+}
+
+json design_report(const DesignResult& result, const ReportOptions& o) {
+  const Design& d = result.design;
+  json r;
+  r["tool"] = {{"name", "boostdesign"}, {"version", BOOSTDESIGN_VERSION}};
+  r["name"] = d.config.name;
+  r["status"] = to_string(result.status);
+  if (!result.message.empty()) r["message"] = result.message;
+  r["sigma_star"] = {{"min", d.duty.sigma_star_min}, {"max", d.duty.sigma_star_max},
+                     {"nominal", d.duty.sigma_star_nominal}};
+  r["equilibrium"] = {{"iL", d.x_star(0)}, {"vo", d.x_star(1)},
+                      {"residual", {d.x_star_residual(0), d.x_star_residual(1)}}};
+
+  json vertices = json::array();
+  for (const LmiVertex& v : d.vertices) vertices.push_back({{"sigma", v.sigma}, {"Ro", v.Ro_ohm}});
+  json lmi = {{"alpha", d.config.controller.alpha_per_s},
+              {"alpha_max", d.alpha_bound.alpha_max_per_s},
+              {"alpha_max_upper", d.alpha_bound.alpha_upper_per_s},
+              {"vertices", vertices},
+              {"objective", d.config.lmi.objective == LmiObjective::FastSliding ? "fast-sliding"
+                                                                               : "analytic-center"}};
+  if (result.status == DesignStatus::Done) {
+    lmi["P"] = matrix_json(d.lmi.P);
+    lmi["normalization"] = d.lmi.normalization;
+    lmi["certificate"] = certificate_json(d.lmi.certificate);
+    lmi["solver"] = solver_json(d.lmi.solver, o);
+    lmi["analytic_center"] = {{"P", matrix_json(d.analytic_center.P)},
+                              {"certificate", certificate_json(d.analytic_center.certificate)},
+                              {"solver", solver_json(d.analytic_center.solver, o)}};
+    json cross = {{"solver", d.crosscheck.solver.name}, {"status", to_string(d.crosscheck.status)}};
+    cross["rel_diff"] = d.crosscheck_rel_diff >= 0 ? json(d.crosscheck_rel_diff) : json(nullptr);
+    lmi["crosscheck"] = cross;
+  }
+  r["lmi"] = lmi;
+
+  if (result.status == DesignStatus::Done) {
+    r["sliding"] = {{"points", sliding_json(d.sliding)},
+                    {"slowest_pole", slowest(d.sliding)},
+                    {"analytic_center", {{"points", sliding_json(d.sliding_analytic_center)},
+                                         {"slowest_pole", slowest(d.sliding_analytic_center)}}}};
+    json poles = json::array();
+    for (const auto& z : d.estimator_poles) poles.push_back({{"re", z.real()}, {"im", z.imag()}});
+    r["estimator"] = {{"kappa", matrix_json(d.kappa)},
+                      {"theta", matrix_json(d.theta)},
+                      {"r", d.config.estimator.r},
+                      {"A_p", matrix_json(d.exo.A_p)},
+                      {"C_p", matrix_json(d.exo.C_p)},
+                      {"poles", poles}};
+    json h_rows = json::array();
+    const size_t n_i = d.schedule.iload_A.size();
+    for (size_t i = 0; i < d.schedule.vin_V.size(); ++i)
+      h_rows.push_back(std::vector<double>(d.schedule.h.begin() + static_cast<long>(i * n_i),
+                                           d.schedule.h.begin() + static_cast<long>((i + 1) * n_i)));
+    r["hysteresis"] = {{"fs_target", d.fs_target_Hz},
+                       {"h_nominal", d.h_nominal},
+                       {"schedule", {{"vin", d.schedule.vin_V}, {"iload", d.schedule.iload_A}, {"h", h_rows},
+                                     {"interpolation", "bilinear in (vin, iload), clamped to the box"}}},
+                       {"fs_range_fixed_h", {{"min", d.fs_range_fixed_h.min_Hz},
+                                             {"max", d.fs_range_fixed_h.max_Hz}}}};
+  }
+  return r;
+}
+
+std::string design_summary(const DesignResult& result) {
+  const Design& d = result.design;
+  char buf[512];
+  std::ostringstream out;
+  auto line = [&](const char* fmt, auto... args) {
+    std::snprintf(buf, sizeof buf, fmt, args...);
+    out << buf << '\n';
+  };
+  line("design %s: %s", d.config.name.c_str(), to_string(result.status));
+  if (!result.message.empty()) line("  %s", result.message.c_str());
+  line("  sigma*        [%.4f, %.4f], nominal %.4f", d.duty.sigma_star_min, d.duty.sigma_star_max,
+       d.duty.sigma_star_nominal);
+  line("  x* nominal    iL = %.4f A, vo = %.4f V (residual %.1e)", d.x_star(0), d.x_star(1),
+       d.x_star_residual.norm());
+  line("  alpha         %.6g 1/s, alpha_max = %.6g 1/s", d.config.controller.alpha_per_s,
+       d.alpha_bound.alpha_max_per_s);
+  if (result.status != DesignStatus::Done) return out.str();
+  line("  P             [[%.6e, %.6e], [%.6e, %.6e]]  (%s)", d.P(0, 0), d.P(0, 1), d.P(1, 0), d.P(1, 1),
+       d.lmi.normalization.c_str());
+  double worst = -HUGE_VAL;
+  for (double e : d.lmi.certificate.max_eig_lmi) worst = std::max(worst, e);
+  line("  certificate   %s: min eig P = %.4e, worst max eig LMI = %.4e (%zu vertices)",
+       d.lmi.certificate.valid ? "valid" : "INVALID", d.lmi.certificate.min_eig_P, worst,
+       d.lmi.certificate.max_eig_lmi.size());
+  line("  solver        %s (%s, %d iterations); cross-check %s rel. diff %.2e", d.lmi.solver.name.c_str(),
+       d.lmi.solver.status.c_str(), d.lmi.solver.iterations, d.crosscheck.solver.name.c_str(),
+       d.crosscheck_rel_diff);
+  for (const SlidingPoint& p : d.sliding)
+    line("  sliding pole  vin = %6.1f V, iload = %6.2f A: %9.2f 1/s, settling %.4g ms", p.vin_V, p.iload_A,
+         p.pole_per_s, 1e3 * p.settling_time_s);
+  std::ostringstream kappa;
+  kappa << d.kappa.transpose().format(Eigen::IOFormat(6, 0, ", ", "; ", "", "", "[", "]"));
+  line("  kappa'        %s", kappa.str().c_str());
+  line("  theta         %.6g 1/s, r = %d", d.theta(0, 0), d.config.estimator.r);
+  line("  h nominal     %.6e for fs = %.6g Hz", d.h_nominal, d.fs_target_Hz);
+  line("  fixed h gives fs in [%.6g, %.6g] Hz over the operating box", d.fs_range_fixed_h.min_Hz,
+       d.fs_range_fixed_h.max_Hz);
+  return out.str();
+}
+
+}  // namespace boostdesign

@@ -1,0 +1,151 @@
+// The CLI as users run it: exit codes, messages, outputs, atomicity, determinism.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "cli_runner.hpp"
+
+using namespace boostdesign::testing;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string paper() { return "'" + source_dir() + "/configs/paper.json'"; }
+
+// Writes the paper config with one dotted key replaced by a raw JSON value.
+std::string paper_with(const std::string& dir, const std::string& dotted, const nlohmann::json& value) {
+  nlohmann::json j = nlohmann::json::parse(slurp(source_dir() + "/configs/paper.json"));
+  nlohmann::json* node = &j;
+  std::string rest = dotted;
+  for (size_t dot; (dot = rest.find('.')) != std::string::npos; rest = rest.substr(dot + 1))
+    node = &(*node)[rest.substr(0, dot)];
+  (*node)[rest] = value;
+  const std::string path = dir + "/config.json";
+  std::ofstream(path) << j.dump(2);
+  return path;
+}
+
+std::vector<std::string> listing(const std::string& dir) {
+  std::vector<std::string> names;
+  if (!fs::exists(dir)) return names;
+  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+}  // namespace
+
+TEST(Cli, VersionAndHelp) {
+  const std::string dir = fresh_dir("cli_help");
+  const CliRun v = run_cli("--version", dir);
+  EXPECT_EQ(v.exit_code, 0);
+  EXPECT_NE(v.out.find("boostdesign " BOOSTDESIGN_VERSION), std::string::npos) << v.out;
+  const CliRun h = run_cli("--help", dir);
+  EXPECT_EQ(h.exit_code, 0);
+  EXPECT_NE(h.out.find("synth"), std::string::npos);
+  EXPECT_NE(h.out.find("Exit codes"), std::string::npos);
+  const CliRun sh = run_cli("synth --help", dir);
+  EXPECT_EQ(sh.exit_code, 0);
+  EXPECT_NE(sh.out.find("--json"), std::string::npos);
+  EXPECT_NE(sh.out.find("--out"), std::string::npos);
+}
+
+TEST(Cli, UsageErrorsExitTwo) {
+  const std::string dir = fresh_dir("cli_usage");
+  EXPECT_EQ(run_cli("", dir).exit_code, 2);
+  EXPECT_EQ(run_cli("synth", dir).exit_code, 2);
+  EXPECT_EQ(run_cli("frobnicate", dir).exit_code, 2);
+  EXPECT_EQ(run_cli("synth " + paper() + " --no-such-flag", dir).exit_code, 2);
+}
+
+TEST(Cli, SynthWritesReportAndResolvedConfig) {
+  const std::string dir = fresh_dir("cli_synth");
+  const CliRun r = run_cli("synth " + paper() + " -o out", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("certificate   valid"), std::string::npos) << r.out;
+  const auto report = nlohmann::json::parse(slurp(dir + "/out/report.json"));
+  // Stable keys the README documents.
+  for (const char* k : {"sigma_star", "equilibrium", "lmi", "sliding", "estimator", "hysteresis"})
+    EXPECT_TRUE(report.contains(k)) << k;
+  for (const char* k : {"P", "normalization", "alpha", "alpha_max", "vertices", "certificate", "solver", "crosscheck"})
+    EXPECT_TRUE(report["lmi"].contains(k)) << k;
+  EXPECT_EQ(report["lmi"]["P"].size(), 2u);
+  EXPECT_TRUE(report["lmi"]["certificate"]["valid"].get<bool>());
+  EXPECT_NEAR(report["equilibrium"]["iL"].get<double>(), 57.857, 1e-3);
+  EXPECT_TRUE(report["lmi"]["solver"]["time"].is_null());  // no wall-clock in outputs by default
+  const auto design = nlohmann::json::parse(slurp(dir + "/out/design.json"));
+  EXPECT_EQ(design["name"], "paper");
+  EXPECT_DOUBLE_EQ(design["estimator"]["gamma"].get<double>(), 2.5);
+  // No temporaries left behind.
+  for (const auto& name : listing(dir + "/out")) EXPECT_EQ(name.find(".tmp"), std::string::npos) << name;
+}
+
+TEST(Cli, SameInputSameBytes) {
+  const std::string dir = fresh_dir("cli_determinism");
+  ASSERT_EQ(run_cli("synth " + paper() + " -q -o a", dir).exit_code, 0);
+  ASSERT_EQ(run_cli("synth " + paper() + " -q -o b", dir).exit_code, 0);
+  const auto files = listing(dir + "/a");
+  ASSERT_FALSE(files.empty());
+  EXPECT_EQ(files, listing(dir + "/b"));
+  for (const auto& f : files) EXPECT_EQ(slurp(dir + "/a/" + f), slurp(dir + "/b/" + f)) << f;
+}
+
+TEST(Cli, JsonOnStdoutIsTheReport) {
+  const std::string dir = fresh_dir("cli_json");
+  const CliRun r = run_cli("synth " + paper() + " --json -o out", dir);
+  ASSERT_EQ(r.exit_code, 0);
+  EXPECT_EQ(nlohmann::json::parse(r.out), nlohmann::json::parse(slurp(dir + "/out/report.json")));
+}
+
+TEST(Cli, ResolvedConfigReproducesTheDesign) {
+  const std::string dir = fresh_dir("cli_resolved");
+  ASSERT_EQ(run_cli("synth " + paper() + " -q -o a", dir).exit_code, 0);
+  ASSERT_EQ(run_cli("synth a/design.json -q -o b", dir).exit_code, 0);
+  EXPECT_EQ(slurp(dir + "/a/report.json"), slurp(dir + "/b/report.json"));
+  EXPECT_EQ(slurp(dir + "/a/design.json"), slurp(dir + "/b/design.json"));
+}
+
+TEST(Cli, InvalidConfigNamesFieldValueRuleAndTouchesNothing) {
+  const std::string dir = fresh_dir("cli_invalid");
+  ASSERT_EQ(run_cli("synth " + paper() + " -q -o out", dir).exit_code, 0);
+  const auto before = listing(dir + "/out");
+  const std::string report_before = slurp(dir + "/out/report.json");
+  const CliRun r = run_cli("synth '" + paper_with(dir, "circuit.L", -1e-3) + "' -o out", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("circuit.L"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("-0.001"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("> 0"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "one message: " << r.err;
+  EXPECT_EQ(listing(dir + "/out"), before);
+  EXPECT_EQ(slurp(dir + "/out/report.json"), report_before);
+}
+
+TEST(Cli, InputAboveOutputIsRejected) {
+  const std::string dir = fresh_dir("cli_vin");
+  const CliRun r = run_cli("synth '" + paper_with(dir, "circuit.vin.max", 460) + "' -o out", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("circuit.vin.max"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("460"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir + "/out"));
+}
+
+TEST(Cli, MalformedJsonAndMissingFile) {
+  const std::string dir = fresh_dir("cli_malformed");
+  std::ofstream(dir + "/bad.json") << "{\n  \"name\": \"x\",\n  \"circuit\": {,\n}\n";
+  const CliRun r = run_cli("synth bad.json -o out", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("line 3"), std::string::npos) << r.err;
+  const CliRun m = run_cli("synth does-not-exist.json -o out", dir);
+  EXPECT_EQ(m.exit_code, 2);
+  EXPECT_NE(m.err.find("does-not-exist.json"), std::string::npos) << m.err;
+  EXPECT_FALSE(fs::exists(dir + "/out"));
+}
+
+TEST(Cli, InfeasibleAlphaExitsThreeAndStatesTheBound) {
+  const std::string dir = fresh_dir("cli_infeasible");
+  const CliRun r = run_cli("synth '" + paper_with(dir, "controller.alpha", 5000) + "' -o out", dir);
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_NE(r.err.find("alpha_max"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir + "/out"));
+}
