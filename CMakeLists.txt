@@ -40,6 +40,8 @@ set_target_properties(boostdesign PROPERTIES POSITION_INDEPENDENT_CODE ON)
 add_executable(boostdesign_cli src/main.cpp)
 set_target_properties(boostdesign_cli PROPERTIES OUTPUT_NAME boostdesign)
 target_link_libraries(boostdesign_cli PRIVATE boostdesign CLI11::CLI11 boostdesign_warnings)
+# `simulate --plot` runs the plotting script from the source tree it was built from.
+target_compile_definitions(boostdesign_cli PRIVATE BOOSTDESIGN_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")
 
 if(BOOSTDESIGN_BUILD_TESTS)
   enable_testing()

@@ -2,6 +2,7 @@
 
 #include <sstream>
 
+#include "boostdesign/fast_sliding.hpp"
 #include "boostdesign/sliding.hpp"
 
 namespace boostdesign {
@@ -16,7 +17,7 @@ std::vector<SlidingPoint> sliding_points(const Circuit& c, const Matrix2& P) {
   return out;
 }
 
-std::string format_number(double v) {
+std::string six_digits(double v) {
   std::ostringstream ss;
   ss.precision(6);
   ss << v;
@@ -78,9 +79,9 @@ DesignResult synthesize(const Config& cfg) {
                             d.crosscheck.status == LmiStatus::Infeasible;
     result.status = infeasible ? DesignStatus::Infeasible : DesignStatus::SolverFailure;
     result.message = infeasible
-        ? "controller.alpha = " + format_number(cfg.controller.alpha_per_s) +
+        ? "controller.alpha = " + six_digits(cfg.controller.alpha_per_s) +
               " 1/s is not feasible: the largest feasible decay rate is alpha_max = " +
-              format_number(d.alpha_bound.alpha_max_per_s) + " 1/s"
+              six_digits(d.alpha_bound.alpha_max_per_s) + " 1/s"
         : "both LMI solvers failed: ipopt: " + d.crosscheck.message + "; nlopt: " +
               d.analytic_center.message;
     return result;
@@ -88,6 +89,15 @@ DesignResult synthesize(const Config& cfg) {
   d.lmi = d.analytic_center;
   d.sliding_analytic_center = sliding_points(c, d.analytic_center.P);
 
+  // §4b: optionally move P inside the feasible set to speed up the slowest sliding pole.
+  if (cfg.lmi.objective == LmiObjective::FastSliding) {
+    const FastSlidingResult fast =
+        optimize_fast_sliding(c, d.lmi_problem, d.analytic_center, report_points(c), cfg.lmi.margin_rel);
+    // A failed search keeps the (certified) analytic center; the report says which P was emitted.
+    d.fast_sliding_applied = fast.status == LmiStatus::Solved && fast.solution.certificate.valid;
+    d.fast_sliding_message = fast.message;
+    if (d.fast_sliding_applied) d.lmi = fast.solution;
+  }
   d.P = d.lmi.P;
   d.sliding = sliding_points(c, d.P);
 

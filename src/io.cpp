@@ -56,6 +56,12 @@ void AtomicFileSet::stage(const std::string& path, const std::string& contents) 
   staged_.emplace_back(tmp, path);
 }
 
+std::string AtomicFileSet::stage_path(const std::string& path) {
+  const std::string tmp = temp_path_for(path);
+  staged_.emplace_back(tmp, path);
+  return tmp;
+}
+
 void AtomicFileSet::commit() {
   for (const auto& [tmp, path] : staged_) rename_into_place(tmp, path);
   staged_.clear();

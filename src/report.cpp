@@ -85,6 +85,8 @@ json design_report(const DesignResult& result, const ReportOptions& o) {
     json cross = {{"solver", d.crosscheck.solver.name}, {"status", to_string(d.crosscheck.status)}};
     cross["rel_diff"] = d.crosscheck_rel_diff >= 0 ? json(d.crosscheck_rel_diff) : json(nullptr);
     lmi["crosscheck"] = cross;
+    if (d.config.lmi.objective == LmiObjective::FastSliding)
+      lmi["fast_sliding"] = {{"applied", d.fast_sliding_applied}, {"message", d.fast_sliding_message}};
   }
   r["lmi"] = lmi;
 

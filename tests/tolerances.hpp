@@ -18,3 +18,45 @@ inline constexpr double kAlphaMaxRel = 1e-3;
 // exact value; 5 σ gives a false alarm probability of about 6e-7 per check.
 inline constexpr double kStatisticalSigmas = 5.0;
 }  // namespace boostdesign::tol
+
+// Code generation (tests/test_codegen*.cpp).
+namespace boostdesign::tol {
+// Two independent double-precision matrix exponentials (Padé scaling-and-squaring vs a Taylor
+// series with squaring) of the estimator over one control period: ‖FT‖ ≤ ~10, a few squarings.
+inline constexpr double kDiscretisationRel = 1e-11;
+}  // namespace boostdesign::tol
+
+// Simulator (tests/test_sim_*.cpp).
+namespace boostdesign::tol {
+// Exact mode propagation (augmented exponential) against the closed forms, over one step and
+// over 1e5 steps (issue 3).
+inline constexpr double kSimModeRel = 1e-9;
+// Power series of a mode (event location) against the Φ/Γ step: both exact to rounding.
+inline constexpr double kSimSeriesRel = 1e-13;
+// Exact ZOH estimator against an RK4 reference with 100 substeps per period over 2000 periods
+// (RK4 truncation ~ (θT/100)^5 is negligible; the bound covers the reference's own rounding).
+inline constexpr double kSimEstimatorRel = 1e-9;
+}  // namespace boostdesign::tol
+
+// LMI module (tests/test_lmi.cpp, tests/test_fast_sliding.cpp).
+namespace boostdesign::tol {
+// Ipopt and NLopt analytic centers: both stop at a squared Newton decrement ≤ 1e-16, i.e.
+// ‖x - x*‖ ≲ 1e-8 in the barrier's Hessian norm, far inside this.
+inline constexpr double kAnalyticCenterAgreementRel = 1e-6;
+// Central differences of the barrier (step 1e-6 on entries of size ≤ 1): truncation
+// ~ h² φ''' and rounding ~ eps φ / h, both ≲ 1e-7 relative.
+inline constexpr double kBarrierFiniteDifferenceRel = 1e-5;
+// Projected barrier gradient at the analytic center, relative to the multiplier of
+// trace P̃ = 1 (the gradient's normal part): Newton decrement² ≤ 1e-16 bounds it well below.
+inline constexpr double kCenterStationarityRel = 1e-7;
+// fast-sliding against a dense grid search of the normalised 2×2 P̃ (grid step 1/1000):
+// the grid's best point lies within a few grid steps of the optimum.
+inline constexpr double kFastSlidingGridRel = 5e-3;
+}  // namespace boostdesign::tol
+
+// Config module (tests/test_config.cpp, tests/test_units.cpp).
+namespace boostdesign::tol {
+// Unit strings ("1 mH" → 1e-3): the prefix is folded into the decimal exponent and converted
+// once, so the result is the correctly rounded double; 1e-15 (≈ 4.5 ulp) is the issue's bound.
+inline constexpr double kUnitStringRel = 1e-15;
+}  // namespace boostdesign::tol

@@ -29,6 +29,15 @@ inline constexpr double kValidationFsTolRel = 0.10;  // |fs - fs_target| / fs_ta
 inline constexpr double kValidationPTolRel = 0.02;   // |p̂ - p| relative
 }  // namespace defaults
 
+// Bounds the validator enforces beyond signs (docs/config-reference.md).
+namespace limits {
+inline constexpr int kMaxPolynomialOrder = 4;  // estimator.order
+inline constexpr int kMaxExoStates = 12;       // m of a general A_p
+inline constexpr int kMaxFilterOrder = 8;      // estimator.r
+inline constexpr int kMaxGridPoints = 101;     // hysteresis.grid.vin / .iload
+inline constexpr int kNameMaxLength = 32;      // name: a C identifier of at most 32 characters
+}  // namespace limits
+
 enum class LmiObjective {
   AnalyticCenter,  // log-barrier analytic center of the feasible set (DESIGN.md §3)
   FastSliding,     // P maximizing the slowest sliding pole inside the feasible set (§4b)
@@ -79,8 +88,8 @@ struct SimulationSettings {
   double controller_period_s = 0.0;  // controller sample period (default Ts)
   bool event_located = false;   // locate switching instants inside the step
   bool h_scheduled = true;      // controller updates h from p̂ via the schedule
-  bool has_initial_state = false;
-  double iL0_A = 0.0;           // initial state (default power-up: iL = 0, vo = vin)
+  bool has_initial_state = false;  // false: "power-up" (iL = 0, vo = vin at the start)
+  double iL0_A = 0.0;           // initial state (default power-up: iL = 0, vo = vin.nominal)
   double vo0_V = 0.0;
   int decimation = 0;           // output every N steps (0: automatic)
   NoiseSettings noise;
@@ -109,10 +118,14 @@ struct Config {
   SimulationSettings simulation;
   ValidationSettings validation;
   FirmwareSettings firmware;
-  nlohmann::json extra;  // sections owned by later modules (scenarios, firmware), validated there
+  // Sections stored raw and validated by the module that owns them: "scenarios" (custom
+  // simulation scenarios, validated by `simulate`). Always a JSON object after parsing.
+  nlohmann::json extra = nlohmann::json::object();
 };
 
 // A bad config: names the JSON path, the offending value and the violated rule.
+// what() is one line "path = value: rule" ("path: rule" when there is no value, e.g. a
+// missing field; the root object reads as "config").
 class ConfigError : public std::runtime_error {
  public:
   ConfigError(std::string path, std::string value, std::string rule);
@@ -124,11 +137,18 @@ class ConfigError : public std::runtime_error {
   std::string path_, value_, rule_;
 };
 
-// Parse + validate. Throws ConfigError.
+// Parse + validate (every key and rule: docs/config-reference.md). Fills every default.
+// Throws ConfigError; what() is one line "path = value: rule".
 Config parse_config(const nlohmann::json& j);
-// Read a file (malformed JSON reported with line/column) then parse_config.
+// Parse JSON text then parse_config. Malformed JSON throws ConfigError(source, "",
+// "line L, column C: malformed JSON: ...").
+Config parse_config_text(const std::string& text, const std::string& source);
+// Read a file (unreadable: ConfigError naming the file; malformed JSON reported with
+// line/column) then parse_config.
 Config load_config(const std::string& path);
-// The fully resolved config: every default filled in, units normalised to SI numbers.
+// The fully resolved config: every default filled in, units normalised to SI numbers,
+// Ro as {nominal, min, max}, estimator A_p/C_p written out, "scenarios" passed through.
+// parse_config(resolved_config(c)) gives back c; dump() gives sorted keys.
 nlohmann::json resolved_config(const Config& cfg);
 
 }  // namespace boostdesign

@@ -40,6 +40,8 @@ struct Design {
   LmiSolution crosscheck;          // the other solver's analytic center
   double crosscheck_rel_diff = 0.0;
   DecayRateBound alpha_bound;
+  bool fast_sliding_applied = false;  // lmi.objective = fast-sliding and its search succeeded
+  std::string fast_sliding_message;   // the search's own account (empty for analytic-center)
   Matrix2 P;                       // = lmi.P as a fixed-size matrix
 
   std::vector<SlidingPoint> sliding;                 // for the emitted P

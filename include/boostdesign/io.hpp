@@ -19,6 +19,9 @@ class AtomicFileSet {
   AtomicFileSet& operator=(const AtomicFileSet&) = delete;
   ~AtomicFileSet();  // removes staged temporaries that were not committed
   void stage(const std::string& path, const std::string& contents);
+  // For large outputs that are streamed: registers path and returns the temporary file to
+  // write (the caller opens, writes and closes it before commit()).
+  std::string stage_path(const std::string& path);
   void commit();  // renames every staged file into place
 
  private:

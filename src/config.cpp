@@ -1,0 +1,733 @@
+// Config loader and validator (STYLE.md item 2). Every key is read through a handful of
+// helpers (read_number, read_range, read_int, read_bool, read_enum, section with
+// check_known_keys), so each rule and its message is written once. The key reference is
+// docs/config-reference.md.
+#include "boostdesign/config.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <initializer_list>
+#include <limits>
+#include <optional>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "boostdesign/units.hpp"
+
+namespace boostdesign {
+
+using json = nlohmann::json;
+
+namespace {
+
+std::string one_line(std::string s) {
+  std::replace_if(
+      s.begin(), s.end(), [](char c) { return c == '\n' || c == '\r'; }, ' ');
+  return s;
+}
+
+std::string error_message(const std::string& path, const std::string& value,
+                          const std::string& rule) {
+  std::string msg = path.empty() ? "config" : path;
+  if (!value.empty()) msg += " = " + value;
+  return one_line(msg + ": " + rule);
+}
+
+}  // namespace
+
+ConfigError::ConfigError(std::string path, std::string value, std::string rule)
+    : std::runtime_error(error_message(path, value, rule)),
+      path_(std::move(path)),
+      value_(std::move(value)),
+      rule_(std::move(rule)) {}
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+[[noreturn]] void fail(const std::string& path, const std::string& value, const std::string& rule) {
+  throw ConfigError(path, value, rule);
+}
+
+// A value as written, for messages: compact JSON, cut to a readable length.
+std::string written(const json& j) {
+  std::string s = j.dump(-1, ' ', false, json::error_handler_t::replace);
+  constexpr std::size_t kMax = 80;
+  if (s.size() <= kMax) return s;
+  std::size_t cut = kMax - 3;
+  while (cut > 0 && (static_cast<unsigned char>(s[cut]) & 0xC0) == 0x80) --cut;  // UTF-8 boundary
+  return s.substr(0, cut) + "...";
+}
+
+const char* type_name(const json& j) {
+  switch (j.type()) {
+    case json::value_t::null:
+      return "null";
+    case json::value_t::object:
+      return "an object";
+    case json::value_t::array:
+      return "an array";
+    case json::value_t::string:
+      return "a string";
+    case json::value_t::boolean:
+      return "a boolean";
+    case json::value_t::binary:
+      return "binary data";
+    case json::value_t::discarded:
+      return "a discarded value";
+    default:
+      return "a number";
+  }
+}
+
+// Derived bounds and defaults in messages: 12 significant digits, so 1/(2·1e-5 s) reads
+// 50000, not 49999.99999999999.
+std::string readable(double v) {
+  std::array<char, 32> buf{};
+  std::snprintf(buf.data(), buf.size(), "%.12g", v);
+  return buf.data();
+}
+
+std::string join(const std::string& path, std::string_view key) {
+  return path.empty() ? std::string(key) : path + "." + std::string(key);
+}
+
+std::string with_unit(const std::string& number, Unit unit) {
+  return unit == Unit::None ? number : number + " " + unit_symbol(unit);
+}
+
+// Case-insensitive Levenshtein distance, for "did you mean".
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  auto lower = [](char c) { return c >= 'A' && c <= 'Z' ? static_cast<char>(c - 'A' + 'a') : c; };
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t above = row[j];
+      const std::size_t substitution = diagonal + (lower(a[i - 1]) == lower(b[j - 1]) ? 0 : 1);
+      row[j] = std::min({above + 1, row[j - 1] + 1, substitution});
+      diagonal = above;
+    }
+  }
+  return row[b.size()];
+}
+
+// The closest candidate when it is plausibly a typo of `word` (at most 2 edits, and at
+// most half the length), else nullopt.
+template <class Candidates>
+std::optional<std::string> closest(std::string_view word, const Candidates& candidates) {
+  std::optional<std::string> best;
+  std::size_t best_distance = 3;
+  for (std::string_view c : candidates) {
+    const std::size_t d = edit_distance(word, c);
+    if (d < best_distance && 2 * d <= std::max(word.size(), c.size())) {
+      best_distance = d;
+      best = std::string(c);
+    }
+  }
+  return best;
+}
+
+using Keys = std::initializer_list<std::string_view>;
+
+void check_known_keys(const json& obj, const std::string& path, Keys keys) {
+  for (auto it = obj.begin(); it != obj.end(); ++it) {
+    if (std::find(keys.begin(), keys.end(), it.key()) != keys.end()) continue;
+    std::string rule = "unknown key";
+    if (auto guess = closest(it.key(), keys)) rule += " (did you mean " + join(path, *guess) + "?)";
+    rule += "; allowed here: ";
+    for (std::string_view k : keys) rule += (k == *keys.begin() ? "" : ", ") + std::string(k);
+    fail(join(path, it.key()), written(it.value()), rule);
+  }
+}
+
+// A JSON object with its dotted path.
+struct Obj {
+  const json& j;
+  std::string path;
+};
+
+const json& empty_object() {
+  static const json empty = json::object();
+  return empty;
+}
+
+const json* find(const Obj& o, std::string_view key) {
+  const auto it = o.j.find(key);
+  return it == o.j.end() ? nullptr : &*it;
+}
+
+// A sub-object whose keys are all in `keys`; an absent optional section reads as {}.
+Obj section(const Obj& parent, std::string_view key, Keys keys, bool required) {
+  std::string path = join(parent.path, key);
+  const json* j = find(parent, key);
+  if (j == nullptr) {
+    if (required) fail(path, "", "required section is missing");
+    return {empty_object(), path};
+  }
+  if (!j->is_object())
+    fail(path, written(*j), std::string("must be an object, not ") + type_name(*j));
+  check_known_keys(*j, path, keys);
+  return {*j, path};
+}
+
+// An admissible interval for a number, with its rule text.
+struct Bounds {
+  double lo = -kInf;
+  bool lo_open = false;
+  double hi = kInf;
+  bool hi_open = false;
+
+  bool contains(double v) const {
+    return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
+  }
+  std::string rule() const {
+    std::string r = "must be";
+    if (lo > -kInf) r += std::string(lo_open ? " > " : " \u2265 ") + readable(lo);
+    if (lo > -kInf && hi < kInf) r += " and";
+    if (hi < kInf) r += std::string(hi_open ? " < " : " \u2264 ") + readable(hi);
+    return r;
+  }
+};
+constexpr Bounds kAnyFinite{};
+constexpr Bounds kPositive{0.0, true, kInf, false};
+constexpr Bounds kNonNegative{0.0, false, kInf, false};
+constexpr Bounds kOpenUnit{0.0, true, 1.0, true};
+
+// A number read from the config: SI value, its path, and its text as written (or the
+// default marked as such) for messages.
+struct Number {
+  double value = 0.0;
+  std::string path;
+  std::string text;
+};
+
+void check(const Number& n, const Bounds& b) {
+  if (!b.contains(n.value)) fail(n.path, n.text, b.rule());
+}
+
+// A JSON number, or (for fields with a unit) a string with an SI prefix and unit.
+Number number_at(const json& j, const std::string& path, Unit unit) {
+  Number n{0.0, path, ""};
+  if (j.is_number()) {
+    n.value = j.get<double>();
+    if (!std::isfinite(n.value)) {
+      n.text = with_unit(std::isnan(n.value) ? "nan" : (n.value > 0 ? "inf" : "-inf"), unit);
+      fail(path, n.text, "must be a finite number");
+    }
+    n.text = with_unit(j.dump(), unit);
+  } else if (j.is_string() && unit != Unit::None) {
+    n.text = j.get<std::string>();  // later rules quote it as written: "460 V"
+    const ParsedQuantity q = parse_quantity(n.text, unit);
+    if (!q.ok()) fail(path, written(j), q.error);  // quoted, so "4000" reads as a string
+    n.value = q.value_si;
+  } else if (unit == Unit::None) {
+    fail(path, written(j), std::string("must be a number, not ") + type_name(j));
+  } else {
+    fail(path, written(j),
+         std::string("must be a number in ") + unit_symbol(unit) +
+             " or a string with a unit such as \"" + with_unit("1", unit) + "\", not " +
+             type_name(j));
+  }
+  return n;
+}
+
+Number read_number(const Obj& o, std::string_view key, Unit unit, const Bounds& bounds,
+                   std::optional<double> fallback = std::nullopt) {
+  const std::string path = join(o.path, key);
+  Number n;
+  if (const json* j = find(o, key)) {
+    n = number_at(*j, path, unit);
+  } else if (fallback) {
+    n = {*fallback, path, with_unit(readable(*fallback), unit) + " (default)"};
+  } else {
+    fail(path, "",
+         unit == Unit::None
+             ? std::string("required field is missing (a number)")
+             : std::string("required field is missing (a number in ") + unit_symbol(unit) + ")");
+  }
+  check(n, bounds);
+  return n;
+}
+
+// nominal ≤ max etc. for a Range, with the Number of each end for later rules.
+struct NumberRange {
+  Number nominal, min, max;
+  Range range() const { return {nominal.value, min.value, max.value}; }
+};
+
+// {"nominal", "min", "max"} (all required), or a plain number meaning min = max = nominal.
+NumberRange read_range(const Obj& o, std::string_view key, Unit unit, const Bounds& bounds) {
+  const std::string path = join(o.path, key);
+  const json* j = find(o, key);
+  if (j == nullptr)
+    fail(path, "", "required field is missing ({\"nominal\", \"min\", \"max\"} or a number)");
+  if (!j->is_object()) {
+    Number n = number_at(*j, path, unit);
+    check(n, bounds);
+    return {n, n, n};
+  }
+  check_known_keys(*j, path, {"nominal", "min", "max"});
+  const Obj r{*j, path};
+  NumberRange nr{read_number(r, "nominal", unit, bounds), read_number(r, "min", unit, bounds),
+                 read_number(r, "max", unit, bounds)};
+  if (nr.min.value > nr.max.value)
+    fail(nr.min.path, nr.min.text, "must be \u2264 " + nr.max.path + " = " + nr.max.text);
+  if (nr.nominal.value < nr.min.value || nr.nominal.value > nr.max.value)
+    fail(nr.nominal.path, nr.nominal.text,
+         "must lie within [" + nr.min.path + ", " + nr.max.path + "] = [" + nr.min.text + ", " +
+             nr.max.text + "]");
+  return nr;
+}
+
+// An integer in [lo, hi]; a number with a fractional part is rejected, 3.0 is 3.
+long long read_int(const Obj& o, std::string_view key, long long lo, long long hi,
+                   std::optional<long long> fallback = std::nullopt) {
+  const std::string path = join(o.path, key);
+  const json* j = find(o, key);
+  if (j == nullptr) {
+    if (!fallback) fail(path, "", "required field is missing (an integer)");
+    return *fallback;
+  }
+  if (!j->is_number())
+    fail(path, written(*j), std::string("must be an integer, not ") + type_name(*j));
+  const std::string range_rule = "must be from " + std::to_string(lo) + " to " + std::to_string(hi);
+  if (j->is_number_unsigned() && j->get<unsigned long long>() > static_cast<unsigned long long>(hi))
+    fail(path, written(*j), range_rule);
+  if (j->is_number_integer()) {
+    const long long v = j->get<long long>();
+    if (v < lo || v > hi) fail(path, written(*j), range_rule);
+    return v;
+  }
+  const double v = j->get<double>();
+  if (!std::isfinite(v)) fail(path, std::isnan(v) ? "nan" : "inf", "must be a finite integer");
+  if (v != std::floor(v)) fail(path, written(*j), "must be an integer (no fractional part)");
+  if (v < static_cast<double>(lo) || v > static_cast<double>(hi))
+    fail(path, written(*j), range_rule);
+  return static_cast<long long>(v);
+}
+
+bool read_bool(const Obj& o, std::string_view key, bool fallback) {
+  const json* j = find(o, key);
+  if (j == nullptr) return fallback;
+  if (!j->is_boolean())
+    fail(join(o.path, key), written(*j),
+         std::string("must be true or false, not ") + type_name(*j));
+  return j->get<bool>();
+}
+
+// Enum spellings, shared by the reader and resolved_config.
+template <class E, std::size_t N>
+using Names = std::array<std::pair<std::string_view, E>, N>;
+
+constexpr Names<ExoModelKind, 3> kExoModelNames{{{"constant", ExoModelKind::Constant},
+                                                 {"polynomial", ExoModelKind::Polynomial},
+                                                 {"general", ExoModelKind::General}}};
+constexpr Names<LmiObjective, 2> kObjectiveNames{{{"analytic-center", LmiObjective::AnalyticCenter},
+                                                  {"fast-sliding", LmiObjective::FastSliding}}};
+constexpr Names<NoiseSeenBy, 4> kSeenByNames{{{"both", NoiseSeenBy::Both},
+                                              {"estimator", NoiseSeenBy::Estimator},
+                                              {"controller", NoiseSeenBy::Controller},
+                                              {"none", NoiseSeenBy::None}}};
+constexpr Names<Precision, 2> kPrecisionNames{
+    {{"float", Precision::Float}, {"double", Precision::Double}}};
+
+template <class E, std::size_t N>
+std::string name_of(const Names<E, N>& names, E value) {
+  for (const auto& [text, v] : names)
+    if (v == value) return std::string(text);
+  return {};
+}
+
+template <class E, std::size_t N>
+E read_enum(const Obj& o, std::string_view key, const Names<E, N>& names, E fallback) {
+  const std::string path = join(o.path, key);
+  const json* j = find(o, key);
+  if (j == nullptr) return fallback;
+  if (j->is_string()) {
+    for (const auto& [text, v] : names)
+      if (j->get_ref<const std::string&>() == text) return v;
+  }
+  std::string rule = "must be one of";
+  std::vector<std::string_view> texts;
+  for (const auto& entry : names) {
+    rule += std::string(texts.empty() ? " \"" : ", \"") + std::string(entry.first) + "\"";
+    texts.push_back(entry.first);
+  }
+  if (j->is_string())
+    if (auto guess = closest(j->get<std::string>(), texts))
+      rule += " (did you mean \"" + *guess + "\"?)";
+  fail(path, written(*j), rule);
+}
+
+// name: a C identifier (it prefixes generated C symbols and names the output directory).
+std::string read_name(const Obj& root) {
+  const json* j = find(root, "name");
+  if (j == nullptr)
+    fail("name", "", "required field is missing (a C identifier such as \"paper\")");
+  const std::string rule = "must be a C identifier: a letter or _ followed by at most " +
+                           std::to_string(limits::kNameMaxLength - 1) + " letters, digits or _";
+  if (!j->is_string()) fail("name", written(*j), rule + ", not " + type_name(*j));
+  const std::string name = j->get<std::string>();
+  auto ascii_alpha = [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_';
+  };
+  auto ascii_alnum = [&](char c) { return ascii_alpha(c) || (c >= '0' && c <= '9'); };
+  const bool ok = !name.empty() &&
+                  name.size() <= static_cast<std::size_t>(limits::kNameMaxLength) &&
+                  ascii_alpha(name[0]) && std::all_of(name.begin(), name.end(), ascii_alnum);
+  if (!ok) fail("name", written(*j), rule);
+  return name;
+}
+
+Circuit read_circuit(const Obj& root) {
+  const Obj c = section(root, "circuit", {"L", "C", "Ro", "vin", "iload", "vo_ref"}, true);
+  Circuit circuit;
+  circuit.L_H = read_number(c, "L", Unit::Henry, kPositive).value;
+  circuit.C_F = read_number(c, "C", Unit::Farad, kPositive).value;
+  circuit.Ro_ohm = read_range(c, "Ro", Unit::Ohm, kPositive).range();
+  const NumberRange vin = read_range(c, "vin", Unit::Volt, kPositive);
+  circuit.vin_V = vin.range();
+  circuit.iload_A = read_range(c, "iload", Unit::Ampere, kNonNegative).range();
+  const Number vo_ref = read_number(c, "vo_ref", Unit::Volt, kPositive);
+  circuit.vo_ref_V = vo_ref.value;
+  // A boost converter only steps up: σ* = 1 - vin/vo* must stay in (0, 1) (DESIGN.md §2).
+  if (vin.max.value >= vo_ref.value)
+    fail(vin.max.path, vin.max.text, "must be below " + vo_ref.path + " = " + vo_ref.text);
+  return circuit;
+}
+
+ControllerSettings read_controller(const Obj& root) {
+  const Obj c = section(root, "controller", {"alpha", "fs"}, true);
+  ControllerSettings s;
+  s.alpha_per_s = read_number(c, "alpha", Unit::PerSecond, kNonNegative).value;
+  s.fs_Hz = read_number(c, "fs", Unit::Hertz, kPositive).value;
+  return s;
+}
+
+// Per channel ζ = [p, p', …, p^(k)]: an integrator chain (superdiagonal ones), p = first
+// state of each block (DESIGN.md §5, Remark 4). Order 0 is the constant model.
+void polynomial_exo_model(int order, Eigen::MatrixXd& A_p, Eigen::MatrixXd& C_p) {
+  const Eigen::Index n = order + 1;
+  A_p = Eigen::MatrixXd::Zero(2 * n, 2 * n);
+  C_p = Eigen::MatrixXd::Zero(2, 2 * n);
+  for (Eigen::Index channel = 0; channel < 2; ++channel) {
+    for (Eigen::Index i = 0; i + 1 < n; ++i) A_p(channel * n + i, channel * n + i + 1) = 1.0;
+    C_p(channel, channel * n) = 1.0;
+  }
+}
+
+// rows × cols nested arrays of plain numbers; `shape` explains the expected size.
+Eigen::MatrixXd matrix_at(const json& j, const std::string& path, Eigen::Index rows,
+                          Eigen::Index cols, const std::string& shape) {
+  if (!j.is_array() || static_cast<Eigen::Index>(j.size()) != rows)
+    fail(path, written(j), "must be " + shape + ": an array of " + std::to_string(rows) + " rows");
+  Eigen::MatrixXd m(rows, cols);
+  for (Eigen::Index i = 0; i < rows; ++i) {
+    const json& row = j[static_cast<std::size_t>(i)];
+    const std::string row_path = path + "[" + std::to_string(i) + "]";
+    if (!row.is_array() || static_cast<Eigen::Index>(row.size()) != cols)
+      fail(row_path, written(row),
+           "must be a row of " + std::to_string(cols) + " numbers (" + shape + ")");
+    for (Eigen::Index k = 0; k < cols; ++k)
+      m(i, k) = number_at(row[static_cast<std::size_t>(k)],
+                          row_path + "[" + std::to_string(k) + "]", Unit::None)
+                    .value;
+  }
+  return m;
+}
+
+// A_p, C_p for "general", or the implied matrices (which a resolved config spells out and
+// which must then match) for "constant" and "polynomial".
+void read_exo_matrices(const Obj& e, EstimatorSettings& s) {
+  const json* a = find(e, "A_p");
+  const json* c = find(e, "C_p");
+  const std::string a_path = join(e.path, "A_p"), c_path = join(e.path, "C_p");
+  if (s.model != ExoModelKind::General) {
+    polynomial_exo_model(s.order, s.A_p, s.C_p);
+    const std::string model = name_of(kExoModelNames, s.model);
+    const std::string size = std::to_string(s.A_p.rows());
+    const std::string rule = "must equal the matrix implied by " + join(e.path, "model") + " = \"" +
+                             model + "\" (use model \"general\" for another exo-model)";
+    if (a && matrix_at(*a, a_path, s.A_p.rows(), s.A_p.cols(), size + "\u00d7" + size) != s.A_p)
+      fail(a_path, written(*a), rule);
+    if (c && matrix_at(*c, c_path, 2, s.C_p.cols(), "2\u00d7" + size) != s.C_p)
+      fail(c_path, written(*c), rule);
+    return;
+  }
+  const std::string a_shape =
+      "an m\u00d7m array of rows with 1 \u2264 m \u2264 " + std::to_string(limits::kMaxExoStates);
+  if (a == nullptr)
+    fail(a_path, "", "required field is missing with model \"general\" (" + a_shape + ")");
+  const std::string a_rule = "must be " + a_shape;
+  if (!a->is_array() || a->empty() || a->size() > static_cast<std::size_t>(limits::kMaxExoStates))
+    fail(a_path, written(*a), a_rule);
+  const auto m = static_cast<Eigen::Index>(a->size());
+  const std::string mm = std::to_string(m);
+  s.A_p = matrix_at(*a, a_path, m, m, mm + "\u00d7" + mm);
+  if (c == nullptr)
+    fail(c_path, "",
+         "required field is missing with model \"general\" (a 2\u00d7" + mm + " array)");
+  s.C_p = matrix_at(*c, c_path, 2, m, "2\u00d7" + mm + ", m = " + mm + " states as in " + a_path);
+}
+
+EstimatorSettings read_estimator(const Obj& root) {
+  const Obj e =
+      section(root, "estimator", {"model", "order", "A_p", "C_p", "lambda", "gamma", "r"}, true);
+  EstimatorSettings s;
+  s.model = read_enum(e, "model", kExoModelNames, ExoModelKind::Constant);
+  if (s.model == ExoModelKind::Polynomial) {
+    s.order = static_cast<int>(
+        read_int(e, "order", 1, limits::kMaxPolynomialOrder, defaults::kPolynomialOrder));
+  } else if (const json* order = find(e, "order")) {
+    fail(join(e.path, "order"), written(*order),
+         "only allowed with " + join(e.path, "model") + " = \"polynomial\"");
+  }
+  read_exo_matrices(e, s);
+  s.lambda_per_s = read_number(e, "lambda", Unit::PerSecond, kPositive).value;
+  s.gamma = read_number(e, "gamma", Unit::None, {1.0, true, kInf, false}, defaults::kEstimatorGamma)
+                .value;
+  s.r = static_cast<int>(
+      read_int(e, "r", 1, limits::kMaxFilterOrder, defaults::kEstimatorFilterOrder));
+  return s;
+}
+
+LmiSettings read_lmi(const Obj& root) {
+  const Obj l = section(root, "lmi", {"objective", "margin"}, false);
+  LmiSettings s;
+  s.objective = read_enum(l, "objective", kObjectiveNames, LmiObjective::AnalyticCenter);
+  s.margin_rel =
+      read_number(l, "margin", Unit::None, {0.0, true, 0.5, true}, defaults::kLmiMarginRel).value;
+  return s;
+}
+
+HysteresisSettings read_hysteresis(const Obj& root, const Circuit& circuit) {
+  const Obj h = section(root, "hysteresis", {"grid"}, false);
+  const Obj g = section(h, "grid", {"vin", "iload"}, false);
+  HysteresisSettings s;
+  s.grid_vin =
+      static_cast<int>(read_int(g, "vin", 2, limits::kMaxGridPoints, defaults::kScheduleGridVin));
+  // One point suffices only when the iLoad range is a single value.
+  const long long iload_min_points = circuit.iload_A.min == circuit.iload_A.max ? 1 : 2;
+  s.grid_iload = static_cast<int>(
+      read_int(g, "iload", iload_min_points, limits::kMaxGridPoints, defaults::kScheduleGridIload));
+  return s;
+}
+
+void read_initial_state(const Obj& sim, const Circuit& circuit, SimulationSettings& s) {
+  const std::string path = join(sim.path, "initial_state");
+  const json* j = find(sim, "initial_state");
+  // Power-up default: inductor empty, output capacitor charged to vin through the diode.
+  s.has_initial_state = false;
+  s.iL0_A = 0.0;
+  s.vo0_V = circuit.vin_V.nominal;
+  if (j == nullptr || (j->is_string() && *j == "power-up")) return;
+  if (!j->is_object())
+    fail(path, written(*j),
+         std::string("must be \"power-up\" or an object {\"iL\", \"vo\"}, not ") + type_name(*j));
+  const Obj x = section(sim, "initial_state", {"iL", "vo"}, false);
+  s.has_initial_state = true;
+  s.iL0_A = read_number(x, "iL", Unit::Ampere, kAnyFinite).value;
+  s.vo0_V = read_number(x, "vo", Unit::Volt, kNonNegative).value;
+}
+
+SimulationSettings read_simulation(const Obj& root, const Config& cfg) {
+  const Obj sim = section(root, "simulation",
+                          {"Ts", "controller_period", "event_located", "h_scheduled",
+                           "initial_state", "decimation", "noise"},
+                          false);
+  SimulationSettings s;
+  const double fs = cfg.controller.fs_Hz;
+  const Number Ts = read_number(sim, "Ts", Unit::Second, kPositive,
+                                1.0 / (defaults::kStepsPerSwitchingPeriod * fs));
+  // Hysteresis needs at least two steps per switching period to switch at fs.
+  const double Ts_max = 1.0 / (2.0 * fs);
+  if (Ts.value > Ts_max)
+    fail(Ts.path, Ts.text, "must be \u2264 1/(2 controller.fs) = " + readable(Ts_max) + " s");
+  s.Ts_s = Ts.value;
+  const Number period = read_number(sim, "controller_period", Unit::Second, kPositive, Ts.value);
+  if (period.value < Ts.value)
+    fail(period.path, period.text, "must be \u2265 " + Ts.path + " = " + Ts.text);
+  s.controller_period_s = period.value;
+  s.event_located = read_bool(sim, "event_located", false);
+  s.h_scheduled = read_bool(sim, "h_scheduled", true);
+  read_initial_state(sim, cfg.circuit, s);
+  s.decimation =
+      static_cast<int>(read_int(sim, "decimation", 0, std::numeric_limits<int>::max(), 0));
+
+  const Obj noise = section(sim, "noise", {"power", "highpass", "seen_by", "seed"}, false);
+  s.noise.power =
+      read_number(noise, "power", Unit::None, kNonNegative, defaults::kNoisePower).value;
+  const Number highpass =
+      read_number(noise, "highpass", Unit::Hertz, kPositive, defaults::kNoiseHighpass_Hz);
+  const double nyquist = 1.0 / (2.0 * Ts.value);
+  if (highpass.value >= nyquist)
+    fail(
+        highpass.path, highpass.text,
+        "must be below the Nyquist frequency 1/(2 " + Ts.path + ") = " + readable(nyquist) + " Hz");
+  s.noise.highpass_Hz = highpass.value;
+  s.noise.seen_by = read_enum(noise, "seen_by", kSeenByNames, NoiseSeenBy::Both);
+  s.noise.seed = static_cast<unsigned>(
+      read_int(noise, "seed", 0, std::numeric_limits<std::uint32_t>::max(), defaults::kNoiseSeed));
+  return s;
+}
+
+ValidationSettings read_validation(const Obj& root) {
+  const Obj v = section(root, "validation", {"vo_tol", "fs_tol", "p_tol"}, false);
+  ValidationSettings s;
+  s.vo_tol_rel =
+      read_number(v, "vo_tol", Unit::None, kOpenUnit, defaults::kValidationVoTolRel).value;
+  s.fs_tol_rel =
+      read_number(v, "fs_tol", Unit::None, kOpenUnit, defaults::kValidationFsTolRel).value;
+  s.p_tol_rel = read_number(v, "p_tol", Unit::None, kOpenUnit, defaults::kValidationPTolRel).value;
+  return s;
+}
+
+FirmwareSettings read_firmware(const Obj& root, const SimulationSettings& sim) {
+  const Obj f = section(root, "firmware", {"f_ctrl", "precision"}, false);
+  FirmwareSettings s;
+  s.f_ctrl_Hz = read_number(f, "f_ctrl", Unit::Hertz, kPositive, 1.0 / sim.Ts_s).value;
+  s.precision = read_enum(f, "precision", kPrecisionNames, Precision::Float);
+  return s;
+}
+
+json matrix_json(const Eigen::MatrixXd& m) {
+  json rows = json::array();
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    json row = json::array();
+    for (Eigen::Index k = 0; k < m.cols(); ++k) row.push_back(m(i, k));
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+json range_json(const Range& r) { return {{"nominal", r.nominal}, {"min", r.min}, {"max", r.max}}; }
+
+// nlohmann's parse_error text without its own "[json.exception...] parse error at ...:" prefix.
+std::string parse_error_detail(const std::string& what) {
+  const std::size_t at = what.find("parse error");
+  const std::size_t colon = what.find(": ", at == std::string::npos ? 0 : at);
+  return colon == std::string::npos ? what : what.substr(colon + 2);
+}
+
+}  // namespace
+
+Config parse_config(const json& j) {
+  if (!j.is_object())
+    fail("", written(j), std::string("must be a JSON object, not ") + type_name(j));
+  check_known_keys(j, "",
+                   {"name", "circuit", "controller", "estimator", "lmi", "hysteresis", "simulation",
+                    "validation", "firmware", "scenarios"});
+  const Obj root{j, ""};
+  Config cfg;
+  cfg.name = read_name(root);
+  cfg.circuit = read_circuit(root);
+  cfg.controller = read_controller(root);
+  cfg.estimator = read_estimator(root);
+  cfg.lmi = read_lmi(root);
+  cfg.hysteresis = read_hysteresis(root, cfg.circuit);
+  cfg.simulation = read_simulation(root, cfg);
+  cfg.validation = read_validation(root);
+  cfg.firmware = read_firmware(root, cfg.simulation);
+  cfg.extra = json::object();
+  if (const json* scenarios = find(root, "scenarios"))
+    cfg.extra["scenarios"] = *scenarios;  // validated by `simulate`
+  return cfg;
+}
+
+Config parse_config_text(const std::string& text, const std::string& source) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::parse_error& e) {
+    // e.byte is the 1-based offset of the last byte read; count lines and columns up to it.
+    const std::size_t offset = std::min<std::size_t>(e.byte > 0 ? e.byte - 1 : 0, text.size());
+    const std::string_view before(text.data(), offset);
+    const auto line = 1 + std::count(before.begin(), before.end(), '\n');
+    const std::size_t newline = before.rfind('\n');
+    const std::size_t column = offset - (newline == std::string_view::npos ? 0 : newline + 1) + 1;
+    fail(source, "",
+         "line " + std::to_string(line) + ", column " + std::to_string(column) +
+             ": malformed JSON: " + parse_error_detail(e.what()));
+  }
+  return parse_config(j);
+}
+
+Config load_config(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) fail(path, "", "is a directory, not a config file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) fail(path, "", std::string("cannot open config file: ") + std::strerror(errno));
+  std::string text;
+  std::array<char, 4096> buf{};
+  while (in.read(buf.data(), buf.size()) || in.gcount() > 0)
+    text.append(buf.data(), static_cast<std::size_t>(in.gcount()));
+  if (in.bad()) fail(path, "", "cannot read config file");
+  return parse_config_text(text, path);
+}
+
+json resolved_config(const Config& cfg) {
+  const Circuit& c = cfg.circuit;
+  const EstimatorSettings& e = cfg.estimator;
+  const SimulationSettings& s = cfg.simulation;
+  json estimator = {{"model", name_of(kExoModelNames, e.model)},
+                    {"A_p", matrix_json(e.A_p)},
+                    {"C_p", matrix_json(e.C_p)},
+                    {"lambda", e.lambda_per_s},
+                    {"gamma", e.gamma},
+                    {"r", e.r}};
+  if (e.model == ExoModelKind::Polynomial) estimator["order"] = e.order;
+  const json initial_state =
+      s.has_initial_state ? json{{"iL", s.iL0_A}, {"vo", s.vo0_V}} : json("power-up");
+  json out = {
+      {"name", cfg.name},
+      {"circuit",
+       {{"L", c.L_H},
+        {"C", c.C_F},
+        {"Ro", range_json(c.Ro_ohm)},
+        {"vin", range_json(c.vin_V)},
+        {"iload", range_json(c.iload_A)},
+        {"vo_ref", c.vo_ref_V}}},
+      {"controller", {{"alpha", cfg.controller.alpha_per_s}, {"fs", cfg.controller.fs_Hz}}},
+      {"estimator", estimator},
+      {"lmi",
+       {{"objective", name_of(kObjectiveNames, cfg.lmi.objective)},
+        {"margin", cfg.lmi.margin_rel}}},
+      {"hysteresis",
+       {{"grid", {{"vin", cfg.hysteresis.grid_vin}, {"iload", cfg.hysteresis.grid_iload}}}}},
+      {"simulation",
+       {{"Ts", s.Ts_s},
+        {"controller_period", s.controller_period_s},
+        {"event_located", s.event_located},
+        {"h_scheduled", s.h_scheduled},
+        {"initial_state", initial_state},
+        {"decimation", s.decimation},
+        {"noise",
+         {{"power", s.noise.power},
+          {"highpass", s.noise.highpass_Hz},
+          {"seen_by", name_of(kSeenByNames, s.noise.seen_by)},
+          {"seed", s.noise.seed}}}}},
+      {"validation",
+       {{"vo_tol", cfg.validation.vo_tol_rel},
+        {"fs_tol", cfg.validation.fs_tol_rel},
+        {"p_tol", cfg.validation.p_tol_rel}}},
+      {"firmware",
+       {{"f_ctrl", cfg.firmware.f_ctrl_Hz},
+        {"precision", name_of(kPrecisionNames, cfg.firmware.precision)}}},
+  };
+  if (cfg.extra.is_object())
+    for (auto it = cfg.extra.begin(); it != cfg.extra.end(); ++it) out[it.key()] = it.value();
+  return out;
+}
+
+}  // namespace boostdesign
