@@ -11,7 +11,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string paper() { return "'" + source_dir() + "/configs/paper.json'"; }
+// Validation runs the simulator; the CLI tests of synth itself skip it unless they test it.
+std::string paper() { return "'" + source_dir() + "/configs/paper.json' --no-validate"; }
 
 // Writes the paper config with one dotted key replaced by a raw JSON value.
 std::string paper_with(const std::string& dir, const std::string& dotted, const nlohmann::json& value) {
@@ -74,6 +75,9 @@ TEST(Cli, SynthWritesReportAndResolvedConfig) {
   EXPECT_TRUE(report["lmi"]["certificate"]["valid"].get<bool>());
   EXPECT_NEAR(report["equilibrium"]["iL"].get<double>(), 57.857, 1e-3);
   EXPECT_TRUE(report["lmi"]["solver"]["time"].is_null());  // no wall-clock in outputs by default
+  EXPECT_FALSE(report.contains("validation"));
+  for (const char* f : {"paper_params.h", "paper_controller.h", "example_main.c"})
+    EXPECT_TRUE(fs::exists(dir + "/out/" + f)) << f;
   const auto design = nlohmann::json::parse(slurp(dir + "/out/design.json"));
   EXPECT_EQ(design["name"], "paper");
   EXPECT_DOUBLE_EQ(design["estimator"]["gamma"].get<double>(), 2.5);
@@ -101,7 +105,7 @@ TEST(Cli, JsonOnStdoutIsTheReport) {
 TEST(Cli, ResolvedConfigReproducesTheDesign) {
   const std::string dir = fresh_dir("cli_resolved");
   ASSERT_EQ(run_cli("synth " + paper() + " -q -o a", dir).exit_code, 0);
-  ASSERT_EQ(run_cli("synth a/design.json -q -o b", dir).exit_code, 0);
+  ASSERT_EQ(run_cli("synth a/design.json --no-validate -q -o b", dir).exit_code, 0);
   EXPECT_EQ(slurp(dir + "/a/report.json"), slurp(dir + "/b/report.json"));
   EXPECT_EQ(slurp(dir + "/a/design.json"), slurp(dir + "/b/design.json"));
 }
@@ -111,7 +115,7 @@ TEST(Cli, InvalidConfigNamesFieldValueRuleAndTouchesNothing) {
   ASSERT_EQ(run_cli("synth " + paper() + " -q -o out", dir).exit_code, 0);
   const auto before = listing(dir + "/out");
   const std::string report_before = slurp(dir + "/out/report.json");
-  const CliRun r = run_cli("synth '" + paper_with(dir, "circuit.L", -1e-3) + "' -o out", dir);
+  const CliRun r = run_cli("synth '" + paper_with(dir, "circuit.L", -1e-3) + "' --no-validate -o out", dir);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("circuit.L"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("-0.001"), std::string::npos) << r.err;
@@ -123,7 +127,7 @@ TEST(Cli, InvalidConfigNamesFieldValueRuleAndTouchesNothing) {
 
 TEST(Cli, InputAboveOutputIsRejected) {
   const std::string dir = fresh_dir("cli_vin");
-  const CliRun r = run_cli("synth '" + paper_with(dir, "circuit.vin.max", 460) + "' -o out", dir);
+  const CliRun r = run_cli("synth '" + paper_with(dir, "circuit.vin.max", 460) + "' --no-validate -o out", dir);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("circuit.vin.max"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("460"), std::string::npos) << r.err;
@@ -144,8 +148,28 @@ TEST(Cli, MalformedJsonAndMissingFile) {
 
 TEST(Cli, InfeasibleAlphaExitsThreeAndStatesTheBound) {
   const std::string dir = fresh_dir("cli_infeasible");
-  const CliRun r = run_cli("synth '" + paper_with(dir, "controller.alpha", 5000) + "' -o out", dir);
+  const CliRun r = run_cli("synth '" + paper_with(dir, "controller.alpha", 5000) + "' --no-validate -o out", dir);
   EXPECT_EQ(r.exit_code, 3);
   EXPECT_NE(r.err.find("alpha_max"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir + "/out"));
+}
+
+TEST(Cli, SynthValidatesByDefault) {
+  const std::string dir = fresh_dir("cli_validate");
+  const CliRun r = run_cli("synth '" + source_dir() + "/configs/paper.json' -o out", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  EXPECT_NE(r.out.find("validation    passed"), std::string::npos) << r.out;
+  const auto report = nlohmann::json::parse(slurp(dir + "/out/report.json"));
+  ASSERT_TRUE(report.contains("validation"));
+  EXPECT_TRUE(report["validation"]["pass"].get<bool>());
+  EXPECT_GT(report["validation"]["checks"].size(), 4u);
+}
+
+TEST(Cli, FirmwareRateTooLowIsRefusedWithTheMinimum) {
+  const std::string dir = fresh_dir("cli_fctrl");
+  const CliRun r = run_cli("synth '" + paper_with(dir, "firmware.f_ctrl", 1e6) + "' --no-validate -o out", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("firmware.f_ctrl"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("at least"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir + "/out"));
 }
