@@ -1,6 +1,6 @@
 file(GLOB BOOSTDESIGN_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
 if(BOOSTDESIGN_BENCH_SOURCES)
   add_executable(boostdesign_bench ${BOOSTDESIGN_BENCH_SOURCES})
-  target_link_libraries(boostdesign_bench PRIVATE boostdesign benchmark::benchmark boostdesign_warnings)
+  target_link_libraries(boostdesign_bench PRIVATE boostdesign benchmark::benchmark_main boostdesign_warnings)
   target_compile_definitions(boostdesign_bench PRIVATE BOOSTDESIGN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()

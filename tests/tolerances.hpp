@@ -24,6 +24,18 @@ namespace boostdesign::tol {
 // Two independent double-precision matrix exponentials (Padé scaling-and-squaring vs a Taylor
 // series with squaring) of the estimator over one control period: ‖FT‖ ≤ ~10, a few squarings.
 inline constexpr double kDiscretisationRel = 1e-11;
+// Generated C controller built with BD_REAL = double vs the C++ reference on the same samples:
+// p̂ (relative to its scale), s (relative to h) and h (relative): the same operations in another
+// order, so agreement to rounding amplified by the estimator's cancellations.
+inline constexpr double kCodegenDoubleRel = 1e-9;
+// The same in float (ε = 6e-8). p̂: the filtered estimator's state cancels large terms
+// (η ≈ -θx ≈ 5e6 against θx) and integrates increments of ~λT ≈ 2e-4 of the error per step, so
+// its float error is ~100 ε (measured ≤ 5e-6 on the test trajectories); s: a difference of
+// terms ~1e3 h, so ~1e3 ε relative to h (measured ≤ 5e-5); h: a float table interpolated at a
+// float p̂ (measured ≤ 1.2e-6). A σ may differ only at a tie within the surface tolerance.
+inline constexpr double kCodegenFloatParamRel = 2e-5;
+inline constexpr double kCodegenFloatSurfaceRel = 2e-4;
+inline constexpr double kCodegenFloatWidthRel = 1e-5;
 }  // namespace boostdesign::tol
 
 // Simulator (tests/test_sim_*.cpp).
@@ -34,8 +46,8 @@ inline constexpr double kSimModeRel = 1e-9;
 // Power series of a mode (event location) against the Φ/Γ step: both exact to rounding.
 inline constexpr double kSimSeriesRel = 1e-13;
 // Exact ZOH estimator against an RK4 reference with 100 substeps per period over 2000 periods
-// (RK4 truncation ~ (θT/100)^5 is negligible; the bound covers the reference's own rounding).
-inline constexpr double kSimEstimatorRel = 1e-9;
+// (RK4 truncation ~ (θT/100)^5 is negligible; measured ≤ 5e-14).
+inline constexpr double kSimEstimatorRel = 1e-12;
 }  // namespace boostdesign::tol
 
 // LMI module (tests/test_lmi.cpp, tests/test_fast_sliding.cpp).
