@@ -8,22 +8,13 @@
 #include "boostdesign/fast_sliding.hpp"
 #include "boostdesign/lmi.hpp"
 #include "boostdesign/sliding.hpp"
+#include "paper_circuit.hpp"
 
 namespace {
 
 using namespace boostdesign;
 
-// Table I of the paper (DESIGN.md §6).
-Circuit paper_circuit() {
-  Circuit c;
-  c.L_H = 1e-3;
-  c.C_F = 50e-6;
-  c.Ro_ohm = {10.0, 10.0, 10.0};
-  c.vin_V = {350.0, 300.0, 400.0};
-  c.iload_A = {0.0, 0.0, 20.0};
-  c.vo_ref_V = 450.0;
-  return c;
-}
+using boostdesign::testing::paper_circuit;
 
 constexpr double kPaperAlpha = 40.0;  // 1/s
 

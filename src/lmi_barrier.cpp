@@ -367,4 +367,40 @@ FeasibilityResult phase1(const ScaledLmi& s, Phase1Goal goal, const MatrixXd* wa
   return result;
 }
 
+CenterStart start_center_solve(const LmiProblem& problem, const std::string& solver_name) {
+  CenterStart c;
+  c.t0_ns = now_ns();
+  c.sol.solver.name = solver_name;
+  std::string reason;
+  if (!problem_is_well_formed(problem, reason)) {
+    c.sol.message = reason;
+    c.sol.solver.status = "not run";
+    c.done = true;
+    return c;
+  }
+  c.s = make_scaled_lmi(problem);
+  c.sol.normalization = normalization_text(c.s);
+  const FeasibilityResult start = phase1(c.s, Phase1Goal::DeepPoint);
+  c.sol.solver.phase1_iterations = start.iterations;
+  if (!start.feasible) {
+    c.sol.status = start.conclusive ? LmiStatus::Infeasible : LmiStatus::SolverFailure;
+    c.sol.message = start.message;
+    c.sol.solver.status = "not run (phase 1)";
+    c.sol.solver.time_s = seconds_since(c.t0_ns);
+    c.done = true;
+    return c;
+  }
+  c.x0 = to_vector(c.s, start.P_scaled);
+  if (c.s.m == 1) {
+    // n = 1: trace P̃ = 1 fixes P̃ = 1, no degrees of freedom are left for a solver.
+    c.sol.status = LmiStatus::Solved;
+    c.sol.solver.status = "closed form (n = 1)";
+    c.sol.message = "analytic center found";
+    finish_solution(problem, c.s, c.x0, c.sol);
+    c.sol.solver.time_s = seconds_since(c.t0_ns);
+    c.done = true;
+  }
+  return c;
+}
+
 }  // namespace boostdesign::detail

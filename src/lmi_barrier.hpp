@@ -125,6 +125,18 @@ double centering_decrement2(const ScaledLmi& s, const VectorXd& x);
 inline constexpr double kCenteredDecrement2 = 1e-16;
 
 // Seconds since `start` on the steady clock (SolverInfo::time_s only).
+// The common start of every analytic-center solve (Ipopt and NLopt alike): input checks,
+// per-unit scaling, the phase-1 deep point, and the n = 1 closed form. When `done`, `sol` is
+// final (not well formed, infeasible, or n = 1); otherwise the solver starts from x0.
+struct CenterStart {
+  LmiSolution sol;
+  ScaledLmi s;
+  VectorXd x0;
+  bool done = false;
+  long long t0_ns = 0;
+};
+CenterStart start_center_solve(const LmiProblem& problem, const std::string& solver_name);
+
 double seconds_since(long long start_ns);
 long long now_ns();
 

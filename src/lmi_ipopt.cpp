@@ -254,36 +254,12 @@ struct IpoptRunner {
 }  // namespace
 
 LmiSolution solve_analytic_center_ipopt(const LmiProblem& problem) {
-  const long long t0 = detail::now_ns();
-  LmiSolution sol;
-  sol.solver.name = "ipopt";
-  std::string reason;
-  if (!detail::problem_is_well_formed(problem, reason)) {
-    sol.message = reason;
-    sol.solver.status = "not run";
-    return sol;
-  }
-  const detail::ScaledLmi s = detail::make_scaled_lmi(problem);
-  sol.normalization = detail::normalization_text(s);
-  const FeasibilityResult start = detail::phase1(s, detail::Phase1Goal::DeepPoint);
-  sol.solver.phase1_iterations = start.iterations;
-  if (!start.feasible) {
-    sol.status = start.conclusive ? LmiStatus::Infeasible : LmiStatus::SolverFailure;
-    sol.message = start.message;
-    sol.solver.status = "not run (phase 1)";
-    sol.solver.time_s = detail::seconds_since(t0);
-    return sol;
-  }
-  const VectorXd x0 = detail::to_vector(s, start.P_scaled);
-  if (s.m == 1) {
-    // n = 1: trace P̃ = 1 fixes P̃ = 1 (no degrees of freedom left for Ipopt).
-    sol.status = LmiStatus::Solved;
-    sol.solver.status = "closed form (n = 1)";
-    sol.message = "analytic center found";
-    detail::finish_solution(problem, s, x0, sol);
-    sol.solver.time_s = detail::seconds_since(t0);
-    return sol;
-  }
+  const detail::CenterStart start = detail::start_center_solve(problem, "ipopt");
+  if (start.done) return start.sol;
+  LmiSolution sol = start.sol;
+  const detail::ScaledLmi& s = start.s;
+  const VectorXd& x0 = start.x0;
+  const long long t0 = start.t0_ns;
 
   Ipopt::ApplicationReturnStatus rs = Ipopt::Internal_Error;
   int iterations = 0;

@@ -55,35 +55,12 @@ double objective(unsigned dim, const double* u, double* grad, void* data) {
 }  // namespace
 
 LmiSolution solve_analytic_center_nlopt(const LmiProblem& problem) {
-  const long long t0 = detail::now_ns();
-  LmiSolution sol;
-  sol.solver.name = "nlopt:LD_LBFGS";
-  std::string reason;
-  if (!detail::problem_is_well_formed(problem, reason)) {
-    sol.message = reason;
-    sol.solver.status = "not run";
-    return sol;
-  }
-  const detail::ScaledLmi s = detail::make_scaled_lmi(problem);
-  sol.normalization = detail::normalization_text(s);
-  const FeasibilityResult start = detail::phase1(s, detail::Phase1Goal::DeepPoint);
-  sol.solver.phase1_iterations = start.iterations;
-  if (!start.feasible) {
-    sol.status = start.conclusive ? LmiStatus::Infeasible : LmiStatus::SolverFailure;
-    sol.message = start.message;
-    sol.solver.status = "not run (phase 1)";
-    sol.solver.time_s = detail::seconds_since(t0);
-    return sol;
-  }
-  const VectorXd x0 = detail::to_vector(s, start.P_scaled);
-  if (s.m == 1) {
-    sol.status = LmiStatus::Solved;
-    sol.solver.status = "closed form (n = 1)";
-    sol.message = "analytic center found";
-    detail::finish_solution(problem, s, x0, sol);
-    sol.solver.time_s = detail::seconds_since(t0);
-    return sol;
-  }
+  const detail::CenterStart start = detail::start_center_solve(problem, "nlopt:LD_LBFGS");
+  if (start.done) return start.sol;
+  LmiSolution sol = start.sol;
+  const detail::ScaledLmi& s = start.s;
+  const VectorXd& x0 = start.x0;
+  const long long t0 = start.t0_ns;
 
   EliminatedBarrier f;
   f.s = &s;
