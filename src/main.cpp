@@ -233,7 +233,7 @@ int run_simulate(const SimulateArgs& a) {
   }
   if (!a.quiet) print_metrics(result);
   if (a.plot) {
-    const std::string cmd = "python3 '" BOOSTDESIGN_SCRIPTS_DIR "/plot.py' '" + csv_path + "'";
+    const std::string cmd = "/usr/bin/python3 '" BOOSTDESIGN_SCRIPTS_DIR "/plot.py' '" + csv_path + "'";
     if (std::system(cmd.c_str()) != 0) {
       std::cerr << "boostdesign: plotting failed (" << cmd << ")\n";
       return kOutputError;

@@ -21,9 +21,13 @@ inline constexpr double kStatisticalSigmas = 5.0;
 
 // Code generation (tests/test_codegen*.cpp).
 namespace boostdesign::tol {
-// Two independent double-precision matrix exponentials (Padé scaling-and-squaring vs a Taylor
-// series with squaring) of the estimator over one control period: ‖FT‖ ≤ ~10, a few squarings.
-inline constexpr double kDiscretisationRel = 1e-11;
+// The generator's double-precision e^{FT} - I and Γ (Taylor with squaring) against a long-double
+// series, entry by entry: a few squarings of ‖FT‖∞ ≤ ~10 cost a few digits of double rounding.
+inline constexpr double kDiscretisationRel = 1e-13;
+// The same against Eigen's Padé exponential in double, relative to each matrix's largest entry:
+// Padé with scaling and squaring on the stiff high-gain estimators (second-order polynomial,
+// ‖FT‖∞ ≈ 1e3 at 4 MHz) is only good to ~3e-11 there (1e-15 on the paper's).
+inline constexpr double kPadeAgreement = 1e-10;
 // Generated C controller built with BD_REAL = double vs the C++ reference on the same samples:
 // p̂ (relative to its scale), s (relative to h) and h (relative): the same operations in another
 // order, so agreement to rounding amplified by the estimator's cancellations.

@@ -1,0 +1,216 @@
+// The switching controller of a Design, as firmware runs it: min-projection law with
+// hysteresis (DESIGN.md §4) on x*(p̂), and the parameter estimator of DESIGN.md §5
+// discretised exactly for the controller period. This double-precision class is the
+// reference that the generated C controller (issue 4) must reproduce.
+#pragma once
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <array>
+
+#include "boostdesign/config.hpp"
+#include "boostdesign/design.hpp"
+#include "boostdesign/model.hpp"
+
+namespace boostdesign {
+
+// exp([[A, B], [0, 0]] t) - I, top block row: Φ - I = e^{At} - I and Γ = ∫0^t e^{As} ds B, the
+// exact zero-order-hold discretisation of x' = A x + B u (Van Loan). Computed as a Taylor series
+// of e^X - I on X = [[A, B], [0, 0]] t / 2^s (‖X‖∞ ≤ 1/8, 18 terms) followed by s squarings in
+// the form (e^{2X} - I) = (e^X - I)² + 2 (e^X - I): unlike Padé on e^X itself, this keeps the
+// small entries of Φ - I relatively accurate, which matters when they multiply large states
+// (η ~ θ x ~ 5e6 in the filtered estimator).
+void affine_expm1(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, double t, Eigen::MatrixXd& PhiMinusI,
+                  Eigen::MatrixXd& Gam);
+
+// Estimator structure (DESIGN.md §5).
+enum class EstimatorForm {
+  None,      // p̂ fixed at the nominal p (scenario S1)
+  Basic,     // unfiltered: ẑ' = H ẑ + (Hκ - κA_σ) x, ζ̂ = ẑ + κx, H = A_p - κ G C_p
+  Filtered,  // r first-order filters, θ = γλ I2 (Astolfi–Zaccarian–Jungers), η uses ζ̂ (erratum 2)
+};
+
+// One controller period T (s), at sample k with measurement x_k:
+//   1. estimator: ξ_k = ξ_{k-1} + (Fd - I) ξ_{k-1} + Bd(σ̄_{k-1}) x_{k-1}, the exact solution of the
+//      continuous estimator ξ' = F ξ + B_σ x over [t_{k-1}, t_k] with x and σ held
+//      (zero-order hold), Fd = e^{FT}, Bd_σ = ∫0^T e^{Fs} ds B_σ, both precomputed per mode
+//      from one augmented matrix exponential. B_σ is affine in σ, so a period spent partly in
+//      each mode (event-located switching) uses Bd(σ̄) = Bd_0 + σ̄ (Bd_1 - Bd_0), σ̄ = duty;
+//   2. p̂_k = Cξ ξ_k + Dξ x_k (Dξ = C_p κ for the basic form, 0 for the filtered one);
+//   3. x*(p̂) = [ (c0 + c1 p̂2) / max(p̂1, p1_floor), vo* ] (DESIGN.md §2 expanded);
+//   4. h = schedule(p̂) (bilinear, clamped) or h_nominal;
+//   5. s = (x_k - x*)' P D x_k; σ = 1 if s ≤ -h, σ = 0 if s ≥ +h, else held.
+class SwitchingController {
+ public:
+  static constexpr int kMaxStates = limits::kMaxExoStates + 2 * limits::kMaxFilterOrder;  // m + 2r
+  static constexpr int kMaxGrid = 64;     // schedule nodes per axis
+
+  // form None ignores the design's estimator; otherwise Filtered when the config says so
+  // (estimator.r ≥ 1 is always filtered in Config), Basic when asked for explicitly.
+  SwitchingController(const Design& design, EstimatorForm form);
+  // The estimator form the design's config asks for (Filtered: r ≥ 1 filters).
+  static EstimatorForm configured_form(const Design& design);
+
+  // Resets: p̂ = (vin0, iload0) (the estimator's initial guess; for form None the nominal
+  // p is used whatever is passed), mode σ = 0. The estimator's internal states are set at
+  // the first step from the first measurement (ẑ = ζ̂0 - κ x; η = -θ x, z_i = 0).
+  void init(double vin0_V, double iload0_A);
+
+  // One controller period with the same measurement for comparator and estimator. Returns σ.
+  int step(double iL_meas_A, double vo_meas_V) { return step(iL_meas_A, vo_meas_V, iL_meas_A, vo_meas_V); }
+  // Split measurements: the comparator sees (iLc, voc), the estimator (iLe, voe)
+  // (noise.seen_by = controller or estimator).
+  int step(double iLc_A, double voc_V, double iLe_A, double voe_V) {
+    if (form_ != EstimatorForm::None) estimate_from(iLe_A, voe_V);
+    iL_star_ = (c0_ + c1_ * p_hat_[1]) / (p_hat_[0] > p1_floor_ ? p_hat_[0] : p1_floor_);
+    h_ = h_scheduled_ ? lookup_h(p_hat_[0], p_hat_[1]) : h_nominal_;
+    s_ = surface_at(iLc_A, voc_V);
+    if (s_ <= -h_) sigma_ = 1;
+    else if (s_ >= h_) sigma_ = 0;
+    duty_ = sigma_;
+    return sigma_;
+  }
+
+  Vector2 estimate() const { return {p_hat_[0], p_hat_[1]}; }  // p̂ = [vin (V), iLoad (A)]
+  double surface() const { return s_; }                        // s at the last sample
+  double width() const { return h_; }                          // h in use
+  int mode() const { return sigma_; }
+  Vector2 equilibrium_estimate() const { return {iL_star_, vo_ref_}; }  // x*(p̂)
+
+  // s(x) with the current x*(p̂) (no state change): the comparator between samples.
+  double surface_at(double iL_A, double vo_V) const {
+    const double dx0 = iL_A - iL_star_, dx1 = vo_V - vo_ref_;
+    return dx0 * (M_[0] * iL_A + M_[1] * vo_V) + dx1 * (M_[2] * iL_A + M_[3] * vo_V);
+  }
+  // Event-located switching: the comparator fired between samples.
+  void set_mode(int sigma) { sigma_ = sigma; }
+  // Fraction of the last period spent in σ = 1 (used by the next estimator update).
+  void set_applied_duty(double duty) { duty_ = duty; }
+
+  // Schedule lookup as the controller evaluates it (uniform grid, bilinear, clamped to the
+  // box edges): the same values as HysteresisSchedule::lookup up to rounding.
+  double lookup_h(double vin_V, double iload_A) const {
+    // Position on the grid, clamped to the box: cell (ia, ib), fractions (fa, fb) ∈ [0, 1].
+    const double ta = std::min(std::max((vin_V - vin0_) * inv_dvin_, 0.0), cells_vin_);
+    const double tb = std::min(std::max((iload_A - iload0_) * inv_diload_, 0.0), cells_iload_);
+    const int ia = std::min(static_cast<int>(ta), n_cell_vin_ - 1);
+    const int ib = std::min(static_cast<int>(tb), n_cell_iload_ - 1);
+    const double fa = ta - ia, fb = tb - ib;
+    // Bilinear form per cell: h = c0 + c1 fa + c2 fb + c3 fa fb.
+    const double* c = &cell_[static_cast<size_t>(4 * (ia * n_cell_iload_ + ib))];
+    return c[0] + fa * (c[1] + fb * c[3]) + fb * c[2];
+  }
+
+  EstimatorForm form() const { return form_; }
+  int estimator_states() const { return n_; }
+  double period_s() const { return T_; }
+  double p1_floor_V() const { return p1_floor_; }
+  // The discrete estimator matrices (row-major n×n, n×2) for tests and code generation. The
+  // update is done in delta form ξ += (Fd - I) ξ + Bd x (see affine_expm1); Fd_minus_I is
+  // what a float implementation should store too.
+  const double* Fd_minus_I() const { return Fd_.data(); }
+  const double* Bd(int sigma) const { return sigma ? Bd1_.data() : Bd0_.data(); }
+
+ private:
+  void estimate_from(double iL_A, double vo_V);
+  // ξ ← ξ + (Fd - I) ξ + Bd(σ̄) x_prev; NF > 0 fixes the dimension at compile time, 0 uses n.
+  template <int NF>
+  void propagate(int n) {
+    const int nn = NF > 0 ? NF : n;
+    const double u0 = x_prev_[0], u1 = x_prev_[1], d = duty_;
+    // Bd(σ̄): a whole period in one mode (always, without event location) needs no blend.
+    const double* bd = Bd0_.data();
+    double bdm[2 * kMaxStates];
+    if (d == 1.0) {
+      bd = Bd1_.data();
+    } else if (d != 0.0) {
+      for (int i = 0; i < 2 * nn; ++i) bdm[i] = Bd0_[static_cast<size_t>(i)] + d * dBd_[static_cast<size_t>(i)];
+      bd = bdm;
+    }
+    if constexpr (NF > 0) {
+      // Fixed size, column-major copy: Eigen vectorises Σ_j col_j ξ_j.
+      using Mat = Eigen::Matrix<double, NF, NF>;
+      using MatB = Eigen::Matrix<double, NF, 2, Eigen::RowMajor>;
+      using Vec = Eigen::Matrix<double, NF, 1>;
+      Eigen::Map<Vec> xi(xi_.data());
+      const Vec next = xi + Eigen::Map<const Mat>(Fd_cm_.data()) * xi + Eigen::Map<const MatB>(bd) * Eigen::Vector2d(u0, u1);
+      xi = next;
+    } else {
+      double next[kMaxStates];
+      for (int i = 0; i < nn; ++i) {
+        const double* row = &Fd_[static_cast<size_t>(i * nn)];
+        double acc = bd[2 * i] * u0 + bd[2 * i + 1] * u1;
+        for (int j = 0; j < nn; ++j) acc += row[j] * xi_[j];
+        next[i] = xi_[i] + acc;
+      }
+      for (int i = 0; i < nn; ++i) xi_[i] = next[i];
+    }
+  }
+  EstimatorForm form_ = EstimatorForm::None;
+  int n_ = 0;     // estimator states
+  double T_ = 0;  // controller period, s
+  std::array<double, kMaxStates * kMaxStates> Fd_{};     // Fd - I, row-major n×n
+  std::array<double, kMaxStates * kMaxStates> Fd_cm_{};  // Fd - I, column-major n×n
+  std::array<double, kMaxStates * 2> Bd0_{}, dBd_{}, Bd1_{};
+  std::array<double, 2 * kMaxStates> Cxi_{};
+  std::array<double, 4> Dxi_{};
+  std::array<double, kMaxStates> xi_{}, xi0_{};  // state, initial ξ (padded)
+  std::array<double, kMaxStates * 2> Init_{};  // ξ at first sample = xi0 + Init · x
+  std::array<double, 2 * kMaxStates> zeta_from_p_{};  // C_p⁺, column-major m×2
+  int m_ = 0;  // exo-states
+  int select_[2] = {-1, -1};  // p̂_i = ξ[select_i] when row i of C_p is a unit vector
+  bool feedthrough_ = false;  // Dξ ≠ 0
+  bool started_ = false;
+  double x_prev_[2] = {0.0, 0.0};
+
+  double M_[4] = {0, 0, 0, 0};  // P D, row-major
+  double c0_ = 0, c1_ = 0, vo_ref_ = 0, p1_floor_ = 0;
+  Vector2 p_nominal_ = Vector2::Zero();
+  bool h_scheduled_ = false;
+  double h_nominal_ = 0;
+  // Uniform schedule grid as bilinear cells (an axis with one node counts as one cell).
+  int n_cell_vin_ = 1, n_cell_iload_ = 1;
+  double cells_vin_ = 1, cells_iload_ = 1;
+  double vin0_ = 0, iload0_ = 0, inv_dvin_ = 0, inv_diload_ = 0;
+  std::array<double, 4 * kMaxGrid * kMaxGrid> cell_{};
+
+  double p_hat_[2] = {0.0, 0.0};
+  double iL_star_ = 0, h_ = 0, s_ = 0, duty_ = 0;
+  int sigma_ = 0;
+};
+
+inline void SwitchingController::estimate_from(double iL_A, double vo_V) {
+  const int n = n_;
+  if (!started_) {
+    for (int i = 0; i < n; ++i) xi_[i] = xi0_[i] + Init_[2 * i] * iL_A + Init_[2 * i + 1] * vo_V;
+    started_ = true;
+  } else {
+    // Fixed-size kernels for the common dimensions (constant model: m = 2, r = 1 → 4).
+    switch (n) {
+      case 2: propagate<2>(n); break;
+      case 4: propagate<4>(n); break;
+      case 6: propagate<6>(n); break;
+      default: propagate<0>(n); break;
+    }
+  }
+  double p0 = 0.0, p1 = 0.0;
+  if (select_[0] >= 0) {  // C_p picks two exo-states (constant and polynomial models)
+    p0 = xi_[static_cast<size_t>(select_[0])];
+    p1 = xi_[static_cast<size_t>(select_[1])];
+  } else {
+    for (int j = 0; j < m_; ++j) {  // Cξ = [C_p 0]: only the exo-states enter p̂
+      p0 += Cxi_[j] * xi_[j];
+      p1 += Cxi_[kMaxStates + j] * xi_[j];
+    }
+  }
+  if (feedthrough_) {  // basic form: p̂ += C_p κ x
+    p0 += Dxi_[0] * iL_A + Dxi_[1] * vo_V;
+    p1 += Dxi_[2] * iL_A + Dxi_[3] * vo_V;
+  }
+  p_hat_[0] = p0;
+  p_hat_[1] = p1;
+  x_prev_[0] = iL_A;
+  x_prev_[1] = vo_V;
+}
+
+}  // namespace boostdesign

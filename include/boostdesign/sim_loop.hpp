@@ -1,0 +1,531 @@
+// The simulation inner loop, templated over the controller so that the same loop runs the
+// C++ reference controller (controller.hpp) and a wrapper around the generated C controller
+// (software in the loop). Method: docs/simulator.md.
+//
+// Controller contract (any type with these members):
+//   void init(double vin0_V, double iload0_A);   // reset, estimator guess p̂ = (vin0, iload0)
+//   int step(double iL_meas_A, double vo_meas_V); // one controller period -> σ ∈ {0, 1}
+//   Vector2 estimate() const;  double surface() const;  double width() const;
+// Optional (detected at compile time; a run that needs them returns SimStatus::Unsupported):
+//   int step(double iLc, double voc, double iLe, double voe);  // noise seen by one side only
+//   double surface_at(double iL, double vo) const; void set_mode(int);
+//   void set_applied_duty(double);                             // event-located switching
+//
+// Everything here is allocation-free per step, has no virtual calls, and uses fixed-size
+// Eigen types; the hot functions are inline.
+#pragma once
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <array>
+#include <climits>
+#include <cmath>
+#include <string>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include "boostdesign/controller.hpp"
+#include "boostdesign/noise.hpp"
+#include "boostdesign/scenario.hpp"
+#include "boostdesign/simulate.hpp"
+
+namespace boostdesign {
+
+// ---------------------------------------------------------------------------------------
+// Exact propagation of the linear modes x' = A_σ x + B u with u held over a step.
+
+// [Φ, Γ] = top block row of exp([[A, B], [0, 0]] t) (Van Loan): x(t) = Φ x0 + Γ u.
+void affine_exponential(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, double t,
+                        Eigen::MatrixXd& Phi, Eigen::MatrixXd& Gam);
+// Terms J of the power series x(τ) = Σ_{j≤J} d_j τ^j for τ ≤ Ts, ρ = ‖A‖∞ Ts: the smallest J
+// with ρ^{J+1}/(J+1)! · 1/(1 - ρ/(J+2)) ≤ 1e-17. Returns -1 when ρ > 4 (too large a step).
+int series_terms(double rho);
+
+template <int N>
+class ExactModes {
+ public:
+  using VecN = Eigen::Matrix<double, N, 1>;
+  using MatN = Eigen::Matrix<double, N, N>;
+  using MatNU = Eigen::Matrix<double, N, 2>;
+  static constexpr int kMaxTerms = 30;
+
+  ExactModes() = default;
+  ExactModes(const MatN& A0, const MatN& A1, const MatNU& B, double Ts) : Ts_(Ts) {
+    A_[0] = A0;
+    A_[1] = A1;
+    B_ = B;
+    double rho = 0.0;
+    for (int s = 0; s < 2; ++s) {
+      Eigen::MatrixXd Phi, Gam;
+      affine_exponential(A_[s], B_, Ts, Phi, Gam);
+      Phi_[s] = Phi;
+      Gam_[s] = Gam;
+      rho = std::max(rho, A_[s].cwiseAbs().rowwise().sum().maxCoeff() * Ts);
+    }
+    terms_ = series_terms(rho);
+  }
+
+  // One full step: x(Ts) = Φ_σ x + Γ_σ u (exact to rounding).
+  VecN step(int sigma, const VecN& x, const Eigen::Vector2d& u) const {
+    return Phi_[sigma] * x + Gam_[sigma] * u;
+  }
+
+  // Power series of the exact solution from x in mode σ: d_0 = x, d_1 = A x + B u,
+  // d_j = A d_{j-1} / j; truncated where the remainder is below double rounding for τ ≤ Ts.
+  struct Series {
+    std::array<VecN, kMaxTerms + 1> d;
+    int terms = 0;
+  };
+  void series(int sigma, const VecN& x, const Eigen::Vector2d& u, Series& out) const {
+    out.terms = terms_;
+    out.d[0] = x;
+    out.d[1] = A_[sigma] * x + B_ * u;
+    for (int j = 2; j <= terms_; ++j) out.d[j] = (A_[sigma] * out.d[j - 1]) * inv_[j];
+  }
+  static VecN eval(const Series& s, double tau) {
+    VecN v = s.d[s.terms];
+    for (int j = s.terms - 1; j >= 0; --j) v = s.d[j] + tau * v;
+    return v;
+  }
+  static VecN derivative(const Series& s, double tau) {
+    VecN v = s.terms * s.d[s.terms];
+    for (int j = s.terms - 1; j >= 1; --j) v = j * s.d[j] + tau * v;
+    return v;
+  }
+
+  bool supports_series() const { return terms_ > 0; }
+  double Ts() const { return Ts_; }
+  const MatN& A(int s) const { return A_[s]; }
+  const MatNU& B() const { return B_; }
+  const MatN& Phi(int s) const { return Phi_[s]; }
+  const MatNU& Gam(int s) const { return Gam_[s]; }
+
+ private:
+  static constexpr std::array<double, kMaxTerms + 1> make_inv() {
+    std::array<double, kMaxTerms + 1> a{};
+    for (int j = 1; j <= kMaxTerms; ++j) a[static_cast<size_t>(j)] = 1.0 / j;
+    return a;
+  }
+  static constexpr std::array<double, kMaxTerms + 1> inv_ = make_inv();
+  double Ts_ = 0;
+  int terms_ = 0;
+  MatN A_[2];
+  MatNU B_;
+  MatN Phi_[2];
+  MatNU Gam_[2];
+};
+
+// The converter's modes (DESIGN.md §1): state [iL, vo], u = p = [vin, iLoad].
+ExactModes<2> converter_modes(const Circuit& c, double Ts);
+// S3: state [iL, vo, vin] with Cin vin' = i_pv - iL, u = [i_pv, iLoad] (i_pv held over a step).
+ExactModes<3> pv_converter_modes(const Circuit& c, double Cin_F, double Ts);
+
+// ---------------------------------------------------------------------------------------
+// Drives: what the plant sees over each step (u) and the true p = [vin, iLoad].
+
+// Profile pieces on the step grid: [k0, k1) with value v0 at the centre of step k0 and a
+// per-step increment (ramps are held at their value at the step midpoint: exact for the
+// constant parts, second order in Ts for the ramps).
+struct ProfilePiece {
+  long k0 = 0, k1 = 0;
+  double v_mid0 = 0;   // value at t = (k0 + 1/2) Ts
+  double slope_per_step = 0;
+};
+std::vector<ProfilePiece> profile_pieces(const Profile& p, double Ts, long n_steps);
+
+class ProfileDrive {
+ public:
+  static constexpr int N = 2;
+  using VecN = Eigen::Matrix<double, N, 1>;
+  ProfileDrive(const Scenario& sc, const Circuit& c, double Ts, long n_steps);
+  const ExactModes<N>& modes() const { return modes_; }
+  void update(long k, const VecN&) {
+    if (k >= next_k_) {  // a new piece starts in either channel
+      while (iv_ + 1 < vin_.size() && k >= vin_[iv_].k1) ++iv_;
+      while (ii_ + 1 < iload_.size() && k >= iload_[ii_].k1) ++ii_;
+      next_k_ = std::min(iv_ + 1 < vin_.size() ? vin_[iv_].k1 : LONG_MAX,
+                         ii_ + 1 < iload_.size() ? iload_[ii_].k1 : LONG_MAX);
+      ramp_ = vin_[iv_].slope_per_step != 0.0 || iload_[ii_].slope_per_step != 0.0;
+      p_ << vin_[iv_].v_mid0, iload_[ii_].v_mid0;
+    }
+    if (ramp_) {
+      const ProfilePiece& a = vin_[iv_];
+      const ProfilePiece& b = iload_[ii_];
+      p_ << a.v_mid0 + a.slope_per_step * static_cast<double>(k - a.k0),
+          b.v_mid0 + b.slope_per_step * static_cast<double>(k - b.k0);
+    }
+  }
+  const Eigen::Vector2d& u() const { return p_; }
+  const Eigen::Vector2d& p() const { return p_; }
+  void fill(Sample& s) const {
+    s.irradiance_W_m2 = s.v_pv_V = s.i_pv_A = s.i_bat_A = s.v_bat_V = s.soc = NAN;
+  }
+
+ private:
+  ExactModes<N> modes_;
+  std::vector<ProfilePiece> vin_, iload_;
+  size_t iv_ = 0, ii_ = 0;
+  long next_k_ = 0;
+  bool ramp_ = false;
+  Eigen::Vector2d p_ = Eigen::Vector2d::Zero();
+};
+
+// S3: PV array with Cin (vin a state), battery charged through an ideal converter.
+class PvBatteryDrive {
+ public:
+  static constexpr int N = 3;
+  using VecN = Eigen::Matrix<double, N, 1>;
+  PvBatteryDrive(const Scenario& sc, const Circuit& c, double Ts);
+  const ExactModes<N>& modes() const { return modes_; }
+  // PV current at the step start, battery current from the CC-CV profile at the step
+  // midpoint, iLoad = P_bat / (η vo); then the battery advances over the step.
+  void update(long k, const VecN& x);
+  const Eigen::Vector2d& u() const { return u_; }
+  const Eigen::Vector2d& p() const { return p_; }
+  void fill(Sample& s) const {
+    s.irradiance_W_m2 = G_;
+    s.v_pv_V = p_(0);
+    s.i_pv_A = u_(0);
+    s.i_bat_A = i_charge_;
+    s.v_bat_V = v_bat_;
+    s.soc = battery_.soc();
+  }
+  // Extremes over the run so far (vin, irradiance, battery) and the final battery state.
+  PvBatteryMetrics metrics(const Circuit& c, double soc0) const;
+  double irradiance() const { return G_; }
+  double battery_voltage() const { return v_bat_; }
+  double charging_current() const { return i_charge_; }
+  double soc() const { return battery_.soc(); }
+
+ private:
+  ExactModes<N> modes_;
+  const Scenario* sc_;
+  double Ts_;
+  Battery battery_;
+  size_t irr_i_ = 0;
+  double G_ = 0, i_pv_ = 0, v_bat_ = 0, i_charge_ = 0, v_cv_ = 0;
+  bool cv_ = false;
+  double vin_min_ = HUGE_VAL, vin_max_ = -HUGE_VAL, g_min_ = HUGE_VAL, g_max_ = -HUGE_VAL;
+  double v_bat_max_ = -HUGE_VAL, i_bat_max_ = -HUGE_VAL;
+  Eigen::Vector2d u_ = Eigen::Vector2d::Zero(), p_ = Eigen::Vector2d::Zero();
+};
+
+// ---------------------------------------------------------------------------------------
+// Per-segment metrics, streamed (memory independent of the horizon).
+
+class MetricsAccumulator {
+ public:
+  // boundaries: segment start steps, ascending, first 0; n_steps: end of the last segment.
+  MetricsAccumulator(std::vector<long> boundaries, long n_steps, double Ts, double vo_ref,
+                     double fs_target_Hz, double steady_fraction);
+  // One step at t_k = k Ts: plant state at the step start, estimate, true p, switch events
+  // during the step (rose: at least one 0→1 event).
+  void add(long k, double iL, double vo, double p1_hat, double p2_hat, double p1, double p2,
+           int switches, bool rose) {
+    if (k >= next_boundary_) start_segment(k);
+    cur_.switch_count += switches;
+    block_sum_ += vo;
+    ++block_n_;
+    if ((rose && block_n_ >= block_min_) || block_n_ >= block_max_) close_block(k + 1);
+    if (k >= window_start_) {
+      ++w_n_;
+      w_vo_ += vo;
+      w_iL_ += iL;
+      w_e1_ += p1_hat - p1;
+      w_e2_ += p2_hat - p2;
+      w_p1_ += p1;
+      w_p2_ += p2;
+      w_switches_ += switches;
+      if (vo < w_min_) w_min_ = vo;
+      if (vo > w_max_) w_max_ = vo;
+    }
+  }
+  // Closes the open segment at step k_stop (the run may have stopped early).
+  void finish(long k_stop);
+  const std::vector<SegmentMetrics>& segments() const { return done_; }
+
+ private:
+  void start_segment(long k);
+  void close_block(long k_end);
+  void close_segment(long k_stop);
+
+  static constexpr size_t kMaxBlocks = 8192;
+  std::vector<long> bounds_;
+  long n_steps_;
+  double Ts_, vo_ref_, steady_fraction_;
+  long period_steps_;
+  size_t seg_ = 0;
+  long next_boundary_ = 0, seg_k0_ = 0, seg_k1_ = 0, window_start_ = 0;
+  bool open_ = false;
+  SegmentMetrics cur_;
+  // Cycle-averaged vo: blocks that end on a 0→1 switch event (whole switching cycles).
+  std::vector<double> block_mean_;
+  std::vector<long> block_end_, block_len_;
+  double block_sum_ = 0;
+  long block_n_ = 0, block_min_ = 1, block_max_ = 1;
+  long w_n_ = 0, w_switches_ = 0;
+  double w_vo_ = 0, w_iL_ = 0, w_e1_ = 0, w_e2_ = 0, w_p1_ = 0, w_p2_ = 0, w_min_ = 0, w_max_ = 0;
+  std::vector<SegmentMetrics> done_;
+};
+
+// ---------------------------------------------------------------------------------------
+// The loop.
+
+struct LoopSettings {
+  long n_steps = 0;
+  double Ts_s = 0;
+  int ctrl_every = 1;            // controller period / Ts
+  long decimation = 1;
+  bool event_located = false;
+  bool noise_to_controller = false, noise_to_estimator = false;
+  long guard_window_steps = 0;   // chattering guard window
+  long guard_max_switches = 0;   // switch events allowed in a window
+  int max_crossings_per_step = 16;
+  double p1_guess = 0, p2_guess = 0;  // estimator initial guess
+};
+
+template <class C, class = void>
+struct has_split_step : std::false_type {};
+template <class C>
+struct has_split_step<C, std::void_t<decltype(std::declval<C&>().step(0.0, 0.0, 0.0, 0.0))>>
+    : std::true_type {};
+template <class C, class = void>
+struct has_event_interface : std::false_type {};
+template <class C>
+struct has_event_interface<C, std::void_t<decltype(std::declval<const C&>().surface_at(0.0, 0.0)),
+                                          decltype(std::declval<C&>().set_mode(0)),
+                                          decltype(std::declval<C&>().set_applied_duty(0.0))>>
+    : std::true_type {};
+
+// First time τ in (0, rem] where the event function e(x(τ)) reaches 0, given e(0) = e0 < 0 ≤
+// e(rem) = e1, on the exact series solution: Illinois (modified regula falsi), which converges
+// superlinearly on the nearly linear e of a short step and never leaves the bracket. Returns
+// the right end of the final bracket (e ≥ 0 there), bracket width ≤ 1e-10 rem.
+template <class Modes, class EventFn>
+double locate_crossing(const typename Modes::Series& series, double rem, double e0, double e1,
+                       EventFn&& event) {
+  if (e0 >= 0.0) return 0.0;
+  double lo = 0.0, hi = rem, elo = e0, ehi = e1;
+  int side = 0;
+  for (int it = 0; it < 100 && hi - lo > 1e-10 * rem; ++it) {
+    const double tau = (ehi - elo > 0.0) ? lo + (hi - lo) * (-elo) / (ehi - elo) : 0.5 * (lo + hi);
+    const double t = (tau > lo && tau < hi) ? tau : 0.5 * (lo + hi);
+    const double e = event(Modes::eval(series, t));
+    if (e >= 0.0) {
+      hi = t;
+      ehi = e;
+      if (side == 1) elo *= 0.5;
+      side = 1;
+      if (e == 0.0) break;
+    } else {
+      lo = t;
+      elo = e;
+      if (side == -1) ehi *= 0.5;
+      side = -1;
+    }
+  }
+  return hi;
+}
+
+struct LoopOutcome {
+  SimStatus status = SimStatus::Completed;
+  long steps = 0;
+  long switches = 0;
+  std::string message;
+};
+
+// Runs n_steps steps from x0. Per step k (t_k = k Ts): drive.update → noise ν_k → controller
+// (every ctrl_every steps, on x + [1,1]'ν) → metrics and decimated sample at t_k → plant step
+// (fixed: x ← Φσ x + Γσ u; event-located: switch where s(x(τ) + ν) crosses ±h inside the
+// step, root found on the exact series solution, and continue in the new mode).
+template <class Controller, class Drive, class Sink>
+LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, const LoopSettings& ls,
+                     NoiseGenerator* noise, MetricsAccumulator& metrics, Sink&& sink) {
+  using Modes = ExactModes<Drive::N>;
+  using VecN = typename Drive::VecN;
+  LoopOutcome out;
+  const bool split = ls.noise_to_controller != ls.noise_to_estimator;
+  if constexpr (!has_split_step<Controller>::value)
+    if (split) {
+      out.status = SimStatus::Unsupported;
+      out.message = "noise seen by one side only needs step(iLc, voc, iLe, voe)";
+      return out;
+    }
+  if constexpr (!has_event_interface<Controller>::value)
+    if (ls.event_located) {
+      out.status = SimStatus::Unsupported;
+      out.message = "event-located switching needs surface_at/set_mode/set_applied_duty";
+      return out;
+    }
+  const Modes& modes = drive.modes();
+  ctrl.init(ls.p1_guess, ls.p2_guess);
+  int sigma = 0;
+  int ctrl_count = 0;
+  long dec_count = 0, guard_count = 0, guard_switches = 0;
+  [[maybe_unused]] double time_on = 0.0;  // s in σ = 1 during the current controller period (event-located)
+  [[maybe_unused]] const double inv_period = 1.0 / (ls.ctrl_every * ls.Ts_s);
+  typename Modes::Series series;
+
+  for (long k = 0; k < ls.n_steps; ++k) {
+    drive.update(k, x);
+    const double nu = noise ? noise->next() : 0.0;
+    const double nu_c = ls.noise_to_controller ? nu : 0.0;
+    int switches = 0;
+    bool rose = false;
+    if (ctrl_count == 0) {
+      int next = 0;
+      if constexpr (has_event_interface<Controller>::value)
+        if (ls.event_located && k > 0) ctrl.set_applied_duty(time_on * inv_period);
+      time_on = 0.0;
+      if constexpr (has_split_step<Controller>::value) {
+        if (split) {
+          const double nu_e = ls.noise_to_estimator ? nu : 0.0;
+          next = ctrl.step(x(0) + nu_c, x(1) + nu_c, x(0) + nu_e, x(1) + nu_e);
+        } else {
+          next = ctrl.step(x(0) + nu_c, x(1) + nu_c);
+        }
+      } else {
+        next = ctrl.step(x(0) + nu_c, x(1) + nu_c);
+      }
+      if (next != sigma) {
+        ++switches;
+        rose = next == 1;
+        sigma = next;
+      }
+    }
+    if (++ctrl_count == ls.ctrl_every) ctrl_count = 0;
+
+    if (dec_count == 0) {
+      if (!std::isfinite(x.sum())) {
+        out.status = SimStatus::NonFinite;
+        out.message = "state not finite at t = " + std::to_string(k * ls.Ts_s) + " s";
+        out.steps = k;
+        metrics.finish(k);
+        return out;
+      }
+      Sample smp;
+      smp.t_s = k * ls.Ts_s;
+      smp.iL_A = x(0);
+      smp.vo_V = x(1);
+      smp.vin_V = drive.p()(0);
+      smp.iload_A = drive.p()(1);
+      smp.sigma = sigma;
+      const Vector2 ph = ctrl.estimate();
+      smp.p1_hat_V = ph(0);
+      smp.p2_hat_A = ph(1);
+      smp.s = ctrl.surface();
+      smp.h = ctrl.width();
+      drive.fill(smp);
+      sink(smp);
+    }
+    if (++dec_count == ls.decimation) dec_count = 0;
+
+    // Plant step.
+    const Eigen::Vector2d& u = drive.u();
+    VecN x_end = modes.step(sigma, x, u);
+    if constexpr (has_event_interface<Controller>::value) {
+      if (ls.event_located) {
+        // e(τ) ≥ 0 is the comparator's switching condition in mode sg (DESIGN.md §4).
+        auto event_value = [&](const VecN& xv, int sg) {
+          const double s = ctrl.surface_at(xv(0) + nu_c, xv(1) + nu_c);
+          return sg ? s - ctrl.width() : -s - ctrl.width();
+        };
+        double rem = ls.Ts_s;  // time left in the step
+        VecN xs = x;           // state at the start of the remainder
+        int crossings = 0;
+        while (event_value(x_end, sigma) >= 0.0) {
+          if (++crossings > ls.max_crossings_per_step) {
+            out.status = SimStatus::ChatteringGuard;
+            out.message = "more than " + std::to_string(ls.max_crossings_per_step) +
+                          " switching events inside one step at t = " + std::to_string(k * ls.Ts_s) + " s";
+            out.steps = k;
+            out.switches += switches;
+            metrics.finish(k);
+            return out;
+          }
+          modes.series(sigma, xs, u, series);
+          const double tau = locate_crossing<Modes>(series, rem, event_value(xs, sigma),
+                                                    event_value(x_end, sigma),
+                                                    [&](const VecN& xv) { return event_value(xv, sigma); });
+          xs = Modes::eval(series, tau);
+          if (sigma) time_on += tau;
+          rem -= tau;
+          sigma = 1 - sigma;
+          ctrl.set_mode(sigma);
+          ++switches;
+          if (sigma == 1) rose = true;
+          modes.series(sigma, xs, u, series);
+          x_end = Modes::eval(series, rem);
+        }
+        if (sigma) time_on += rem;
+      }
+    }
+    metrics.add(k, x(0), x(1), ctrl.estimate()(0), ctrl.estimate()(1), drive.p()(0), drive.p()(1),
+                switches, rose);
+    x = x_end;
+    out.switches += switches;
+    guard_switches += switches;
+    if (guard_switches > ls.guard_max_switches) {
+      out.status = SimStatus::ChatteringGuard;
+      out.message = std::to_string(guard_switches) + " switch events within " +
+                    std::to_string(ls.guard_window_steps) + " steps (bound " +
+                    std::to_string(ls.guard_max_switches) + ") at t = " + std::to_string(k * ls.Ts_s) + " s";
+      out.steps = k + 1;
+      metrics.finish(k + 1);
+      return out;
+    }
+    if (++guard_count == ls.guard_window_steps) {
+      guard_count = 0;
+      guard_switches = 0;
+    }
+  }
+  out.steps = ls.n_steps;
+  metrics.finish(ls.n_steps);
+  return out;
+}
+
+// Sets up the drive, noise, metrics and loop settings of a run from the design and scenario
+// (shared by simulate() and by software-in-the-loop runs of other controllers).
+struct RunSetup {
+  LoopSettings loop;
+  double t_end_s = 0;
+  bool noise_on = false;
+  std::uint64_t seed = 0;
+  double noise_power = 0, noise_highpass_Hz = 0;
+  std::vector<long> boundaries;  // segment start steps
+  Eigen::Vector3d x0 = Eigen::Vector3d::Zero();  // [iL, vo, vin]
+};
+RunSetup make_run_setup(const Design& design, const Scenario& scenario, const SimOptions& options);
+// Fills the S3 metrics from the drive's run (vin range, battery state).
+void finish_result(const Design& design, const Scenario& scenario, const RunSetup& setup,
+                   const LoopOutcome& outcome, const MetricsAccumulator& metrics, SimResult& result);
+
+// Runs a scenario with any controller satisfying the contract above.
+template <class Controller>
+SimResult simulate_with(Controller& ctrl, const Design& design, const Scenario& scenario,
+                        const SimOptions& options, const SampleSink& sink) {
+  const RunSetup setup = make_run_setup(design, scenario, options);
+  MetricsAccumulator metrics(setup.boundaries, setup.loop.n_steps, setup.loop.Ts_s,
+                             design.config.circuit.vo_ref_V, design.fs_target_Hz, options.steady_fraction);
+  NoiseGenerator noise(setup.noise_power, setup.noise_highpass_Hz, setup.loop.Ts_s, setup.seed);
+  NoiseGenerator* np = setup.noise_on ? &noise : nullptr;
+  SimResult result;
+  auto emit = [&](const Sample& s) {
+    if (sink) sink(s);
+  };
+  LoopOutcome outcome;
+  if (scenario.pv_battery) {
+    PvBatteryDrive drive(scenario, design.config.circuit, setup.loop.Ts_s);
+    const double soc0 = drive.soc();
+    outcome = run_loop(ctrl, drive, setup.x0, setup.loop, np, metrics, emit);
+    result.pv_battery = drive.metrics(design.config.circuit, soc0);
+  } else {
+    ProfileDrive drive(scenario, design.config.circuit, setup.loop.Ts_s, setup.loop.n_steps);
+    outcome = run_loop(ctrl, drive, Eigen::Vector2d(setup.x0.head<2>()), setup.loop, np, metrics, emit);
+  }
+  finish_result(design, scenario, setup, outcome, metrics, result);
+  return result;
+}
+
+}  // namespace boostdesign

@@ -1,0 +1,69 @@
+// Validation of a synthesized design by simulation (issue 3): the S2 step test and a
+// step/hold test at each corner of the operating box, with the config's measurement noise,
+// judged by config.validation. Run by `synth` unless --no-validate.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "boostdesign/design.hpp"
+#include "boostdesign/simulate.hpp"
+
+namespace boostdesign {
+
+struct ValidationOptions {
+  // Multiplies every horizon (< 1 for quick sweeps; the criteria are unchanged, so too short
+  // a horizon fails with "not settled").
+  double time_scale = 1.0;
+  std::optional<bool> noise;  // default: the config's noise
+  // Judge fs on a second, noise-free run of each test (the fs formula of DESIGN.md §4 is a
+  // noise-free statement; comparator noise raises fs, up to +19 % for the paper at vin.max).
+  // vo, p̂ and settling are still judged with noise. Doubles the simulated time. On by default:
+  // the fs criterion checks the hysteresis design, and synth of the paper config must pass.
+  bool fs_without_noise = true;
+};
+
+// One pass/fail figure: |value| ≤ limit.
+struct ValidationCheck {
+  std::string run;      // "S2" or "corner vin=300 V iload=20 A"
+  int segment = 0;      // index in the run's segments
+  std::string quantity; // "vo_error", "fs_error", "p1_hat_error", "p2_hat_error", "settled", "status"
+  double value = 0;     // signed figure in the unit below
+  double limit = 0;     // allowed |value|
+  std::string unit;     // "V", "Hz", "A", "s"
+  bool pass = false;
+};
+
+struct ValidationRunSummary {
+  std::string name;
+  double t_end_s = 0;
+  SimStatus status = SimStatus::Completed;
+  std::string message;
+  std::vector<SegmentMetrics> segments;
+};
+
+struct ValidationResult {
+  bool pass = false;
+  std::string reason;  // the first failed check, or a summary when all pass
+  std::vector<ValidationCheck> checks;
+  std::vector<ValidationRunSummary> runs;
+  double simulated_s = 0;  // total simulated time
+  long steps = 0;
+  double s2_time_scale = 0;   // S2's event times × this factor
+  double corner_t_end_s = 0;  // horizon of each corner run
+  ValidationSettings criteria;
+};
+
+// Horizons from the design's sliding poles: S2 is time-scaled so that its shortest segment
+// (0.05 s in the paper) lasts 2.5 × the slowest reported 2 % settling time divided by the
+// non-steady fraction (0.8), at least 0.1 of the paper's; each corner run lasts
+// max(5 ms, 3 × slowest settling time) / 0.8. Both × options.time_scale.
+ValidationResult validate_design(const Design& design, const ValidationOptions& options = {});
+
+// report.json["validation"]: {"pass", "reason", "criteria": {vo_tol_rel, fs_tol_rel, p_tol_rel},
+// "simulated_s", "steps", "s2_time_scale", "corner_t_end", "checks": [...], "runs": [...]}.
+nlohmann::json validation_json(const ValidationResult& result);
+
+}  // namespace boostdesign

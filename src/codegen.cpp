@@ -1,0 +1,795 @@
+// C code generation (issue 2 "Outputs", issue 4): the parameter header, the controller
+// header and the example interrupt handler. See include/boostdesign/codegen.hpp and
+// docs/firmware.md for the contract of the emitted code.
+#include "boostdesign/codegen.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+#include "boostdesign/model.hpp"
+
+#ifndef BOOSTDESIGN_VERSION
+#error "BOOSTDESIGN_VERSION must be defined by the build (CMakeLists.txt)"
+#endif
+
+namespace boostdesign {
+
+std::string c_identifier(const std::string& design_name) {
+  std::string id;
+  for (const char ch : design_name) {
+    const unsigned char u = static_cast<unsigned char>(ch);
+    id += std::isalnum(u) ? static_cast<char>(std::tolower(u)) : '_';
+  }
+  return id.empty() ? std::string("design") : id;
+}
+
+unsigned long long fnv1a64(const std::string& bytes) {
+  unsigned long long hash = 0xcbf29ce484222325ULL;  // FNV-1a 64 offset basis
+  for (const char ch : bytes) {
+    hash ^= static_cast<unsigned char>(ch);
+    hash *= 0x100000001b3ULL;  // FNV 64 prime
+  }
+  return hash;
+}
+
+std::string config_hash(const Design& design) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%016llx", fnv1a64(resolved_config(design.config).dump()));
+  return std::string("fnv1a64:") + buf;
+}
+
+double control_rate_Hz(const Design& design) {
+  const Config& cfg = design.config;
+  if (cfg.firmware.f_ctrl_Hz > 0.0) return cfg.firmware.f_ctrl_Hz;
+  if (cfg.simulation.Ts_s > 0.0) return 1.0 / cfg.simulation.Ts_s;
+  return defaults::kStepsPerSwitchingPeriod * cfg.controller.fs_Hz;
+}
+
+double p1_floor_V(const Design& design) { return 0.01 * design.config.circuit.vin_V.min; }
+
+double min_control_rate_Hz(const Design& design) {
+  const double fs = design.fs_target_Hz > 0.0 ? design.fs_target_Hz : design.config.controller.fs_Hz;
+  return codegen_defaults::kMinSamplesPerSwitchingPeriod * fs;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The estimator as one linear system (DESIGN.md §5, filtered form, Errata 2: ζ̂ in the η equation).
+
+EstimatorRealization estimator_realization(const Design& design) {
+  const Circuit& c = design.config.circuit;
+  const Eigen::MatrixXd& A_p = design.exo.A_p;
+  const Eigen::MatrixXd& C_p = design.exo.C_p;
+  const Eigen::MatrixXd& kappa = design.kappa;
+  const Eigen::Matrix2d& theta = design.theta;
+  const int m = static_cast<int>(A_p.rows());
+  const int r = design.config.estimator.r;
+  if (m < 1 || A_p.cols() != m || C_p.rows() != 2 || C_p.cols() != m || kappa.rows() != m ||
+      kappa.cols() != 2 || r < 1)
+    throw std::invalid_argument("codegen: estimator dimensions are inconsistent (A_p, C_p, kappa, r)");
+  const int n = m + 2 * r;
+  const int eta = m;                 // first index of η
+  const int z_r = m + 2 * (r - 1);   // first index of z_r (η itself when r = 1, then z_1 = η + θx)
+  const Eigen::Matrix2d G = input_matrix(c);
+  const double Ro = c.Ro_ohm.nominal;
+
+  EstimatorRealization e;
+  e.m = m;
+  e.r = r;
+  e.F = Eigen::MatrixXd::Zero(n, n);
+  e.B0 = Eigen::MatrixXd::Zero(n, 2);
+  e.B1 = Eigen::MatrixXd::Zero(n, 2);
+  // ζ̂' = A_p ζ̂ + κ z_r.
+  e.F.block(0, 0, m, m) = A_p;
+  e.F.block(0, z_r, m, 2) += kappa;
+  // η' = θ[-(A_σ + θ) x - G C_p ζ̂ - η].
+  e.F.block(eta, 0, 2, m) = -theta * G * C_p;
+  e.F.block(eta, eta, 2, 2) = -theta;
+  // z_2' = θ(z_1 - z_2) with z_1 = η + θ x;  z_i' = θ(z_{i-1} - z_i), i = 3..r.
+  for (int i = 2; i <= r; ++i) {
+    const int zi = m + 2 * (i - 1);
+    const int zprev = m + 2 * (i - 2);  // η for i = 2
+    e.F.block(zi, zprev, 2, 2) = theta;
+    e.F.block(zi, zi, 2, 2) = -theta;
+  }
+  for (int sigma = 0; sigma <= 1; ++sigma) {
+    Eigen::MatrixXd& B = sigma == 0 ? e.B0 : e.B1;
+    const Eigen::Matrix2d A_sigma = mode_matrix(c, sigma, Ro);
+    B.block(eta, 0, 2, 2) = -theta * (A_sigma + theta);
+    if (r == 1)
+      B.block(0, 0, m, 2) = kappa * theta;  // the θ x part of z_1 = η + θ x feeding ζ̂'
+    else
+      B.block(m + 2, 0, 2, 2) = theta * theta;  // the θ x part of z_1 feeding z_2'
+  }
+  // p̂ = C_p ζ̂.
+  e.H = Eigen::MatrixXd::Zero(2, n);
+  e.H.block(0, 0, 2, m) = C_p;
+  e.J = Eigen::MatrixXd::Zero(2, 2);
+  // Start: ζ̂ = C_p⁺ p̂_0 (the minimum-norm exo-state with C_p ζ̂ = p̂_0: zero derivatives for the
+  // polynomial model), z_1 = 0 (no estimation error assumed) so η = -θ x_0, z_i = 0.
+  e.init_p = Eigen::MatrixXd::Zero(n, 2);
+  e.init_p.block(0, 0, m, 2) = C_p.completeOrthogonalDecomposition().pseudoInverse();
+  e.init_x = Eigen::MatrixXd::Zero(n, 2);
+  e.init_x.block(eta, 0, 2, 2) = -theta;
+  return e;
+}
+
+namespace {
+
+// e^X - I by a Taylor series on X / 2^s with ‖X / 2^s‖∞ ≤ 1/8 (16 terms: remainder below
+// (1/8)^17 / 17! ≈ 1e-30 relative) and s squarings E ← E² + 2E. Unlike forming e^X and
+// subtracting I, every entry keeps its relative accuracy, also the small ones.
+Eigen::MatrixXd expm1_scaled_taylor(const Eigen::MatrixXd& X) {
+  const double norm = X.cwiseAbs().rowwise().sum().maxCoeff();
+  int squarings = 0;
+  double scale = 1.0;
+  while (norm * scale > 0.125) {
+    scale *= 0.5;
+    ++squarings;
+  }
+  const Eigen::MatrixXd Xs = X * scale;
+  Eigen::MatrixXd term = Xs;
+  Eigen::MatrixXd E = Xs;
+  for (int k = 2; k <= 16; ++k) {
+    term = term * Xs / static_cast<double>(k);
+    E += term;
+  }
+  for (int i = 0; i < squarings; ++i) E = E * E + 2.0 * E;
+  return E;
+}
+
+}  // namespace
+
+DiscreteEstimator discretize_estimator(const EstimatorRealization& est, double period_s) {
+  if (!(period_s > 0.0) || !std::isfinite(period_s))
+    throw std::invalid_argument("codegen: the control period must be positive and finite");
+  const Eigen::Index n = est.F.rows();
+  // Augmented generator M = [[F, B0, B1], [0, 0, 0]]: e^{MT} - I = [[Φ - I, Γ0, Γ1], [0, 0]]
+  // (Van Loan), with Γ_σ = ∫_0^T e^{Fτ} dτ B_σ.
+  const Eigen::Index N = n + 4;
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(N, N);
+  M.block(0, 0, n, n) = est.F;
+  M.block(0, n, n, 2) = est.B0;
+  M.block(0, n + 2, n, 2) = est.B1;
+  const Eigen::MatrixXd E = expm1_scaled_taylor(M * period_s);
+  DiscreteEstimator d;
+  d.period_s = period_s;
+  d.Phi_minus_I = E.block(0, 0, n, n);
+  d.Gamma0 = E.block(0, n, n, 2);
+  d.Gamma1 = E.block(0, n + 2, n, 2);
+  return d;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Numbers.
+
+std::string c_real_literal(double value) {
+  if (!std::isfinite(value)) throw std::invalid_argument("codegen: non-finite number in the design");
+  char buf[64];
+  const auto res = std::to_chars(buf, buf + sizeof buf, value);  // shortest round-trip
+  std::string text(buf, res.ptr);
+  // The shortest double text rounds to (float)value except when value sits exactly on a float
+  // rounding midpoint; then print more digits until both conversions are exact (the exact
+  // decimal expansion of a double is finite, so this terminates).
+  for (int digits = 17; static_cast<float>(std::strtod(text.c_str(), nullptr)) != static_cast<float>(value) ||
+                        std::strtof(text.c_str(), nullptr) != static_cast<float>(value) ||
+                        std::strtod(text.c_str(), nullptr) != value;
+       digits += 4) {
+    std::vector<char> wide(static_cast<size_t>(digits) + 32);
+    std::snprintf(wide.data(), wide.size(), "%.*g", digits, value);
+    text = wide.data();
+  }
+  if (text.find_first_of(".eE") == std::string::npos) text += ".0";
+  return text;
+}
+
+namespace {
+
+std::string upper(const std::string& s) {
+  std::string u;
+  for (const char ch : s) u += static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+  return u;
+}
+
+// Names of one design's emitted symbols.
+struct Names {
+  std::string id;      // paper
+  std::string p;       // bd_paper
+  std::string P;       // BD_PAPER
+  std::string lit;     // BD_PAPER_R
+  explicit Names(const Design& d)
+      : id(c_identifier(d.config.name)), p("bd_" + id), P("BD_" + upper(id)), lit(P + "_LIT") {}
+};
+
+// `value` as an emitted literal: BD_<NAME>_LIT(1.25) or -BD_<NAME>_LIT(1.25).
+std::string lit(const Names& n, double value) {
+  std::string text = c_real_literal(value + 0.0);  // + 0.0: -0.0 is written as 0.0
+  std::string sign;
+  if (text[0] == '-') {
+    sign = "-";
+    text.erase(0, 1);
+  }
+  return sign + n.lit + "(" + text + ")";
+}
+
+void check_finite(const Eigen::MatrixXd& M, const char* what) {
+  if (!M.allFinite()) throw std::invalid_argument(std::string("codegen: non-finite entry in ") + what);
+}
+
+// A uniform grid as (first node, reciprocal step); throws if the nodes are not equally spaced.
+struct UniformAxis {
+  double first = 0.0;
+  double inv_step = 0.0;  // 0 for a single node
+  int n = 1;
+};
+UniformAxis uniform_axis(const std::vector<double>& nodes, const char* what) {
+  if (nodes.empty()) throw std::invalid_argument(std::string("codegen: empty h grid axis ") + what);
+  UniformAxis a;
+  a.n = static_cast<int>(nodes.size());
+  a.first = nodes.front();
+  if (a.n == 1) return a;
+  const double step = (nodes.back() - nodes.front()) / (a.n - 1);
+  if (!(step > 0.0)) throw std::invalid_argument(std::string("codegen: h grid not ascending: ") + what);
+  const double scale = std::max(std::fabs(nodes.front()), std::fabs(nodes.back()));
+  for (int i = 0; i < a.n; ++i)
+    if (std::fabs(nodes[static_cast<size_t>(i)] - (a.first + i * step)) > 1e-12 * scale)
+      throw std::invalid_argument(std::string("codegen: h grid not uniform: ") + what);
+  a.inv_step = (a.n - 1) / (nodes.back() - nodes.front());
+  return a;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Emission helpers. Every table is a flat `static const BD_REAL` array (STYLE.md item 5).
+
+class Emitter {
+ public:
+  explicit Emitter(const Names& names) : n_(names) {}
+  std::ostringstream& out() { return os_; }
+  std::string str() const { return os_.str(); }
+
+  void scalar(const std::string& name, double v, const std::string& comment) {
+    os_ << "/* " << comment << " */\n"
+        << "static const BD_REAL " << n_.p << "_" << name << " = " << lit(n_, v) << ";\n\n";
+  }
+  void vector(const std::string& name, const std::string& dim, const std::vector<double>& v,
+              const std::string& comment) {
+    os_ << "/* " << comment << " */\n"
+        << "static const BD_REAL " << n_.p << "_" << name << "[" << dim << "] = {";
+    for (size_t i = 0; i < v.size(); ++i) os_ << (i ? ", " : " ") << lit(n_, v[i]);
+    os_ << " };\n\n";
+  }
+  void matrix(const std::string& name, const std::string& rows, const std::string& cols,
+              const Eigen::MatrixXd& M, const std::string& comment) {
+    os_ << "/* " << comment << " */\n"
+        << "static const BD_REAL " << n_.p << "_" << name << "[" << rows << "][" << cols << "] = {\n";
+    for (Eigen::Index i = 0; i < M.rows(); ++i) {
+      os_ << "    {";
+      for (Eigen::Index j = 0; j < M.cols(); ++j) os_ << (j ? ", " : " ") << lit(n_, M(i, j));
+      os_ << " }" << (i + 1 < M.rows() ? "," : "") << "\n";
+    }
+    os_ << "};\n\n";
+  }
+
+ private:
+  const Names& n_;
+  std::ostringstream os_;
+};
+
+// One term of an emitted linear combination: coefficient value (to skip exact zeros and
+// unit factors), the C expression of the coefficient and of the variable.
+struct Term {
+  double coef;
+  std::string coef_expr;
+  std::string var;
+};
+
+// "a*x + b*y ..." skipping exact zeros; ±1 coefficients multiply nothing. "zero" when empty.
+std::string linear_combination(const std::vector<Term>& terms, const std::string& zero) {
+  std::string s;
+  for (const Term& t : terms) {
+    if (t.coef == 0.0) continue;
+    std::string piece;
+    bool negative = false;
+    if (t.coef == 1.0) {
+      piece = t.var;
+    } else if (t.coef == -1.0) {
+      piece = t.var;
+      negative = true;
+    } else {
+      piece = "(" + t.coef_expr + " * " + t.var + ")";  // explicit precedence (MISRA C:2012 12.1)
+    }
+    if (s.empty())
+      s = negative ? "-" + piece : piece;
+    else
+      s += (negative ? " - " : " + ") + piece;
+  }
+  return s.empty() ? zero : s;
+}
+
+std::string idx(const std::string& table, Eigen::Index i, Eigen::Index j) {
+  return table + "[" + std::to_string(i) + "][" + std::to_string(j) + "]";
+}
+
+struct Prepared {
+  Names names;
+  EstimatorRealization est;
+  DiscreteEstimator disc;
+  Eigen::Matrix2d PD;            // P D, the surface's bilinear form s = (x - x*)' (P D) x
+  EquilibriumCoefficients eq;
+  UniformAxis vin_axis, iload_axis;
+  double f_ctrl_Hz = 0.0;
+  std::string hash;
+  explicit Prepared(const Design& d) : names(d) {}
+};
+
+Prepared prepare(const Design& d) {
+  Prepared pr(d);
+  const Circuit& c = d.config.circuit;
+  if (!(c.vin_V.min > 0.0))
+    throw std::invalid_argument("codegen: vin.min must be positive (the surface is scaled by p1 > 0)");
+  check_finite(d.P, "P");
+  check_finite(d.kappa, "kappa");
+  check_finite(d.theta, "theta");
+  pr.est = estimator_realization(d);
+  pr.f_ctrl_Hz = control_rate_Hz(d);
+  pr.disc = discretize_estimator(pr.est, 1.0 / pr.f_ctrl_Hz);
+  check_finite(pr.disc.Phi_minus_I, "Phi - I");
+  check_finite(pr.disc.Gamma0, "Gamma0");
+  check_finite(pr.disc.Gamma1, "Gamma1");
+  pr.PD = d.P * switch_difference(c);
+  pr.eq = equilibrium_coefficients(c);
+  const HysteresisSchedule& s = d.schedule;
+  if (s.h.size() != s.vin_V.size() * s.iload_A.size() || s.h.empty())
+    throw std::invalid_argument("codegen: h schedule size does not match its grid");
+  pr.vin_axis = uniform_axis(s.vin_V, "vin");
+  pr.iload_axis = uniform_axis(s.iload_A, "iload");
+  pr.hash = config_hash(d);
+  return pr;
+}
+
+std::string banner_common(const Design& d, const Prepared& pr, const std::string& file,
+                          const std::string& what) {
+  std::ostringstream os;
+  os << "/*\n"
+     << " * " << file << ": " << what << " of the boostdesign design \"" << d.config.name << "\".\n"
+     << " * Generated by boostdesign " << BOOSTDESIGN_VERSION << " from the resolved config (design.json),\n"
+     << " * config hash " << pr.hash << " (FNV-1a 64 of its sorted JSON). Do not edit:\n"
+     << " * regenerate with `boostdesign synth`. Same config and tool version => same bytes.\n"
+     << " *\n"
+     << " * State x = [iL, vo]: inductor current iL (A), output voltage vo (V).\n"
+     << " * Parameters p = [vin, iLoad]: input voltage (V), extra load current (A).\n"
+     << " * Switch command sigma: 1 = switch on (inductor shorted to ground), 0 = off.\n"
+     << " *\n"
+     << " * Contract (docs/firmware.md): C99 and C++11 compatible, header-only, no heap, no libm,\n"
+     << " * no division at run time (every reciprocal is precomputed here).\n"
+     << " * Scalar type BD_REAL: float unless the consumer defines BD_REAL and BD_REAL_IS_FLOAT\n"
+     << " * (1 for float, 0 for double) before including; literals are written so that they read\n"
+     << " * back exactly as the design's doubles (shortest round-trip text), with an f suffix in\n"
+     << " * float builds so that nothing is promoted to double.\n"
+     << " */\n";
+  return os.str();
+}
+
+std::string scalar_type_block(const Names& n, Precision precision) {
+  const bool is_float = precision == Precision::Float;
+  std::ostringstream os;
+  os << "/* Scalar type (generated default: " << (is_float ? "float" : "double") << "). */\n"
+     << "#ifndef BD_REAL\n"
+     << "#ifdef BD_REAL_IS_FLOAT\n"
+     << "#error \"define BD_REAL (float or double) together with BD_REAL_IS_FLOAT\"\n"
+     << "#endif\n"
+     << "#define BD_REAL " << (is_float ? "float" : "double") << "\n"
+     << "#define BD_REAL_IS_FLOAT " << (is_float ? 1 : 0) << "\n"
+     << "#endif\n"
+     << "#ifndef BD_REAL_IS_FLOAT\n"
+     << "#error \"define BD_REAL_IS_FLOAT (1 for float, 0 for double) together with BD_REAL\"\n"
+     << "#endif\n"
+     << "/* " << n.lit << "(x): a literal of type BD_REAL. */\n"
+     << "#if BD_REAL_IS_FLOAT\n"
+     << "#define " << n.lit << "(x) x##f\n"
+     << "#else\n"
+     << "#define " << n.lit << "(x) x\n"
+     << "#endif\n"
+     << "/* The estimator update uses compensated summation, which value-changing optimisations\n"
+     << " * (-ffast-math, -fassociative-math) would remove. */\n"
+     << "#ifdef __FAST_MATH__\n"
+     << "#error \"boostdesign controllers need IEEE arithmetic: do not compile with -ffast-math\"\n"
+     << "#endif\n\n";
+  return os.str();
+}
+
+}  // namespace
+
+std::string params_header_name(const Design& design) { return design.config.name + "_params.h"; }
+std::string controller_header_name(const Design& design) {
+  return design.config.name + "_controller.h";
+}
+
+std::string params_header(const Design& d, Precision precision) {
+  const Prepared pr = prepare(d);
+  const Names& n = pr.names;
+  const Circuit& c = d.config.circuit;
+  const int m = pr.est.m, r = pr.est.r;
+  const int nxi = m + 2 * r;
+  Emitter e(n);
+  std::ostringstream& os = e.out();
+  const std::string guard = n.P + "_PARAMS_H";
+
+  os << banner_common(d, pr, params_header_name(d), "controller parameters");
+  os << "/*\n"
+     << " * Switching surface (DESIGN.md section 4): s(x) = (x - x*)' P D x, D = A1 - A0; P in units\n"
+     << " * 1/A^2, 1/(A V), 1/V^2, so s and the hysteresis half-width h are in 1/s. The controller\n"
+     << " * evaluates s through PD = P D: with y = PD x, s = (iL - iL*) y[0] + (vo - vo*) y[1].\n"
+     << " * Equilibrium (DESIGN.md section 2): vo* = vo_ref, iL* = (eq_c0 + eq_c1 p2) / p1. To avoid\n"
+     << " * the division the controller compares v s with +-v h, v = max(p1, p1_floor_V) > 0, so the\n"
+     << " * comparison is the one of s with +-h. The floor keeps x*(p_hat) finite while the estimate\n"
+     << " * converges (the same rule as boostdesign's reference controller, controller.hpp).\n"
+     << " * h schedule (DESIGN.md section 4): h_table[i][j] = h(vin_i, iload_j) on the uniform grid\n"
+     << " * vin_i = h_vin0 + i / h_inv_dvin, iload_j = h_iload0 + j / h_inv_diload, bilinear\n"
+     << " * interpolation, p clamped to the grid box first (constant extrapolation).\n"
+     << " * Estimator (DESIGN.md section 5, filtered, r = " << r << "), state\n"
+     << " *   xi = [zeta_hat (NZ); eta (2); z_2 .. z_r (2 each)],  NXI = NZ + 2 r = " << nxi << ",\n"
+     << " * discretised for the control period T = 1 / f_ctrl EXACTLY by zero-order hold of its\n"
+     << " * linear dynamics (x and sigma held over the period):\n"
+     << " *   xi[k+1] = xi[k] + est_Phi_minus_I xi[k] + est_Gamma<sigma> x[k],  p_hat = est_H xi,\n"
+     << " * Phi = expm(F T), Gamma = int_0^T expm(F t) dt B_sigma, computed offline in double as\n"
+     << " * expm(M T) - I of the augmented M = [[F, B0, B1], 0] (Taylor series with scaling and\n"
+     << " * squaring E <- E^2 + 2E, which keeps the small entries of Phi - I relatively exact).\n"
+     << " * First sample: xi = est_init_p p_init + est_init_x x (zeta_hat = C_p^+ p_init, z_1 = 0).\n"
+     << " */\n"
+     << "#ifndef " << guard << "\n#define " << guard << "\n\n";
+  os << scalar_type_block(n, precision);
+
+  os << "/* Dimensions. */\n"
+     << "#define " << n.P << "_NX 2        /* state [iL, vo] */\n"
+     << "#define " << n.P << "_NP 2        /* parameters [vin, iLoad] */\n"
+     << "#define " << n.P << "_NZ " << m << "        /* exo-state zeta (estimator.model) */\n"
+     << "#define " << n.P << "_R " << r << "         /* first-order estimator filters */\n"
+     << "#define " << n.P << "_NXI " << nxi << "       /* estimator state xi = NZ + 2 R */\n"
+     << "#define " << n.P << "_N_VIN " << pr.vin_axis.n << "     /* h grid nodes over vin */\n"
+     << "#define " << n.P << "_N_ILOAD " << pr.iload_axis.n << "   /* h grid nodes over iLoad */\n"
+     << "#if " << n.P << "_NXI != (" << n.P << "_NZ + (2 * " << n.P << "_R))\n"
+     << "#error \"inconsistent estimator dimensions\"\n"
+     << "#endif\n\n";
+
+  os << "/* ---- Timing ---- */\n\n";
+  e.scalar("f_ctrl_Hz", pr.f_ctrl_Hz, "firmware control rate f_ctrl (Hz): call step() once per 1/f_ctrl");
+  e.scalar("T_ctrl_s", pr.disc.period_s, "control period T = 1 / f_ctrl (s), the estimator's discretisation step");
+  e.scalar("fs_target_Hz", d.fs_target_Hz, "target switching frequency fs (Hz)");
+
+  os << "/* ---- Circuit and operating box ---- */\n\n";
+  e.scalar("vo_ref_V", c.vo_ref_V, "output voltage reference vo* (V)");
+  e.scalar("vin_nominal_V", c.vin_V.nominal, "nominal input voltage (V), a sensible init() guess");
+  e.scalar("iload_nominal_A", c.iload_A.nominal, "nominal extra load current (A), a sensible init() guess");
+  e.scalar("vin_min_V", c.vin_V.min, "operating box: vin lower bound (V)");
+  e.scalar("vin_max_V", c.vin_V.max, "operating box: vin upper bound (V)");
+  e.scalar("iload_min_A", c.iload_A.min, "operating box: iLoad lower bound (A)");
+  e.scalar("iload_max_A", c.iload_A.max, "operating box: iLoad upper bound (A)");
+
+  os << "/* ---- Switching surface ---- */\n\n";
+  e.matrix("P", n.P + "_NX", n.P + "_NX", d.P,
+           "Lyapunov matrix P, 2x2 symmetric, physical units (1/A^2, 1/(A V), 1/V^2), certified by the LMI");
+  e.matrix("PD", n.P + "_NX", n.P + "_NX", pr.PD,
+           "P D, 2x2: s(x) = (x - x*)' PD x (rows: PD[0] in 1/(A s), PD[1] in 1/(V s))");
+  e.scalar("eq_c0", pr.eq.c0, "iL* numerator constant vo*^2 / Ro (W): iL* = (eq_c0 + eq_c1 p2) / p1");
+  e.scalar("eq_c1", pr.eq.c1, "iL* numerator slope vo* (V)");
+  e.scalar("p1_floor_V", p1_floor_V(d),
+           "lower bound on p_hat[0] in x*(p_hat) (V): 0.01 vin_min, keeps iL* finite and v > 0");
+
+  os << "/* ---- Hysteresis ---- */\n\n";
+  e.scalar("h_nominal", d.h_nominal, "hysteresis half-width h at the nominal p (1/s)");
+  {
+    Eigen::MatrixXd T(pr.vin_axis.n, pr.iload_axis.n);
+    for (int i = 0; i < pr.vin_axis.n; ++i)
+      for (int j = 0; j < pr.iload_axis.n; ++j)
+        T(i, j) = d.schedule.h[static_cast<size_t>(i * pr.iload_axis.n + j)];
+    check_finite(T, "h schedule");
+    e.matrix("h_table", n.P + "_N_VIN", n.P + "_N_ILOAD", T,
+             "h schedule (1/s): h_table[i][j] = h(vin_i, iload_j), giving fs_target at every node");
+  }
+  e.scalar("h_vin0_V", pr.vin_axis.first, "first vin node of the h grid (V)");
+  e.scalar("h_inv_dvin_per_V", pr.vin_axis.inv_step, "reciprocal vin node spacing (1/V; 0 for one node)");
+  e.scalar("h_iload0_A", pr.iload_axis.first, "first iLoad node of the h grid (A)");
+  e.scalar("h_inv_diload_per_A", pr.iload_axis.inv_step,
+           "reciprocal iLoad node spacing (1/A; 0 for one node)");
+
+  os << "/* ---- Estimator (DESIGN.md section 5) ---- */\n\n";
+  e.matrix("exo_A_p", n.P + "_NZ", n.P + "_NZ", d.exo.A_p, "exo-system A_p (1/s): zeta' = A_p zeta");
+  e.matrix("exo_C_p", n.P + "_NP", n.P + "_NZ", d.exo.C_p, "exo-system output C_p: p = C_p zeta");
+  e.matrix("kappa", n.P + "_NZ", n.P + "_NX", d.kappa,
+           "estimator gain kappa (NZ x 2): eigenvalues of A_p - kappa G C_p all at -lambda");
+  e.matrix("theta", n.P + "_NX", n.P + "_NX", d.theta, "filter gain theta = gamma lambda I2 (1/s)");
+  e.matrix("est_Phi_minus_I", n.P + "_NXI", n.P + "_NXI", pr.disc.Phi_minus_I,
+           "expm(F T) - I (NXI x NXI), exact zero-order hold");
+  e.matrix("est_Gamma0", n.P + "_NXI", n.P + "_NX", pr.disc.Gamma0,
+           "int_0^T expm(F t) dt B_0 (NXI x 2), switch off over the period");
+  e.matrix("est_Gamma1", n.P + "_NXI", n.P + "_NX", pr.disc.Gamma1,
+           "int_0^T expm(F t) dt B_1 (NXI x 2), switch on over the period");
+  e.matrix("est_H", n.P + "_NP", n.P + "_NXI", pr.est.H, "output map: p_hat = est_H xi");
+  e.matrix("est_init_p", n.P + "_NXI", n.P + "_NP", pr.est.init_p,
+           "first-sample state from the guess: xi = est_init_p p_init + est_init_x x");
+  e.matrix("est_init_x", n.P + "_NXI", n.P + "_NX", pr.est.init_x,
+           "first-sample state from the first measurement (eta = -theta x, so z_1 = 0)");
+
+  os << "#endif /* " << guard << " */\n";
+  return e.str();
+}
+
+std::string controller_header(const Design& d, Precision precision) {
+  const Prepared pr = prepare(d);
+  const Names& n = pr.names;
+  const std::string& p = n.p;
+  const std::string R = n.lit;
+  const int nxi = pr.est.m + 2 * pr.est.r;
+  const std::string guard = n.P + "_CONTROLLER_H";
+  std::ostringstream os;
+  (void)precision;  // the scalar type is chosen by the params header this one includes
+
+  os << banner_common(d, pr, controller_header_name(d), "switching controller");
+  os << "/*\n"
+     << " * API (all functions static inline; the state lives in caller-owned memory):\n"
+     << " *   " << p << "_state st;\n"
+     << " *   " << p << "_init(&st, vin0, iload0);   guess of p = [vin (V), iLoad (A)]\n"
+     << " *   every control period T = 1/f_ctrl (" << p << "_f_ctrl_Hz), with the sampled iL (A), vo (V):\n"
+     << " *     sigma = " << p << "_step(&st, iL, vo);   apply sigma (0 or 1) until the next call\n"
+     << " *   " << p << "_estimate(&st, &vin_hat, &iload_hat);   the estimate used by the last step\n"
+     << " * step(), per call (DESIGN.md sections 2, 4, 5):\n"
+     << " *   1. p_hat = est_H xi (the estimate of p from the samples so far);\n"
+     << " *   2. v = max(p_hat[0], p1_floor_V) > 0; the scaled surface\n"
+     << " *      v s(x) = (v iL - (eq_c0 + eq_c1 p_hat[1])) (PD x)[0] + v (vo - vo_ref) (PD x)[1],\n"
+     << " *      i.e. s(x) = (x - x*(p_hat))' P D x without dividing by p_hat[0];\n"
+     << (d.config.simulation.h_scheduled
+             ? " *   3. h = h(p_hat) from h_table, bilinear, p_hat clamped to the grid box;\n"
+             : " *   3. h = h_nominal (the design asks for a fixed width: simulation.h_scheduled = false);\n")
+     << " *   4. hysteresis: sigma = 1 if v s <= -v h, sigma = 0 if v s >= +v h, else sigma held;\n"
+     << " *   5. estimator update over the coming period with x and the new sigma held:\n"
+     << " *      xi += est_Phi_minus_I xi + est_Gamma<sigma> x, the sum compensated (Kahan: xi_c\n"
+     << " *      keeps the low-order part an increment far below the resolution of xi would lose).\n"
+     << " * The first step primes xi from the init() guess and that first measurement\n"
+     << " * (xi = est_init_p p_init + est_init_x x). init() sets sigma = 0 (switch off).\n"
+     << " * One state per converter; the functions are reentrant across different states.\n"
+     << " */\n"
+     << "#ifndef " << guard << "\n#define " << guard << "\n\n"
+     << "#include \"" << params_header_name(d) << "\"\n\n";
+
+  os << "/* Controller state. Initialise with " << p << "_init() before the first " << p << "_step(). */\n"
+     << "typedef struct " << p << "_state {\n"
+     << "    BD_REAL xi[" << n.P << "_NXI];      /* estimator state [zeta_hat; eta; z_2..z_r] (see " << params_header_name(d) << ") */\n"
+     << "    BD_REAL xi_c[" << n.P << "_NXI];    /* compensation of xi (Kahan): minus the low-order part lost */\n"
+     << "    BD_REAL p_hat[" << n.P << "_NP];    /* estimate used by the last step: [vin (V), iLoad (A)] */\n"
+     << "    BD_REAL p_init[" << n.P << "_NP];   /* init() guess [vin (V), iLoad (A)], primes xi at the first step */\n"
+     << "    BD_REAL vin_used;          /* max(p_hat[0], p1_floor_V) at the last step (V) */\n"
+     << "    BD_REAL s_scaled;          /* vin_used * s(x) at the last step (V/s) */\n"
+     << "    BD_REAL h;                 /* hysteresis half-width h(p_hat) at the last step (1/s) */\n"
+     << "    int sigma;                 /* switch command held by the hysteresis: 1 on, 0 off */\n"
+     << "    int primed;                /* 0 until the first step has initialised xi */\n"
+     << "} " << p << "_state;\n\n";
+
+  os << "static inline BD_REAL " << p << "_clamp(BD_REAL v, BD_REAL lo, BD_REAL hi)\n"
+     << "{\n"
+     << "    return (v < lo) ? lo : ((v > hi) ? hi : v);\n"
+     << "}\n\n";
+
+  // h lookup, specialised at generation time to the grid shape (one node on an axis: no
+  // interpolation along it).
+  os << "/* h(p) from " << p << "_h_table: bilinear on the uniform grid, p clamped to the grid box. */\n"
+     << "static inline BD_REAL " << p << "_h_lookup(BD_REAL vin, BD_REAL iload)\n"
+     << "{\n";
+  const bool interp_vin = pr.vin_axis.n > 1, interp_iload = pr.iload_axis.n > 1;
+  // Declarations first, then the cell location per axis: u = (clamp(v) - v0) / dv as a
+  // product with the precomputed reciprocal, clamped to [0, n-1], cell i = (int)u ≤ n-2.
+  if (interp_vin) os << "    BD_REAL t;\n    int i;\n";
+  if (interp_iload) os << "    BD_REAL w;\n    int j;\n";
+  if (interp_vin && interp_iload) os << "    BD_REAL h0;\n    BD_REAL h1;\n";
+  auto axis_code = [&](const std::string& var, const std::string& lo, const std::string& hi,
+                       const std::string& first, const std::string& inv, const std::string& count,
+                       int n_nodes, const std::string& u, const std::string& i) {
+    os << "    " << u << " = (" << p << "_clamp(" << var << ", " << p << "_" << lo << ", " << p << "_" << hi
+       << ") - " << p << "_" << first << ") * " << p << "_" << inv << ";\n"
+       << "    " << u << " = " << p << "_clamp(" << u << ", " << R << "(0.0), " << lit(n, n_nodes - 1.0)
+       << "); /* [0, " << count << " - 1] */\n"
+       << "    " << i << " = (int)" << u << ";\n"
+       << "    if (" << i << " > (" << count << " - 2)) {\n"
+       << "        " << i << " = " << count << " - 2;\n"
+       << "    }\n"
+       << "    " << u << " -= (BD_REAL)" << i << ";\n";
+  };
+  if (interp_vin)
+    axis_code("vin", "vin_min_V", "vin_max_V", "h_vin0_V", "h_inv_dvin_per_V", n.P + "_N_VIN", pr.vin_axis.n, "t", "i");
+  else
+    os << "    (void)vin;\n";
+  if (interp_iload)
+    axis_code("iload", "iload_min_A", "iload_max_A", "h_iload0_A", "h_inv_diload_per_A", n.P + "_N_ILOAD",
+              pr.iload_axis.n, "w", "j");
+  else
+    os << "    (void)iload;\n";
+  const std::string tab = p + "_h_table";
+  if (interp_vin && interp_iload) {
+    os << "    h0 = " << tab << "[i][j] + (w * (" << tab << "[i][j + 1] - " << tab << "[i][j]));\n"
+       << "    h1 = " << tab << "[i + 1][j] + (w * (" << tab << "[i + 1][j + 1] - " << tab << "[i + 1][j]));\n"
+       << "    return h0 + (t * (h1 - h0));\n";
+  } else if (interp_vin) {
+    os << "    return " << tab << "[i][0] + (t * (" << tab << "[i + 1][0] - " << tab << "[i][0]));\n";
+  } else if (interp_iload) {
+    os << "    return " << tab << "[0][j] + (w * (" << tab << "[0][j + 1] - " << tab << "[0][j]));\n";
+  } else {
+    os << "    return " << tab << "[0][0];\n";
+  }
+  os << "}\n\n";
+
+  // simulation.h_scheduled = false: the controller keeps h_nominal (as the reference does).
+  const bool scheduled = d.config.simulation.h_scheduled;
+  auto h_expr = [&](const std::string& vin, const std::string& iload) {
+    return scheduled ? p + "_h_lookup(" + vin + ", " + iload + ")" : p + "_h_nominal";
+  };
+  os << "/* Starts the controller from a guess of p = [vin0 (V), iload0 (A)], switch off. */\n"
+     << "static inline void " << p << "_init(" << p << "_state *st, BD_REAL vin0, BD_REAL iload0)\n"
+     << "{\n"
+     << "    int k;\n"
+     << "    for (k = 0; k < " << n.P << "_NXI; ++k) {\n"
+     << "        st->xi[k] = " << R << "(0.0);\n"
+     << "        st->xi_c[k] = " << R << "(0.0);\n"
+     << "    }\n"
+     << "    st->p_init[0] = vin0;\n"
+     << "    st->p_init[1] = iload0;\n"
+     << "    st->p_hat[0] = vin0;\n"
+     << "    st->p_hat[1] = iload0;\n"
+     << "    st->vin_used = (vin0 > " << p << "_p1_floor_V) ? vin0 : " << p << "_p1_floor_V;\n"
+     << "    st->s_scaled = " << R << "(0.0);\n"
+     << "    st->h = " << h_expr("vin0", "iload0") << ";\n"
+     << "    st->sigma = 0;\n"
+     << "    st->primed = 0;\n"
+     << "}\n\n";
+
+  const std::vector<std::string> x_vars = {"iL_meas", "vo_meas"};
+  const std::vector<std::string> pinit_vars = {"st->p_init[0]", "st->p_init[1]"};
+  auto xi_var = [](Eigen::Index k) { return "st->xi[" + std::to_string(k) + "]"; };
+
+  os << "/* One control period: returns the switch command sigma (0 or 1) for the coming period. */\n"
+     << "static inline int " << p << "_step(" << p << "_state *st, BD_REAL iL_meas, BD_REAL vo_meas)\n"
+     << "{\n"
+     << "    BD_REAL vin_hat;   /* p_hat[0] (V) */\n"
+     << "    BD_REAL iload_hat; /* p_hat[1] (A) */\n"
+     << "    BD_REAL v;         /* max(p_hat[0], p1_floor_V) (V) */\n"
+     << "    BD_REAL y0;        /* (PD x)[0] (1/s) */\n"
+     << "    BD_REAL y1;        /* (PD x)[1] (1/s) */\n"
+     << "    BD_REAL s_scaled;  /* v s(x) (V/s) */\n"
+     << "    BD_REAL h;         /* h(p_hat) (1/s) */\n"
+     << "    BD_REAL h_scaled;  /* v h (V/s) */\n";
+  for (int k = 0; k < nxi; ++k) os << "    BD_REAL d" << k << ";        /* increment of xi[" << k << "] */\n";
+  os << "    BD_REAL y;         /* compensated increment */\n"
+     << "    BD_REAL sum;       /* xi + y, rounded */\n";
+  os << ""
+     << "    const BD_REAL (*gam)[" << n.P << "_NX];\n"
+     << "    if (st->primed == 0) {\n";
+  for (int k = 0; k < nxi; ++k) {
+    std::vector<Term> t;
+    for (int j = 0; j < 2; ++j) t.push_back({pr.est.init_p(k, j), idx(p + "_est_init_p", k, j), pinit_vars[static_cast<size_t>(j)]});
+    for (int j = 0; j < 2; ++j) t.push_back({pr.est.init_x(k, j), idx(p + "_est_init_x", k, j), x_vars[static_cast<size_t>(j)]});
+    os << "        " << xi_var(k) << " = " << linear_combination(t, R + "(0.0)") << ";\n";
+  }
+  os << "        st->primed = 1;\n"
+     << "    }\n"
+     << "    /* 1. estimate (DESIGN.md section 5) */\n";
+  const char* p_hat_vars[2] = {"vin_hat", "iload_hat"};
+  for (int i = 0; i < 2; ++i) {
+    std::vector<Term> t;
+    for (int k = 0; k < nxi; ++k) t.push_back({pr.est.H(i, k), idx(p + "_est_H", i, k), xi_var(k)});
+    for (int j = 0; j < 2; ++j) t.push_back({pr.est.J(i, j), "", x_vars[static_cast<size_t>(j)]});
+    os << "    " << p_hat_vars[i] << " = " << linear_combination(t, R + "(0.0)") << ";\n";
+  }
+  os << "    /* 2. surface times v = max(p_hat[0], p1_floor) > 0 (DESIGN.md sections 2 and 4) */\n"
+     << "    v = (vin_hat > " << p << "_p1_floor_V) ? vin_hat : " << p << "_p1_floor_V;\n"
+     << "    y0 = (" << p << "_PD[0][0] * iL_meas) + (" << p << "_PD[0][1] * vo_meas);\n"
+     << "    y1 = (" << p << "_PD[1][0] * iL_meas) + (" << p << "_PD[1][1] * vo_meas);\n"
+     << "    s_scaled = (((v * iL_meas) - (" << p << "_eq_c0 + (" << p << "_eq_c1 * iload_hat))) * y0)\n"
+     << "             + ((v * (vo_meas - " << p << "_vo_ref_V)) * y1);\n"
+     << (scheduled ? "    /* 3. hysteresis width from the schedule */\n"
+                   : "    /* 3. fixed hysteresis width (simulation.h_scheduled = false) */\n")
+     << "    h = " << h_expr("vin_hat", "iload_hat") << ";\n"
+     << "    h_scaled = v * h;\n"
+     << "    /* 4. hysteresis decision: switch on at s <= -h, off at s >= +h, else hold */\n"
+     << "    if (s_scaled <= -h_scaled) {\n"
+     << "        st->sigma = 1;\n"
+     << "    } else if (s_scaled >= h_scaled) {\n"
+     << "        st->sigma = 0;\n"
+     << "    } else {\n"
+     << "        /* inside the band: keep the previous command */\n"
+     << "    }\n"
+     << "    st->p_hat[0] = vin_hat;\n"
+     << "    st->p_hat[1] = iload_hat;\n"
+     << "    st->vin_used = v;\n"
+     << "    st->s_scaled = s_scaled;\n"
+     << "    st->h = h;\n"
+     << "    /* 5. estimator over the coming period, x and sigma held (exact zero-order hold) */\n"
+     << "    gam = (st->sigma != 0) ? " << p << "_est_Gamma1 : " << p << "_est_Gamma0;\n";
+  for (int k = 0; k < nxi; ++k) {
+    std::vector<Term> t;
+    for (int l = 0; l < nxi; ++l)
+      t.push_back({pr.disc.Phi_minus_I(k, l), idx(p + "_est_Phi_minus_I", k, l), xi_var(l)});
+    for (int j = 0; j < 2; ++j) {
+      // Γ_σ is selected at run time: keep a term if either mode has it (and never shortcut ±1).
+      const bool any = pr.disc.Gamma0(k, j) != 0.0 || pr.disc.Gamma1(k, j) != 0.0;
+      t.push_back({any ? 2.0 : 0.0, "gam[" + std::to_string(k) + "][" + std::to_string(j) + "]",
+                   x_vars[static_cast<size_t>(j)]});
+    }
+    os << "    d" << k << " = " << linear_combination(t, R + "(0.0)") << ";\n";
+  }
+  // Compensated (Kahan) summation: at firmware rates an increment is ~λT ≈ 2e-4 of the
+  // estimation error, far below the float resolution of ζ̂ (~350 V: ulp 3e-5 V), so plain
+  // xi += d would drop it and leave a dead zone of tenths of a volt. The compensation keeps
+  // the lost low-order part and feeds it into the next increment (needs IEEE arithmetic: the
+  // params header refuses -ffast-math).
+  os << "    /* 6. xi += d, compensated (Kahan) so that increments far below the resolution of xi\n"
+     << "     *    are not lost */\n";
+  for (int k = 0; k < nxi; ++k) {
+    const std::string x = xi_var(k), c = "st->xi_c[" + std::to_string(k) + "]";
+    os << "    y = d" << k << " - " << c << ";\n"
+       << "    sum = " << x << " + y;\n"
+       << "    " << c << " = (sum - " << x << ") - y;\n"
+       << "    " << x << " = sum;\n";
+  }
+  os << "    return st->sigma;\n"
+     << "}\n\n";
+
+  os << "/* The estimate [vin (V), iLoad (A)] used by the last step (the init() guess before it). */\n"
+     << "static inline void " << p << "_estimate(const " << p << "_state *st, BD_REAL *vin_hat, BD_REAL *iload_hat)\n"
+     << "{\n"
+     << "    *vin_hat = st->p_hat[0];\n"
+     << "    *iload_hat = st->p_hat[1];\n"
+     << "}\n\n"
+     << "#endif /* " << guard << " */\n";
+  return os.str();
+}
+
+std::string example_main(const Design& d) {
+  const Names n(d);
+  const std::string& p = n.p;
+  std::ostringstream os;
+  os << "/*\n"
+     << " * example_main.c: how firmware calls the boostdesign controller \"" << d.config.name << "\".\n"
+     << " * Generated by boostdesign " << BOOSTDESIGN_VERSION << ". The board functions below are\n"
+     << " * placeholders to be provided by the firmware (ADC in SI units, one gate output).\n"
+     << " * Run " << p << "_control_isr() from a timer interrupt at " << p << "_f_ctrl_Hz.\n"
+     << " */\n"
+     << "#include \"" << controller_header_name(d) << "\"\n\n"
+     << "/* Board support, provided elsewhere. */\n"
+     << "extern BD_REAL board_read_inductor_current_A(void);\n"
+     << "extern BD_REAL board_read_output_voltage_V(void);\n"
+     << "extern void board_write_switch(int on);\n"
+     << "extern void board_start_control_timer(BD_REAL rate_Hz);\n\n"
+     << "void " << p << "_control_isr(void);\n\n"
+     << "static " << p << "_state controller;\n\n"
+     << "/* Control interrupt: sample, decide, drive the gate. Nothing else belongs here. */\n"
+     << "void " << p << "_control_isr(void)\n"
+     << "{\n"
+     << "    const BD_REAL iL = board_read_inductor_current_A();\n"
+     << "    const BD_REAL vo = board_read_output_voltage_V();\n"
+     << "    board_write_switch(" << p << "_step(&controller, iL, vo));\n"
+     << "}\n\n"
+     << "int main(void)\n"
+     << "{\n"
+     << "    /* Start from the nominal parameters: the estimator corrects the guess. */\n"
+     << "    " << p << "_init(&controller, " << p << "_vin_nominal_V, " << p << "_iload_nominal_A);\n"
+     << "    board_write_switch(0);\n"
+     << "    board_start_control_timer(" << p << "_f_ctrl_Hz);\n"
+     << "    for (;;) {\n"
+     << "        /* Background work. The estimate can be read at any time (mask the control\n"
+     << "         * interrupt around the read if a torn pair of values matters). */\n"
+     << "        BD_REAL vin_hat;\n"
+     << "        BD_REAL iload_hat;\n"
+     << "        " << p << "_estimate(&controller, &vin_hat, &iload_hat);\n"
+     << "        (void)vin_hat;\n"
+     << "        (void)iload_hat;\n"
+     << "    }\n"
+     << "}\n";
+  return os.str();
+}
+
+}  // namespace boostdesign

@@ -1,0 +1,170 @@
+// Streamed per-segment metrics (sim_loop.hpp MetricsAccumulator) and their JSON form.
+#include <algorithm>
+#include <cmath>
+
+#include "boostdesign/sim_loop.hpp"
+
+namespace boostdesign {
+
+const char* to_string(SimStatus s) {
+  switch (s) {
+    case SimStatus::Completed: return "completed";
+    case SimStatus::ChatteringGuard: return "chattering_guard";
+    case SimStatus::NonFinite: return "non_finite";
+    case SimStatus::Unsupported: return "unsupported";
+  }
+  return "unknown";
+}
+
+MetricsAccumulator::MetricsAccumulator(std::vector<long> boundaries, long n_steps, double Ts,
+                                       double vo_ref, double fs_target_Hz, double steady_fraction)
+    : bounds_(std::move(boundaries)), n_steps_(n_steps), Ts_(Ts), vo_ref_(vo_ref),
+      steady_fraction_(steady_fraction) {
+  if (bounds_.empty() || bounds_.front() != 0) bounds_.insert(bounds_.begin(), 0);
+  period_steps_ = std::max(1L, std::lround(1.0 / (fs_target_Hz * Ts)));
+  next_boundary_ = 0;
+  block_mean_.reserve(kMaxBlocks);
+  block_end_.reserve(kMaxBlocks);
+  block_len_.reserve(kMaxBlocks);
+}
+
+void MetricsAccumulator::start_segment(long k) {
+  if (open_) close_segment(k);
+  seg_k0_ = k;
+  seg_k1_ = (seg_ + 1 < bounds_.size()) ? bounds_[seg_ + 1] : n_steps_;
+  next_boundary_ = (seg_ + 1 < bounds_.size()) ? seg_k1_ : n_steps_ + 1;
+  ++seg_;
+  const long len = seg_k1_ - seg_k0_;
+  window_start_ = seg_k1_ - std::max(1L, std::lround(steady_fraction_ * static_cast<double>(len)));
+  cur_ = SegmentMetrics{};
+  cur_.t_start = static_cast<double>(seg_k0_) * Ts_;
+  cur_.t_window_start = static_cast<double>(window_start_) * Ts_;
+  block_mean_.clear();
+  block_end_.clear();
+  block_len_.clear();
+  block_sum_ = 0.0;
+  block_n_ = 0;
+  // Blocks of ≥ 10 target periods ending on a 0→1 event: whole cycles (no ripple), with the
+  // cycle-to-cycle jitter that measurement noise causes averaged down.
+  block_min_ = 10 * period_steps_;
+  block_max_ = 20 * period_steps_;
+  w_n_ = w_switches_ = 0;
+  w_vo_ = w_iL_ = w_e1_ = w_e2_ = w_p1_ = w_p2_ = 0.0;
+  w_min_ = HUGE_VAL;
+  w_max_ = -HUGE_VAL;
+  open_ = true;
+}
+
+void MetricsAccumulator::close_block(long k_end) {
+  if (block_n_ == 0) return;
+  block_mean_.push_back(block_sum_ / static_cast<double>(block_n_));
+  block_end_.push_back(k_end);
+  block_len_.push_back(block_n_);
+  block_sum_ = 0.0;
+  block_n_ = 0;
+  if (block_mean_.size() >= kMaxBlocks) {
+    // Merge neighbours: still whole cycles, half the resolution, memory bounded.
+    size_t j = 0;
+    for (size_t i = 0; i + 1 < block_mean_.size(); i += 2, ++j) {
+      const long n = block_len_[i] + block_len_[i + 1];
+      block_mean_[j] = (block_mean_[i] * static_cast<double>(block_len_[i]) +
+                        block_mean_[i + 1] * static_cast<double>(block_len_[i + 1])) / static_cast<double>(n);
+      block_end_[j] = block_end_[i + 1];
+      block_len_[j] = n;
+    }
+    block_mean_.resize(j);
+    block_end_.resize(j);
+    block_len_.resize(j);
+    block_min_ *= 2;
+    block_max_ *= 2;
+  }
+}
+
+void MetricsAccumulator::close_segment(long k_stop) {
+  close_block(k_stop);
+  cur_.t_end = static_cast<double>(k_stop) * Ts_;
+  if (w_n_ > 0) {
+    const double n = static_cast<double>(w_n_);
+    cur_.vo_mean = w_vo_ / n;
+    cur_.vo_error = cur_.vo_mean - vo_ref_;
+    cur_.vo_ripple_pp = w_max_ - w_min_;
+    cur_.iL_mean = w_iL_ / n;
+    cur_.fs_avg = static_cast<double>(w_switches_) / (2.0 * n * Ts_);
+    cur_.p1_hat_error = w_e1_ / n;
+    cur_.p2_hat_error = w_e2_ / n;
+    cur_.vin_mean = w_p1_ / n;
+    cur_.iload_mean = w_p2_ / n;
+    // 2 % settling on the cycle-averaged vo: the last block outside ±2 % of the peak deviation
+    // from the final (steady-state) value; deviations below 1e-4 vo* do not count.
+    double max_dev = 0.0;
+    for (double m : block_mean_) max_dev = std::max(max_dev, std::fabs(m - cur_.vo_mean));
+    const double band = std::max(0.02 * max_dev, 1e-4 * vo_ref_);
+    long last_out = seg_k0_;
+    for (size_t i = 0; i < block_mean_.size(); ++i)
+      if (std::fabs(block_mean_[i] - cur_.vo_mean) > band) last_out = block_end_[i];
+    cur_.settling_time = static_cast<double>(last_out - seg_k0_) * Ts_;
+    cur_.settled = last_out <= window_start_;
+  } else {
+    cur_.vo_mean = cur_.vo_error = cur_.vo_ripple_pp = cur_.iL_mean = cur_.fs_avg = NAN;
+    cur_.p1_hat_error = cur_.p2_hat_error = cur_.vin_mean = cur_.iload_mean = NAN;
+    cur_.settling_time = NAN;
+    cur_.settled = false;
+  }
+  done_.push_back(cur_);
+  open_ = false;
+}
+
+void MetricsAccumulator::finish(long k_stop) {
+  if (open_) close_segment(k_stop);
+}
+
+namespace {
+nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+}  // namespace
+
+nlohmann::json metrics_json(const SimResult& r) {
+  nlohmann::json segs = nlohmann::json::array();
+  for (const SegmentMetrics& s : r.segments) {
+    segs.push_back({{"t_start", number(s.t_start)},
+                    {"t_end", number(s.t_end)},
+                    {"vo_mean", number(s.vo_mean)},
+                    {"vo_error", number(s.vo_error)},
+                    {"vo_ripple_pp", number(s.vo_ripple_pp)},
+                    {"iL_mean", number(s.iL_mean)},
+                    {"fs_avg", number(s.fs_avg)},
+                    {"settling_time", number(s.settling_time)},
+                    {"p1_hat_error", number(s.p1_hat_error)},
+                    {"p2_hat_error", number(s.p2_hat_error)},
+                    {"switch_count", s.switch_count},
+                    {"settled", s.settled},
+                    {"t_window_start", number(s.t_window_start)},
+                    {"vin_mean", number(s.vin_mean)},
+                    {"iload_mean", number(s.iload_mean)}});
+  }
+  nlohmann::json j = {{"scenario", r.scenario},
+                      {"status", to_string(r.status)},
+                      {"message", r.message},
+                      {"t_end", number(r.t_end_s)},
+                      {"t_stop", number(r.t_stop_s)},
+                      {"steps", r.steps},
+                      {"switch_count", r.switch_count},
+                      {"event_located", r.event_located},
+                      {"segments", segs}};
+  if (r.pv_battery) {
+    const PvBatteryMetrics& m = *r.pv_battery;
+    j["pv_battery"] = {{"vin_min", number(m.vin_min)},
+                       {"vin_max", number(m.vin_max)},
+                       {"vin_in_range", m.vin_in_range},
+                       {"soc_start", number(m.soc_start)},
+                       {"soc_end", number(m.soc_end)},
+                       {"v_bat_end", number(m.v_bat_end)},
+                       {"i_bat_end", number(m.i_bat_end)},
+                       {"v_bat_max", number(m.v_bat_max)},
+                       {"i_bat_max", number(m.i_bat_max)},
+                       {"irradiance_min", number(m.irradiance_min)},
+                       {"irradiance_max", number(m.irradiance_max)}};
+  }
+  return j;
+}
+
+}  // namespace boostdesign

@@ -1,0 +1,138 @@
+// simulate(): run setup, the C++ reference controller in the loop, CSV output.
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <ostream>
+#include <set>
+
+#include "boostdesign/sim_loop.hpp"
+
+namespace boostdesign {
+
+namespace {
+
+std::string fmt(double v) {
+  char buf[64];
+  const auto res = std::to_chars(buf, buf + sizeof buf, v);  // shortest round-trip form
+  return std::string(buf, res.ptr);
+}
+
+long steps_for(double t_s, double Ts) { return std::lround(t_s / Ts); }
+
+}  // namespace
+
+long effective_decimation(const Design& design, const Scenario& scenario, const SimOptions& options) {
+  if (options.decimation > 0) return options.decimation;
+  if (design.config.simulation.decimation > 0) return design.config.simulation.decimation;
+  const double t_end = options.t_end_s > 0 ? options.t_end_s : scenario.t_end_s;
+  return std::max(1L, steps_for(t_end, design.config.simulation.Ts_s) / 20000);
+}
+
+RunSetup make_run_setup(const Design& design, const Scenario& sc, const SimOptions& options) {
+  const Config& cfg = design.config;
+  const SimulationSettings& ss = cfg.simulation;
+  RunSetup st;
+  LoopSettings& ls = st.loop;
+  ls.Ts_s = ss.Ts_s;
+  st.t_end_s = options.t_end_s > 0 ? options.t_end_s : sc.t_end_s;
+  ls.n_steps = std::max(1L, steps_for(st.t_end_s, ls.Ts_s));
+  const double ratio = ss.controller_period_s / ss.Ts_s;
+  const long every = std::lround(ratio);
+  if (every < 1 || std::fabs(ratio - static_cast<double>(every)) > 1e-9 * ratio)
+    throw ConfigError("simulation.controller_period", fmt(ss.controller_period_s),
+                      "must be an integer multiple of simulation.Ts = " + fmt(ss.Ts_s) + " s");
+  ls.ctrl_every = static_cast<int>(every);
+  ls.decimation = effective_decimation(design, sc, options);
+  ls.event_located = options.event_located.value_or(ss.event_located);
+  if (ls.event_located) {
+    const ExactModes<2> m = converter_modes(cfg.circuit, ls.Ts_s);
+    if (!m.supports_series())
+      throw ConfigError("simulation.Ts", fmt(ss.Ts_s),
+                        "too long for event-located switching (needs Ts·‖A_σ‖∞ ≤ 4)");
+  }
+  const NoiseSettings& nz = ss.noise;
+  st.noise_on = options.noise.value_or(true) && nz.power > 0.0 && nz.seen_by != NoiseSeenBy::None;
+  if (st.noise_on) {
+    ls.noise_to_controller = nz.seen_by == NoiseSeenBy::Both || nz.seen_by == NoiseSeenBy::Controller;
+    ls.noise_to_estimator = nz.seen_by == NoiseSeenBy::Both || nz.seen_by == NoiseSeenBy::Estimator;
+  }
+  st.seed = options.seed.value_or(nz.seed);
+  st.noise_power = nz.power;
+  st.noise_highpass_Hz = nz.highpass_Hz;
+  // Chattering guard (issue 3): events in a window of guard_window_periods target periods.
+  const double period_steps = 1.0 / (design.fs_target_Hz * ls.Ts_s);
+  ls.guard_window_steps = std::max(1L, std::lround(options.guard_window_periods * period_steps));
+  ls.guard_max_switches = std::max(2L, std::lround(options.guard_factor * 2.0 * options.guard_window_periods));
+
+  // Initial state and estimator guess.
+  const double vin0 = sc.pv_battery ? sc.pv.vin0_V : sc.vin.value(0.0);
+  const double iload0 = sc.pv_battery ? 0.0 : sc.iload.value(0.0);
+  if (sc.has_initial_state) st.x0 << sc.iL0_A, sc.vo0_V, vin0;
+  else if (ss.has_initial_state) st.x0 << ss.iL0_A, ss.vo0_V, vin0;
+  else st.x0 << 0.0, vin0, vin0;  // power-up: iL = 0, vo = vin (DESIGN.md §6)
+  ls.p1_guess = sc.has_estimator_guess ? sc.p1_guess_V : vin0;
+  ls.p2_guess = sc.has_estimator_guess ? sc.p2_guess_A : iload0;
+
+  std::set<long> b = {0};
+  for (double e : sc.events_s) {
+    const long k = steps_for(e, ls.Ts_s);
+    if (k > 0 && k < ls.n_steps) b.insert(k);
+  }
+  st.boundaries.assign(b.begin(), b.end());
+  return st;
+}
+
+void finish_result(const Design&, const Scenario& sc, const RunSetup& st, const LoopOutcome& out,
+                   const MetricsAccumulator& metrics, SimResult& r) {
+  r.scenario = sc.name;
+  r.status = out.status;
+  r.message = out.message;
+  r.t_end_s = st.t_end_s;
+  r.steps = out.steps;
+  r.t_stop_s = static_cast<double>(out.steps) * st.loop.Ts_s;
+  r.switch_count = out.switches;
+  r.event_located = st.loop.event_located;
+  r.segments = metrics.segments();
+}
+
+SimResult simulate(const Design& design, const Scenario& scenario, const SimOptions& options,
+                   const SampleSink& sink) {
+  SwitchingController ctrl(design, scenario.estimator ? SwitchingController::configured_form(design)
+                                                      : EstimatorForm::None);
+  return simulate_with(ctrl, design, scenario, options, sink);
+}
+
+CsvWriter::CsvWriter(std::ostream& out, bool pv_battery) : out_(&out), pv_battery_(pv_battery) {
+  *out_ << "t,iL,vo,vin,iload,sigma,p1_hat,p2_hat,s,h";
+  if (pv_battery_) *out_ << ",irradiance,v_pv,i_pv,i_bat,v_bat,soc";
+  *out_ << '\n';
+}
+
+void CsvWriter::operator()(const Sample& s) {
+  std::string line;
+  line.reserve(256);
+  for (double v : {s.t_s, s.iL_A, s.vo_V, s.vin_V, s.iload_A}) {
+    line += fmt(v);
+    line += ',';
+  }
+  line += s.sigma ? '1' : '0';
+  for (double v : {s.p1_hat_V, s.p2_hat_A, s.s, s.h}) {
+    line += ',';
+    line += fmt(v);
+  }
+  if (pv_battery_)
+    for (double v : {s.irradiance_W_m2, s.v_pv_V, s.i_pv_A, s.i_bat_A, s.v_bat_V, s.soc}) {
+      line += ',';
+      line += fmt(v);
+    }
+  line += '\n';
+  *out_ << line;
+}
+
+SimResult simulate_to_csv(const Design& design, const Scenario& scenario, std::ostream& out,
+                          const SimOptions& options) {
+  CsvWriter writer(out, scenario.pv_battery);
+  return simulate(design, scenario, options, [&](const Sample& s) { writer(s); });
+}
+
+}  // namespace boostdesign

@@ -1,0 +1,167 @@
+#include "boostdesign/validation.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+
+#include "boostdesign/scenario.hpp"
+#include "boostdesign/sliding.hpp"
+
+namespace boostdesign {
+
+namespace {
+
+std::string fmt(double v) {
+  char buf[64];
+  const auto res = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 6);
+  return std::string(buf, res.ptr);
+}
+
+double slowest_settling(const Design& d) {
+  double t = 0.0;
+  for (const SlidingPoint& s : d.sliding) t = std::max(t, s.settling_time_s);
+  if (!(t > 0.0)) t = settling_time_2pct(slowest_sliding_pole(d.config.circuit, d.P, report_points(d.config.circuit)));
+  // The estimator must settle too: 2 % of a λ-pole chain of multiplicity ≤ 2 within ~6/λ.
+  return std::max(t, 6.0 / d.config.estimator.lambda_per_s);
+}
+
+// Scale for the p̂ tolerance: the largest magnitude of the parameter's range (iLoad may be 0).
+double p_scale(const Range& r, double p) {
+  return std::max({std::fabs(p), std::fabs(r.min), std::fabs(r.max), 1e-12});
+}
+
+// fs_run: the run whose fs is judged (the same run, or its noise-free twin).
+void judge(const Design& d, const std::string& run, const SimResult& r, const SimResult& fs_run,
+           ValidationResult& out) {
+  const Config& cfg = d.config;
+  const ValidationSettings& vs = cfg.validation;
+  auto add = [&](int seg, const std::string& q, double value, double limit, const std::string& unit) {
+    out.checks.push_back({run, seg, q, value, limit, unit, std::isfinite(value) && std::fabs(value) <= limit});
+  };
+  if (r.status != SimStatus::Completed) {
+    out.checks.push_back({run, 0, "status", 0.0, 0.0, "", false});
+    out.checks.back().unit = std::string(to_string(r.status)) + ": " + r.message;
+    return;
+  }
+  for (size_t i = 0; i < r.segments.size(); ++i) {
+    const SegmentMetrics& s = r.segments[i];
+    const int seg = static_cast<int>(i);
+    // Settled before its steady-state window (value: settling time beyond the window start).
+    out.checks.push_back({run, seg, "settled", s.settling_time, s.t_window_start - s.t_start, "s", s.settled});
+    add(seg, "vo_error", s.vo_error, vs.vo_tol_rel * cfg.circuit.vo_ref_V, "V");
+    const double fs = i < fs_run.segments.size() ? fs_run.segments[i].fs_avg : NAN;
+    add(seg, "fs_error", fs - d.fs_target_Hz, vs.fs_tol_rel * d.fs_target_Hz, "Hz");
+    add(seg, "p1_hat_error", s.p1_hat_error, vs.p_tol_rel * p_scale(cfg.circuit.vin_V, s.vin_mean), "V");
+    add(seg, "p2_hat_error", s.p2_hat_error, vs.p_tol_rel * p_scale(cfg.circuit.iload_A, s.iload_mean), "A");
+  }
+}
+
+}  // namespace
+
+ValidationResult validate_design(const Design& d, const ValidationOptions& opt) {
+  ValidationResult out;
+  out.criteria = d.config.validation;
+  const Circuit& c = d.config.circuit;
+  const double settle = slowest_settling(d);
+  const double non_steady = 0.8;  // SimOptions::steady_fraction = 0.2
+  SimOptions so;
+  so.noise = opt.noise;
+
+  // S2 step test, time-scaled so that its shortest segment (0.05 s) can settle.
+  out.s2_time_scale = std::max(0.1, 2.5 * settle / non_steady / 0.05) * opt.time_scale;
+  const Scenario s2 = time_scaled(scenario_s2(c), out.s2_time_scale);
+  auto run = [&](const std::string& name, const Scenario& sc) {
+    const SimResult r = simulate(d, sc, so);
+    out.simulated_s += r.t_stop_s;
+    out.steps += r.steps;
+    out.runs.push_back({name, r.t_end_s, r.status, r.message, r.segments});
+    if (opt.fs_without_noise && so.noise.value_or(true)) {
+      SimOptions quiet = so;
+      quiet.noise = false;
+      const SimResult q = simulate(d, sc, quiet);
+      out.simulated_s += q.t_stop_s;
+      out.steps += q.steps;
+      judge(d, name, r, q, out);
+    } else {
+      judge(d, name, r, r, out);
+    }
+  };
+  run("S2", s2);
+
+  // Step/hold at each corner: from the nominal equilibrium with the estimator at the nominal
+  // p, the parameters jump to the corner at t = 0 and are held.
+  out.corner_t_end_s = std::max(5e-3, 3.0 * settle) / non_steady * opt.time_scale;
+  const Vector2 p_nom = nominal_parameters(c);
+  const Vector2 x_nom = equilibrium(c, p_nom);
+  const std::vector<Vector2> points = report_points(c);
+  for (size_t i = 1; i < points.size(); ++i) {
+    Scenario sc;
+    sc.name = "corner";
+    sc.t_end_s = out.corner_t_end_s;
+    sc.estimator = true;
+    sc.vin.points = {{0.0, points[i](0), false}};
+    sc.iload.points = {{0.0, points[i](1), false}};
+    sc.has_initial_state = true;
+    sc.iL0_A = x_nom(0);
+    sc.vo0_V = x_nom(1);
+    sc.has_estimator_guess = true;
+    sc.p1_guess_V = p_nom(0);
+    sc.p2_guess_A = p_nom(1);
+    run("corner vin=" + fmt(points[i](0)) + " V iload=" + fmt(points[i](1)) + " A", sc);
+  }
+
+  size_t failed = 0;
+  const ValidationCheck* first = nullptr;
+  for (const ValidationCheck& ch : out.checks)
+    if (!ch.pass) {
+      ++failed;
+      if (!first) first = &ch;
+    }
+  out.pass = failed == 0 && !out.checks.empty();
+  if (out.pass) {
+    out.reason = "all " + std::to_string(out.checks.size()) + " checks passed";
+  } else if (first) {
+    out.reason = std::to_string(failed) + " of " + std::to_string(out.checks.size()) + " checks failed; first: " +
+                 first->run + " segment " + std::to_string(first->segment) + " " + first->quantity +
+                 (first->quantity == "status" ? " " + first->unit
+                                              : " = " + fmt(first->value) + " " + first->unit + " (limit ±" +
+                                                    fmt(first->limit) + " " + first->unit + ")");
+  } else {
+    out.reason = "no checks ran";
+  }
+  return out;
+}
+
+nlohmann::json validation_json(const ValidationResult& r) {
+  nlohmann::json checks = nlohmann::json::array();
+  for (const ValidationCheck& c : r.checks)
+    checks.push_back({{"run", c.run},
+                      {"segment", c.segment},
+                      {"quantity", c.quantity},
+                      {"value", std::isfinite(c.value) ? nlohmann::json(c.value) : nlohmann::json(nullptr)},
+                      {"limit", c.limit},
+                      {"unit", c.unit},
+                      {"pass", c.pass}});
+  nlohmann::json runs = nlohmann::json::array();
+  for (const ValidationRunSummary& s : r.runs) {
+    SimResult tmp;
+    tmp.segments = s.segments;
+    runs.push_back({{"name", s.name},
+                    {"t_end", s.t_end_s},
+                    {"status", to_string(s.status)},
+                    {"message", s.message},
+                    {"segments", metrics_json(tmp)["segments"]}});
+  }
+  return {{"pass", r.pass},
+          {"reason", r.reason},
+          {"criteria",
+           {{"vo_tol_rel", r.criteria.vo_tol_rel}, {"fs_tol_rel", r.criteria.fs_tol_rel}, {"p_tol_rel", r.criteria.p_tol_rel}}},
+          {"simulated_s", r.simulated_s},
+          {"steps", r.steps},
+          {"s2_time_scale", r.s2_time_scale},
+          {"corner_t_end", r.corner_t_end_s},
+          {"checks", checks},
+          {"runs", runs}};
+}
+
+}  // namespace boostdesign

@@ -1,0 +1,200 @@
+// Software in the loop (issue 4): the simulator's inner loop (sim_loop.hpp) runs the generated
+// float C controller in place of the double-precision C++ one. The C controllers are the
+// checked-in golden headers, compiled into this C++ translation unit, which also proves that
+// the golden files build and run as shipped (their freshness is checked here and in
+// test_codegen's golden test).
+//
+// Compared, same scenario, same noise sequence (the seed of the config):
+//   cycle-averaged vo waveforms within 0.1 V RMS, switching counts within 1 %, p̂ within 0.1 %
+// (p̂ relative to the parameter's scale: vin nominal, the iLoad range)
+// on S2 with the paper design, on a corner of the paper's operating box, and on S2 with the
+// polynomial-estimator design.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "boostdesign/controller.hpp"
+#include "boostdesign/sim_loop.hpp"
+#include "boostdesign/simulate.hpp"
+#include "codegen/golden/paper_controller.h"
+#include "codegen/golden/polynomial_controller.h"
+#include "codegen/support.hpp"
+
+using namespace boostdesign;
+using namespace boostdesign::testing;
+
+namespace {
+
+static_assert(BD_REAL_IS_FLOAT == 1, "the SIL test runs the float build of the generated controller");
+
+// The sim_loop controller contract around a generated C controller.
+template <class State, void (*Init)(State*, BD_REAL, BD_REAL), int (*Step)(State*, BD_REAL, BD_REAL),
+          void (*Estimate)(const State*, BD_REAL*, BD_REAL*)>
+class GeneratedController {
+ public:
+  void init(double vin0_V, double iload0_A) { Init(&st_, static_cast<BD_REAL>(vin0_V), static_cast<BD_REAL>(iload0_A)); }
+  int step(double iL_A, double vo_V) { return Step(&st_, static_cast<BD_REAL>(iL_A), static_cast<BD_REAL>(vo_V)); }
+  Vector2 estimate() const {
+    BD_REAL vin = 0, iload = 0;
+    Estimate(&st_, &vin, &iload);
+    return {static_cast<double>(vin), static_cast<double>(iload)};
+  }
+  // s = (v s) / v: the controller keeps the surface scaled by v = max(p̂1, floor) > 0.
+  double surface() const { return static_cast<double>(st_.s_scaled) / static_cast<double>(st_.vin_used); }
+  double width() const { return static_cast<double>(st_.h); }
+
+ private:
+  State st_{};
+};
+
+using PaperC = GeneratedController<bd_paper_state, bd_paper_init, bd_paper_step, bd_paper_estimate>;
+using PolynomialC =
+    GeneratedController<bd_polynomial_state, bd_polynomial_init, bd_polynomial_step, bd_polynomial_estimate>;
+
+struct Trace {
+  std::vector<Sample> samples;
+  std::vector<double> vo_cycle_mean;  // V, one value per target switching period
+  SimResult result;
+};
+
+// Samples every kDecimation plant steps; vo is also kept as its mean over each window of one
+// target switching period (kDecimation · kSamplesPerPeriod steps), which removes the switching
+// ripple: the cycle-averaged waveform.
+constexpr int kDecimation = 10;
+
+template <class Controller>
+Trace run(Controller& ctrl, const Design& d, const Scenario& sc) {
+  Trace t;
+  SimOptions opt;
+  opt.decimation = kDecimation;
+  const long per_period = std::lround(1.0 / (d.fs_target_Hz * d.config.simulation.Ts_s * kDecimation));
+  double sum = 0;
+  long count = 0;
+  t.result = simulate_with(ctrl, d, sc, opt, [&](const Sample& s) {
+    t.samples.push_back(s);
+    sum += s.vo_V;
+    if (++count == per_period) {
+      t.vo_cycle_mean.push_back(sum / static_cast<double>(count));
+      sum = 0;
+      count = 0;
+    }
+  });
+  return t;
+}
+
+struct Agreement {
+  double vo_rms_V = 0;       // RMS of vo_C - vo_ref over the samples (ripple included)
+  double vo_avg_rms_V = 0;   // RMS of the difference of the cycle-averaged vo
+  double switch_rel = 0;     // |count_C - count_ref| / count_ref
+  double p1_rel = 0;         // max |p̂1_C - p̂1_ref| / vin scale
+  double p2_rel = 0;         // max |p̂2_C - p̂2_ref| / iLoad scale
+};
+
+Agreement agreement(const Design& d, const Trace& c, const Trace& ref) {
+  Agreement a;
+  EXPECT_EQ(c.samples.size(), ref.samples.size());
+  const size_t n = std::min(c.samples.size(), ref.samples.size());
+  const Circuit& circ = d.config.circuit;
+  const double p1_scale = circ.vin_V.nominal;
+  const double p2_scale = std::max(1.0, circ.iload_A.max - circ.iload_A.min);
+  double sum = 0;
+  for (size_t i = 0; i < n; ++i) {
+    EXPECT_EQ(c.samples[i].t_s, ref.samples[i].t_s);
+    const double dv = c.samples[i].vo_V - ref.samples[i].vo_V;
+    sum += dv * dv;
+    a.p1_rel = std::max(a.p1_rel, std::fabs(c.samples[i].p1_hat_V - ref.samples[i].p1_hat_V) / p1_scale);
+    a.p2_rel = std::max(a.p2_rel, std::fabs(c.samples[i].p2_hat_A - ref.samples[i].p2_hat_A) / p2_scale);
+  }
+  a.vo_rms_V = n ? std::sqrt(sum / static_cast<double>(n)) : HUGE_VAL;
+  EXPECT_EQ(c.vo_cycle_mean.size(), ref.vo_cycle_mean.size());
+  const size_t m = std::min(c.vo_cycle_mean.size(), ref.vo_cycle_mean.size());
+  double sum_avg = 0;
+  for (size_t i = 0; i < m; ++i) {
+    const double dv = c.vo_cycle_mean[i] - ref.vo_cycle_mean[i];
+    sum_avg += dv * dv;
+  }
+  a.vo_avg_rms_V = m ? std::sqrt(sum_avg / static_cast<double>(m)) : HUGE_VAL;
+  a.switch_rel = std::fabs(static_cast<double>(c.result.switch_count - ref.result.switch_count)) /
+                 static_cast<double>(ref.result.switch_count);
+  return a;
+}
+
+void expect_agreement(const Design& d, const Trace& c, const Trace& ref, const std::string& what) {
+  ASSERT_EQ(ref.result.status, SimStatus::Completed) << what << ": " << ref.result.message;
+  ASSERT_EQ(c.result.status, SimStatus::Completed) << what << ": " << c.result.message;
+  const Agreement a = agreement(d, c, ref);
+  std::printf("[ sil      ] %s: cycle-averaged vo RMS diff %.4g V, raw vo RMS diff %.4g V, switches C %ld ref %ld (rel %.3g), max p1 diff %.3g, p2 diff %.3g "
+              "(relative to scale), %zu samples\n",
+              what.c_str(), a.vo_avg_rms_V, a.vo_rms_V, c.result.switch_count, ref.result.switch_count, a.switch_rel, a.p1_rel,
+              a.p2_rel, c.samples.size());
+  // Cycle-averaged: the raw samples also compare the phase of the ~1 V switching ripple, which a
+  // single float rounding at a threshold tie shifts by one sample for good (docs/firmware.md);
+  // the raw figure is printed above for the record.
+  EXPECT_LE(a.vo_avg_rms_V, 0.1) << what;
+  EXPECT_LE(a.switch_rel, 0.01) << what;
+  EXPECT_LE(a.p1_rel, 1e-3) << what;
+  EXPECT_LE(a.p2_rel, 1e-3) << what;
+  EXPECT_GT(ref.result.switch_count, 1000) << what;  // a switching run, not a stalled one
+}
+
+// The compiled-in golden headers are the current generator output for these designs.
+void expect_golden_current(const Design& d) {
+  EXPECT_EQ(params_header(d, Precision::Float), read_text(source_path("tests/codegen/golden/" + params_header_name(d))))
+      << "regenerate the golden files (docs/firmware.md)";
+  EXPECT_EQ(controller_header(d, Precision::Float),
+            read_text(source_path("tests/codegen/golden/" + controller_header_name(d))))
+      << "regenerate the golden files (docs/firmware.md)";
+}
+
+}  // namespace
+
+TEST(CodegenSil, PaperS2FloatCAgreesWithDoubleReference) {
+  const Design& d = design_from_config("paper.json");
+  expect_golden_current(d);
+  const Scenario sc = scenario_s2(d.config.circuit);
+  SwitchingController ref_ctrl(d, SwitchingController::configured_form(d));
+  PaperC c_ctrl;
+  const Trace ref = run(ref_ctrl, d, sc);
+  expect_agreement(d, run(c_ctrl, d, sc), ref, "paper S2");
+  // Why the raw (ripple-included) comparison is not the criterion: the sampled loop is not
+  // sensitive to small perturbations as such. The double reference started 1 µA away stays in
+  // lock-step, switch for switch; only a decision flipped at a threshold tie (as float rounding
+  // occasionally does) shifts the ripple phase by a sample for good.
+  Scenario nudged = sc;
+  nudged.has_initial_state = true;
+  nudged.iL0_A = 1e-6;
+  nudged.vo0_V = sc.vin.points.front().value;  // the power-up state otherwise
+  SwitchingController ref2(d, SwitchingController::configured_form(d));
+  const Trace nudged_run = run(ref2, d, nudged);
+  const Agreement base = agreement(d, nudged_run, ref);
+  std::printf("[ sil      ] paper S2, double reference vs itself from iL0 = 1 uA: raw vo RMS diff %.3g V, switches %ld / %ld\n",
+              base.vo_rms_V, nudged_run.result.switch_count, ref.result.switch_count);
+  EXPECT_LE(base.vo_rms_V, 1e-3);
+  EXPECT_EQ(nudged_run.result.switch_count, ref.result.switch_count);
+}
+
+TEST(CodegenSil, PaperCornerOfTheOperatingBox) {
+  const Design& d = design_from_config("paper.json");
+  const Circuit& c = d.config.circuit;
+  // vin = vin.max, iLoad = iLoad.max from power-up, estimator started at the nominal p.
+  Scenario sc;
+  sc.name = "corner";
+  sc.t_end_s = 0.1;
+  sc.vin.points = {{0.0, c.vin_V.max, false}};
+  sc.iload.points = {{0.0, c.iload_A.max, false}};
+  sc.has_estimator_guess = true;
+  sc.p1_guess_V = c.vin_V.nominal;
+  sc.p2_guess_A = c.iload_A.nominal;
+  SwitchingController ref_ctrl(d, SwitchingController::configured_form(d));
+  PaperC c_ctrl;
+  expect_agreement(d, run(c_ctrl, d, sc), run(ref_ctrl, d, sc), "paper corner (400 V, 20 A)");
+}
+
+TEST(CodegenSil, PolynomialEstimatorS2) {
+  const Design& d = design_from_config("polynomial.json");
+  expect_golden_current(d);
+  const Scenario sc = scenario_s2(d.config.circuit);
+  SwitchingController ref_ctrl(d, SwitchingController::configured_form(d));
+  PolynomialC c_ctrl;
+  expect_agreement(d, run(c_ctrl, d, sc), run(ref_ctrl, d, sc), "polynomial S2");
+}

@@ -1,0 +1,224 @@
+// Scenarios, outputs and run control: custom scenarios (schema, errors, ramps), S3, CSV and
+// metrics JSON, determinism, chattering guard.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <iostream>
+#include <sstream>
+
+#include "boostdesign/config.hpp"
+#include "boostdesign/design.hpp"
+#include "boostdesign/scenario.hpp"
+#include "boostdesign/sim_loop.hpp"
+#include "boostdesign/simulate.hpp"
+
+namespace bd = boostdesign;
+using nlohmann::json;
+
+namespace {
+
+const bd::Design& paper() {
+  static const bd::Design d = [] {
+    const bd::DesignResult r = bd::synthesize(bd::load_config(std::string(BOOSTDESIGN_SOURCE_DIR) + "/configs/paper.json"));
+    EXPECT_EQ(r.status, bd::DesignStatus::Done) << r.message;
+    return r.design;
+  }();
+  return d;
+}
+
+bd::Config with_scenarios(const json& scenarios) {
+  bd::Config c = paper().config;
+  c.extra["scenarios"] = scenarios;
+  return c;
+}
+
+std::string error_path(const json& scenarios) {
+  try {
+    bd::custom_scenarios(with_scenarios(scenarios));
+  } catch (const bd::ConfigError& e) {
+    return e.path();
+  }
+  return "(no error)";
+}
+
+}  // namespace
+
+TEST(SimScenario, CustomScenarioSchemaAndErrorsNameTheJsonPath) {
+  const json ok = {{"ramp_down",
+                    {{"t_end", 0.06},
+                     {"estimator", true},
+                     {"vin", json::array({{{"t", 0}, {"value", 350}}, {{"t", 0.02}, {"value", 350}},
+                                          {{"t", 0.04}, {"value", 320}, {"ramp", true}}})},
+                     {"iload", json::array({{{"t", 0}, {"value", 0}}, {{"t", 0.05}, {"value", 5}}})}}}};
+  const std::vector<bd::Scenario> s = bd::custom_scenarios(with_scenarios(ok));
+  ASSERT_EQ(s.size(), 1u);
+  EXPECT_EQ(s[0].name, "ramp_down");
+  EXPECT_DOUBLE_EQ(s[0].vin.value(0.01), 350.0);
+  EXPECT_DOUBLE_EQ(s[0].vin.value(0.03), 335.0);
+  EXPECT_DOUBLE_EQ(s[0].vin.value(0.05), 320.0);
+  EXPECT_DOUBLE_EQ(s[0].iload.value(0.049), 0.0);
+  EXPECT_DOUBLE_EQ(s[0].iload.value(0.05), 5.0);
+  EXPECT_EQ(s[0].events_s, (std::vector<double>{0.02, 0.04, 0.05}));
+  EXPECT_EQ(bd::scenario_names(with_scenarios(ok)), (std::vector<std::string>{"S1", "S2", "S3", "ramp_down"}));
+  EXPECT_EQ(bd::scenario_by_name(with_scenarios(ok), "ramp_down").t_end_s, 0.06);
+
+  EXPECT_EQ(error_path({{"x", {{"vin", json::array({{{"t", 0}, {"value", 350}}})}}}}), "scenarios.x.t_end");
+  EXPECT_EQ(error_path({{"x", {{"t_end", -1}}}}), "scenarios.x.t_end");
+  EXPECT_EQ(error_path({{"x", {{"t_end", 0.1}, {"estimator", "yes"}}}}), "scenarios.x.estimator");
+  EXPECT_EQ(error_path({{"x", {{"t_end", 0.1}, {"speed", 1}}}}), "scenarios.x.speed");
+  EXPECT_EQ(error_path({{"x", {{"t_end", 0.1}, {"vin", json::array({{{"t", 0.01}, {"value", 350}}})}}}}),
+            "scenarios.x.vin[0].t");
+  EXPECT_EQ(error_path({{"x",
+                         {{"t_end", 0.1},
+                          {"vin", json::array({{{"t", 0}, {"value", 350}}, {{"t", 0.05}, {"value", -2}}})}}}}),
+            "scenarios.x.vin[1].value");
+  EXPECT_EQ(error_path({{"x",
+                         {{"t_end", 0.1},
+                          {"iload", json::array({{{"t", 0}, {"value", 1}}, {{"t", 0}, {"value", 2}}})}}}}),
+            "scenarios.x.iload[1].t");
+  EXPECT_EQ(error_path({{"S2", {{"t_end", 0.1}}}}), "scenarios.S2");
+  EXPECT_EQ(error_path({{"a/b", {{"t_end", 0.1}}}}), "scenarios.a/b");
+  EXPECT_THROW(bd::scenario_by_name(paper().config, "nope"), bd::ConfigError);
+}
+
+// A constant exo-model estimator following a ramp of slope ṗ lags by ṗ/λ (basic: e' = -λe - ṗ;
+// filtered r = 1: e'' + θe' + θλe = -θṗ, the same steady lag).
+TEST(SimScenario, RampIsTrackedWithTheConstantModelLag) {
+  const json sc = {{"ramp",
+                    {{"t_end", 0.05},
+                     {"vin", json::array({{{"t", 0}, {"value", 350}}, {{"t", 0.01}, {"value", 350}},
+                                          {{"t", 0.04}, {"value", 320}, {"ramp", true}}})}}}};
+  bd::SimOptions o;
+  o.noise = false;
+  o.event_located = true;
+  const bd::SimResult r = bd::simulate(paper(), bd::scenario_by_name(with_scenarios(sc), "ramp"), o);
+  ASSERT_EQ(r.status, bd::SimStatus::Completed) << r.message;
+  ASSERT_EQ(r.segments.size(), 3u);
+  const double slope = -30.0 / 0.03, lambda = paper().config.estimator.lambda_per_s;
+  const bd::SegmentMetrics& ramp = r.segments[1];
+  std::cout << "[figure] ramp lag: p1_hat - vin = " << ramp.p1_hat_error << " V, -ṗ/λ = " << -slope / lambda << " V\n";
+  EXPECT_NEAR(ramp.p1_hat_error, -slope / lambda, 0.05 * std::fabs(slope / lambda));
+  EXPECT_LE(std::fabs(ramp.vo_error), 5e-3 * paper().config.circuit.vo_ref_V);
+}
+
+TEST(SimScenario, S3KeepsVinInRangeAndTracksVoWhileChargingTheBattery) {
+  const bd::Design& d = paper();
+  const bd::Scenario s3 = bd::scenario_s3(d.config.circuit);
+  std::cout << "[figure] S3 array: " << s3.pv.array.n_series() << " series x " << s3.pv.array.n_parallel()
+            << " parallel KC200GT, vin0 = " << s3.pv.vin0_V << " V\n";
+  std::ostringstream csv;
+  bd::SimOptions o;
+  o.decimation = 4000;
+  const bd::SimResult r = bd::simulate_to_csv(d, s3, csv, o);
+  ASSERT_EQ(r.status, bd::SimStatus::Completed) << r.message;
+  ASSERT_TRUE(r.pv_battery.has_value());
+  const bd::PvBatteryMetrics& m = *r.pv_battery;
+  std::cout << "[figure] S3: vin in [" << m.vin_min << ", " << m.vin_max << "] V, battery " << m.v_bat_end << " V, "
+            << m.i_bat_end << " A at the end, SOC " << m.soc_start << " -> " << m.soc_end << "\n";
+  EXPECT_TRUE(m.vin_in_range);
+  EXPECT_GE(m.vin_min, d.config.circuit.vin_V.min);
+  EXPECT_LE(m.vin_max, d.config.circuit.vin_V.max);
+  EXPECT_NEAR(m.i_bat_max, 10.0, 1e-9);  // CC level reached
+  EXPECT_GT(m.soc_end, m.soc_start);
+  // Charge balance: 0.1 s ramp to 10 A (0.5 A·s), 0.1 s at 10 A, 0.1 s CV near 10 A ≈ 2.5 A·s.
+  EXPECT_NEAR((m.soc_end - m.soc_start) * 50.0 * 3600.0, 2.5, 0.05);
+  for (const bd::SegmentMetrics& s : r.segments) {
+    std::cout << "[figure] S3 [" << s.t_start << ", " << s.t_end << "): vo error " << s.vo_error << " V, p̂ errors "
+              << s.p1_hat_error << " V, " << s.p2_hat_error << " A\n";
+    EXPECT_LE(std::fabs(s.vo_error), 5e-3 * d.config.circuit.vo_ref_V);
+  }
+  std::string header;
+  std::istringstream in(csv.str());
+  std::getline(in, header);
+  EXPECT_EQ(header, "t,iL,vo,vin,iload,sigma,p1_hat,p2_hat,s,h,irradiance,v_pv,i_pv,i_bat,v_bat,soc");
+  long rows = 0;
+  for (std::string line; std::getline(in, line);) ++rows;
+  EXPECT_EQ(rows, (r.steps + o.decimation - 1) / o.decimation);
+}
+
+TEST(SimScenario, MetricsJsonUsesTheDocumentedNames) {
+  bd::SimOptions o;
+  o.t_end_s = 0.02;
+  const bd::SimResult r = bd::simulate(paper(), bd::scenario_s2(paper().config.circuit), o);
+  const json j = bd::metrics_json(r);
+  ASSERT_EQ(j.at("segments").size(), 1u);
+  for (const char* key : {"t_start", "t_end", "vo_mean", "vo_error", "vo_ripple_pp", "iL_mean", "fs_avg",
+                          "settling_time", "p1_hat_error", "p2_hat_error", "switch_count"})
+    EXPECT_TRUE(j["segments"][0].contains(key)) << key;
+  EXPECT_EQ(j.at("status"), "completed");
+  EXPECT_EQ(j.at("steps"), 400000);
+}
+
+TEST(SimScenario, SameSeedGivesIdenticalBytesOtherSeedDiffers) {
+  const bd::Scenario s2 = bd::scenario_s2(paper().config.circuit);
+  auto run = [&](unsigned seed) {
+    bd::SimOptions o;
+    o.t_end_s = 0.01;
+    o.seed = seed;
+    o.decimation = 50;
+    std::ostringstream csv;
+    const bd::SimResult r = bd::simulate_to_csv(paper(), s2, csv, o);
+    return csv.str() + bd::metrics_json(r).dump();
+  };
+  const std::string a = run(3), b = run(3), c = run(4);
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, c);
+  EXPECT_GT(a.size(), 100000u);
+}
+
+// h = 0: the ideal law slides at unbounded frequency; the guard stops the run.
+TEST(SimScenario, ChatteringDesignStopsWithTheGuardStatus) {
+  bd::Design d = paper();
+  d.h_nominal = 0.0;
+  d.config.simulation.h_scheduled = false;
+  for (bool ev : {false, true}) {
+    bd::SimOptions o;
+    o.event_located = ev;
+    const bd::SimResult r = bd::simulate(d, bd::scenario_s2(d.config.circuit), o);
+    std::cout << "[figure] h = 0, event_located " << ev << ": " << bd::to_string(r.status) << " at t = " << r.t_stop_s
+              << " s: " << r.message << "\n";
+    EXPECT_EQ(r.status, bd::SimStatus::ChatteringGuard);
+    EXPECT_LT(r.t_stop_s, 0.02);
+    EXPECT_EQ(bd::metrics_json(r).at("status"), "chattering_guard");
+  }
+}
+
+// The software-in-the-loop contract (sim_loop.hpp): a controller with only the required members
+// runs the same loop; with the reference controller inside it gives the same bytes as
+// simulate(), and settings that need the optional members are refused, not run wrongly.
+namespace {
+class MinimalController {
+ public:
+  explicit MinimalController(const bd::Design& d) : inner_(d, bd::SwitchingController::configured_form(d)) {}
+  void init(double vin0, double iload0) { inner_.init(vin0, iload0); }
+  int step(double iL, double vo) { return inner_.step(iL, vo); }
+  bd::Vector2 estimate() const { return inner_.estimate(); }
+  double surface() const { return inner_.surface(); }
+  double width() const { return inner_.width(); }
+
+ private:
+  bd::SwitchingController inner_;
+};
+}  // namespace
+
+TEST(SimScenario, SoftwareInTheLoopContractRunsAnyControllerType) {
+  const bd::Scenario s2 = bd::scenario_s2(paper().config.circuit);
+  bd::SimOptions o;
+  o.t_end_s = 0.01;
+  o.decimation = 100;
+  std::ostringstream a, b;
+  const bd::SimResult ra = bd::simulate_to_csv(paper(), s2, a, o);
+  MinimalController mc(paper());
+  bd::CsvWriter w(b, false);
+  const bd::SimResult rb = bd::simulate_with(mc, paper(), s2, o, [&](const bd::Sample& smp) { w(smp); });
+  EXPECT_EQ(a.str(), b.str());
+  EXPECT_EQ(bd::metrics_json(ra).dump(), bd::metrics_json(rb).dump());
+  o.event_located = true;
+  MinimalController mc2(paper());
+  EXPECT_EQ(bd::simulate_with(mc2, paper(), s2, o, {}).status, bd::SimStatus::Unsupported);
+  bd::Design split = paper();
+  split.config.simulation.noise.seen_by = bd::NoiseSeenBy::Estimator;
+  o.event_located = false;
+  MinimalController mc3(split);
+  EXPECT_EQ(bd::simulate_with(mc3, split, s2, o, {}).status, bd::SimStatus::Unsupported);
+}
