@@ -1,7 +1,11 @@
 #include "boostdesign/design.hpp"
 
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
 #include <sstream>
 
+#include "boostdesign/codegen.hpp"
 #include "boostdesign/fast_sliding.hpp"
 #include "boostdesign/sliding.hpp"
 
@@ -68,6 +72,18 @@ DesignResult synthesize(const Config& cfg) {
   d.kappa = gain.kappa;
   d.estimator_poles = estimator_poles(d.exo, G, d.kappa);
   d.theta = filter_gain(cfg.estimator.lambda_per_s, cfg.estimator.gamma);
+  // The r filters change the error dynamics: A_p - κGC_p Hurwitz is not enough, the whole
+  // filtered estimator (its state matrix F, DESIGN.md §5) must be stable too.
+  {
+    const Eigen::VectorXcd ev = Eigen::EigenSolver<Eigen::MatrixXd>(estimator_realization(d).F).eigenvalues();
+    double max_re = -HUGE_VAL;
+    for (Eigen::Index i = 0; i < ev.size(); ++i) max_re = std::max(max_re, ev(i).real());
+    d.estimator_max_real_part = max_re;
+    if (!(max_re < 0.0))
+      throw ConfigError("estimator", "gamma = " + six_digits(cfg.estimator.gamma) + ", r = " + std::to_string(cfg.estimator.r),
+                        "the filtered estimator is unstable with this model, gamma and r (largest real part of "
+                        "its poles = " + six_digits(max_re) + " 1/s): raise gamma or lower r");
+  }
 
   // §3: ᾱ always, then the analytic center at the requested α.
   d.vertices = lmi_vertices(c);

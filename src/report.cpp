@@ -102,7 +102,8 @@ json design_report(const DesignResult& result, const ReportOptions& o) {
                       {"r", d.config.estimator.r},
                       {"A_p", matrix_json(d.exo.A_p)},
                       {"C_p", matrix_json(d.exo.C_p)},
-                      {"poles", poles}};
+                      {"poles", poles},
+                      {"filtered_max_real_part", d.estimator_max_real_part}};
     json h_rows = json::array();
     const size_t n_i = d.schedule.iload_A.size();
     for (size_t i = 0; i < d.schedule.vin_V.size(); ++i)

@@ -150,3 +150,26 @@ TEST(Synth, SameInputGivesTheSameReport) {
   const std::string b = design_report(synthesize(cfg)).dump();
   EXPECT_EQ(a, b);
 }
+
+TEST(Synth, UnstableFilteredEstimatorIsRejected) {
+  // A_p - κGC_p is placed at -λ, but 2 filters with γ = 2.5 on a 2nd-order polynomial model
+  // destabilise the whole estimator (a pole near +1019 1/s): a config error, not a design.
+  Config cfg = load("paper.json");
+  const ExoModel exo = polynomial_exo_model(2);
+  cfg.estimator.model = ExoModelKind::Polynomial;
+  cfg.estimator.order = 2;
+  cfg.estimator.A_p = exo.A_p;
+  cfg.estimator.C_p = exo.C_p;
+  cfg.estimator.r = 2;
+  try {
+    synthesize(cfg);
+    FAIL() << "expected a ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.path(), "estimator");
+    EXPECT_NE(std::string(e.what()).find("unstable"), std::string::npos) << e.what();
+  }
+  cfg.estimator.r = 1;
+  const DesignResult ok = synthesize(cfg);
+  ASSERT_EQ(ok.status, DesignStatus::Done);
+  EXPECT_LT(ok.design.estimator_max_real_part, 0.0);
+}

@@ -51,6 +51,7 @@ struct Design {
   Eigen::MatrixXd kappa;  // m×2
   Eigen::Matrix2d theta;
   std::vector<std::complex<double>> estimator_poles;
+  double estimator_max_real_part = 0.0;  // of the whole (filtered) estimator, 1/s (< 0 required)
 
   double fs_target_Hz = 0.0;
   double h_nominal = 0.0;
