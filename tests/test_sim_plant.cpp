@@ -16,20 +16,13 @@
 #include "boostdesign/sim_loop.hpp"
 #include "tolerances.hpp"
 
+#include "paper_circuit.hpp"
+
 namespace bd = boostdesign;
 
 namespace {
 
-bd::Circuit paper_circuit() {
-  bd::Circuit c;
-  c.L_H = 1e-3;
-  c.C_F = 50e-6;
-  c.Ro_ohm = {10.0, 10.0, 10.0};
-  c.vin_V = {350.0, 300.0, 400.0};
-  c.iload_A = {0.0, 0.0, 20.0};
-  c.vo_ref_V = 450.0;
-  return c;
-}
+using bd::testing::paper_circuit;
 
 constexpr double kTs = 50e-9;
 

@@ -12,18 +12,13 @@
 #include "boostdesign/simulate.hpp"
 #include "boostdesign/sliding.hpp"
 
+#include "paper_design.hpp"
+
 namespace bd = boostdesign;
 
 namespace {
 
-const bd::Design& paper() {
-  static const bd::Design d = [] {
-    const bd::DesignResult r = bd::synthesize(bd::load_config(std::string(BOOSTDESIGN_SOURCE_DIR) + "/configs/paper.json"));
-    EXPECT_EQ(r.status, bd::DesignStatus::Done) << r.message;
-    return r.design;
-  }();
-  return d;
-}
+const bd::Design& paper() { return bd::testing::paper_design(); }
 
 // S2 without measurement noise: the switching-frequency formula of DESIGN.md §4 is a noise-free
 // statement (noise at the comparator switches early and raises fs; see the validation test).

@@ -12,19 +12,14 @@
 #include "boostdesign/sim_loop.hpp"
 #include "boostdesign/simulate.hpp"
 
+#include "paper_design.hpp"
+
 namespace bd = boostdesign;
 using nlohmann::json;
 
 namespace {
 
-const bd::Design& paper() {
-  static const bd::Design d = [] {
-    const bd::DesignResult r = bd::synthesize(bd::load_config(std::string(BOOSTDESIGN_SOURCE_DIR) + "/configs/paper.json"));
-    EXPECT_EQ(r.status, bd::DesignStatus::Done) << r.message;
-    return r.design;
-  }();
-  return d;
-}
+const bd::Design& paper() { return bd::testing::paper_design(); }
 
 bd::Config with_scenarios(const json& scenarios) {
   bd::Config c = paper().config;

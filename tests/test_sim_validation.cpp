@@ -10,17 +10,12 @@
 #include "boostdesign/hysteresis.hpp"
 #include "boostdesign/validation.hpp"
 
+#include "paper_design.hpp"
+
 namespace bd = boostdesign;
 
 namespace {
-const bd::Design& paper() {
-  static const bd::Design d = [] {
-    const bd::DesignResult r = bd::synthesize(bd::load_config(std::string(BOOSTDESIGN_SOURCE_DIR) + "/configs/paper.json"));
-    EXPECT_EQ(r.status, bd::DesignStatus::Done) << r.message;
-    return r.design;
-  }();
-  return d;
-}
+const bd::Design& paper() { return bd::testing::paper_design(); }
 }  // namespace
 
 TEST(SimValidation, PaperDesignPassesEveryCheckWithoutNoise) {
