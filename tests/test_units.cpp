@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <ostream>
+
 #include <cmath>
 #include <cstdlib>
 #include <string>
@@ -16,6 +18,9 @@ struct Accepted {
   Unit unit;
   double expected_si;  // the decimal value written with its exponent, as a C++ literal
 };
+
+// Readable test names in CTest instead of the parameter's raw bytes.
+void PrintTo(const Accepted& a, std::ostream* os) { *os << '"' << a.text << '"'; }
 
 class UnitsAccepted : public ::testing::TestWithParam<Accepted> {};
 
@@ -56,6 +61,8 @@ struct Rejected {
   Unit unit;
   const char* rule_fragment;  // substring of the rule
 };
+
+void PrintTo(const Rejected& r, std::ostream* os) { *os << '"' << r.text << '"'; }
 
 class UnitsRejected : public ::testing::TestWithParam<Rejected> {};
 
