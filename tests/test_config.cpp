@@ -887,6 +887,8 @@ struct ShippedConfig {
   const char* name;
   double power_W;  // vo*² / Ro.nominal, the rated output power
 };
+// Readable test names in CTest instead of the parameter's raw bytes.
+void PrintTo(const ShippedConfig& s, std::ostream* os) { *os << s.file; }
 
 class Shipped : public ::testing::TestWithParam<ShippedConfig> {};
 
