@@ -52,7 +52,7 @@ double control_rate_Hz(const Design& design) {
   return defaults::kStepsPerSwitchingPeriod * cfg.controller.fs_Hz;
 }
 
-double p1_floor_V(const Design& design) { return 0.01 * design.config.circuit.vin_V.min; }
+double p1_floor_V(const Design& design) { return equilibrium_coefficients(design.config.circuit).p1_floor_V; }
 
 double min_control_rate_Hz(const Design& design) {
   const double fs = design.fs_target_Hz > 0.0 ? design.fs_target_Hz : design.config.controller.fs_Hz;
@@ -63,61 +63,8 @@ double min_control_rate_Hz(const Design& design) {
 // The estimator as one linear system (DESIGN.md §5, filtered form, Errata 2: ζ̂ in the η equation).
 
 EstimatorRealization estimator_realization(const Design& design) {
-  const Circuit& c = design.config.circuit;
-  const Eigen::MatrixXd& A_p = design.exo.A_p;
-  const Eigen::MatrixXd& C_p = design.exo.C_p;
-  const Eigen::MatrixXd& kappa = design.kappa;
-  const Eigen::Matrix2d& theta = design.theta;
-  const int m = static_cast<int>(A_p.rows());
-  const int r = design.config.estimator.r;
-  if (m < 1 || A_p.cols() != m || C_p.rows() != 2 || C_p.cols() != m || kappa.rows() != m ||
-      kappa.cols() != 2 || r < 1)
-    throw std::invalid_argument("codegen: estimator dimensions are inconsistent (A_p, C_p, kappa, r)");
-  const int n = m + 2 * r;
-  const int eta = m;                 // first index of η
-  const int z_r = m + 2 * (r - 1);   // first index of z_r (η itself when r = 1, then z_1 = η + θx)
-  const Eigen::Matrix2d G = input_matrix(c);
-  const double Ro = c.Ro_ohm.nominal;
-
-  EstimatorRealization e;
-  e.m = m;
-  e.r = r;
-  e.F = Eigen::MatrixXd::Zero(n, n);
-  e.B0 = Eigen::MatrixXd::Zero(n, 2);
-  e.B1 = Eigen::MatrixXd::Zero(n, 2);
-  // ζ̂' = A_p ζ̂ + κ z_r.
-  e.F.block(0, 0, m, m) = A_p;
-  e.F.block(0, z_r, m, 2) += kappa;
-  // η' = θ[-(A_σ + θ) x - G C_p ζ̂ - η].
-  e.F.block(eta, 0, 2, m) = -theta * G * C_p;
-  e.F.block(eta, eta, 2, 2) = -theta;
-  // z_2' = θ(z_1 - z_2) with z_1 = η + θ x;  z_i' = θ(z_{i-1} - z_i), i = 3..r.
-  for (int i = 2; i <= r; ++i) {
-    const int zi = m + 2 * (i - 1);
-    const int zprev = m + 2 * (i - 2);  // η for i = 2
-    e.F.block(zi, zprev, 2, 2) = theta;
-    e.F.block(zi, zi, 2, 2) = -theta;
-  }
-  for (int sigma = 0; sigma <= 1; ++sigma) {
-    Eigen::MatrixXd& B = sigma == 0 ? e.B0 : e.B1;
-    const Eigen::Matrix2d A_sigma = mode_matrix(c, sigma, Ro);
-    B.block(eta, 0, 2, 2) = -theta * (A_sigma + theta);
-    if (r == 1)
-      B.block(0, 0, m, 2) = kappa * theta;  // the θ x part of z_1 = η + θ x feeding ζ̂'
-    else
-      B.block(m + 2, 0, 2, 2) = theta * theta;  // the θ x part of z_1 feeding z_2'
-  }
-  // p̂ = C_p ζ̂.
-  e.H = Eigen::MatrixXd::Zero(2, n);
-  e.H.block(0, 0, 2, m) = C_p;
-  e.J = Eigen::MatrixXd::Zero(2, 2);
-  // Start: ζ̂ = C_p⁺ p̂_0 (the minimum-norm exo-state with C_p ζ̂ = p̂_0: zero derivatives for the
-  // polynomial model), z_1 = 0 (no estimation error assumed) so η = -θ x_0, z_i = 0.
-  e.init_p = Eigen::MatrixXd::Zero(n, 2);
-  e.init_p.block(0, 0, m, 2) = C_p.completeOrthogonalDecomposition().pseudoInverse();
-  e.init_x = Eigen::MatrixXd::Zero(n, 2);
-  e.init_x.block(eta, 0, 2, 2) = -theta;
-  return e;
+  return filtered_estimator_realization(design.config.circuit, design.exo, design.kappa, design.theta,
+                                        design.config.estimator.r);
 }
 
 namespace {

@@ -64,7 +64,7 @@ SwitchingController::SwitchingController(const Design& design, EstimatorForm for
   c0_ = ec.c0;
   c1_ = ec.c1;
   vo_ref_ = c.vo_ref_V;
-  p1_floor_ = 0.01 * c.vin_V.min;  // keeps x*(p̂) finite while p̂1 converges (DESIGN.md §2 divides by p1)
+  p1_floor_ = ec.p1_floor_V;
   p_nominal_ = nominal_parameters(c);
   h_scheduled_ = cfg.simulation.h_scheduled;
   h_nominal_ = design.h_nominal;
@@ -130,28 +130,12 @@ SwitchingController::SwitchingController(const Design& design, EstimatorForm for
     Dxi = Cp * K;
     Init = -K;  // ẑ = ζ̂ - κ x
   } else {
-    const MatrixXd& th = design.theta;
-    const Eigen::Index eta = m;  // η rows [m, m+2), z_i rows [m + 2(i-1), m + 2i)
-    F.block(0, 0, m, m) = Ap;
-    if (r == 1) {
-      F.block(0, eta, m, 2) = K;  // ζ̂' = A_p ζ̂ + κ z_1, z_1 = η + θ x
-      for (int s = 0; s < 2; ++s) B[s].block(0, 0, m, 2) = K * th;
-    } else {
-      F.block(0, m + 2 * (r - 1), m, 2) = K;  // ζ̂' = A_p ζ̂ + κ z_r
-    }
-    F.block(eta, 0, 2, m) = -th * G * Cp;  // η' = θ[-(A_σ + θ) x - G C_p ζ̂ - η] (erratum 2: ζ̂)
-    F.block(eta, eta, 2, 2) = -th;
-    for (int s = 0; s < 2; ++s) B[s].block(eta, 0, 2, 2) = -th * (A[s] + th);
-    for (int i = 2; i <= r; ++i) {
-      const Eigen::Index zi = m + 2 * (i - 1);
-      const Eigen::Index prev = m + 2 * (i - 2);  // z_1's slot is η (z_1 = η + θ x)
-      F.block(zi, prev, 2, 2) = th;
-      F.block(zi, zi, 2, 2) = -th;
-      if (i == 2)
-        for (int s = 0; s < 2; ++s) B[s].block(zi, 0, 2, 2) = th * th;
-    }
-    Cxi.block(0, 0, 2, m) = Cp;
-    Init.block(eta, 0, 2, 2) = -th;  // z_1 = η + θ x = 0 at the first sample
+    const EstimatorRealization e = filtered_estimator_realization(c, design.exo, K, design.theta, r);
+    F = e.F;
+    B[0] = e.B0;
+    B[1] = e.B1;
+    Cxi = e.H;
+    Init = e.init_x;  // z_1 = η + θ x = 0 at the first sample
   }
 
   MatrixXd Fd, Bd[2];  // Fd holds Fd - I

@@ -5,7 +5,6 @@
 #include <cmath>
 #include <sstream>
 
-#include "boostdesign/codegen.hpp"
 #include "boostdesign/fast_sliding.hpp"
 #include "boostdesign/sliding.hpp"
 
@@ -49,7 +48,7 @@ void solve_lmi(const LmiProblem& problem, Design& d) {
 
 EquilibriumCoefficients equilibrium_coefficients(const Circuit& c) {
   // iL* = vo* (vo*/Ro + p2) / p1 (DESIGN.md §2).
-  return {c.vo_ref_V * c.vo_ref_V / c.Ro_ohm.nominal, c.vo_ref_V};
+  return {c.vo_ref_V * c.vo_ref_V / c.Ro_ohm.nominal, c.vo_ref_V, 0.01 * c.vin_V.min};
 }
 
 DesignResult synthesize(const Config& cfg) {
@@ -75,7 +74,8 @@ DesignResult synthesize(const Config& cfg) {
   // The r filters change the error dynamics: A_p - κGC_p Hurwitz is not enough, the whole
   // filtered estimator (its state matrix F, DESIGN.md §5) must be stable too.
   {
-    const Eigen::VectorXcd ev = Eigen::EigenSolver<Eigen::MatrixXd>(estimator_realization(d).F).eigenvalues();
+    const Eigen::VectorXcd ev = Eigen::EigenSolver<Eigen::MatrixXd>(
+        filtered_estimator_realization(c, d.exo, d.kappa, d.theta, cfg.estimator.r).F).eigenvalues();
     double max_re = -HUGE_VAL;
     for (Eigen::Index i = 0; i < ev.size(); ++i) max_re = std::max(max_re, ev(i).real());
     d.estimator_max_real_part = max_re;

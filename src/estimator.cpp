@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <cmath>
+#include <stdexcept>
 #include <vector>
 
 namespace boostdesign {
@@ -177,6 +178,62 @@ std::vector<std::complex<double>> estimator_poles(const ExoModel& exo, const Eig
   std::vector<std::complex<double>> poles;
   for (Eigen::Index i = 0; i < es.eigenvalues().size(); ++i) poles.push_back(es.eigenvalues()(i));
   return poles;
+}
+
+EstimatorRealization filtered_estimator_realization(const Circuit& c, const ExoModel& exo,
+                                                    const Eigen::MatrixXd& kappa, const Eigen::Matrix2d& theta,
+                                                    int r) {
+  const Eigen::MatrixXd& A_p = exo.A_p;
+  const Eigen::MatrixXd& C_p = exo.C_p;
+  const int m = static_cast<int>(A_p.rows());
+  if (m < 1 || A_p.cols() != m || C_p.rows() != 2 || C_p.cols() != m || kappa.rows() != m ||
+      kappa.cols() != 2 || r < 1)
+    throw std::invalid_argument("estimator: dimensions are inconsistent (A_p, C_p, kappa, r)");
+  const int n = m + 2 * r;
+  const int eta = m;                 // first index of η
+  const int z_r = m + 2 * (r - 1);   // first index of z_r (η itself when r = 1, then z_1 = η + θx)
+  const Eigen::Matrix2d G = input_matrix(c);
+  const double Ro = c.Ro_ohm.nominal;
+
+  EstimatorRealization e;
+  e.m = m;
+  e.r = r;
+  e.F = Eigen::MatrixXd::Zero(n, n);
+  e.B0 = Eigen::MatrixXd::Zero(n, 2);
+  e.B1 = Eigen::MatrixXd::Zero(n, 2);
+  // ζ̂' = A_p ζ̂ + κ z_r.
+  e.F.block(0, 0, m, m) = A_p;
+  e.F.block(0, z_r, m, 2) += kappa;
+  // η' = θ[-(A_σ + θ) x - G C_p ζ̂ - η].
+  e.F.block(eta, 0, 2, m) = -theta * G * C_p;
+  e.F.block(eta, eta, 2, 2) = -theta;
+  // z_2' = θ(z_1 - z_2) with z_1 = η + θ x;  z_i' = θ(z_{i-1} - z_i), i = 3..r.
+  for (int i = 2; i <= r; ++i) {
+    const int zi = m + 2 * (i - 1);
+    const int zprev = m + 2 * (i - 2);  // η for i = 2
+    e.F.block(zi, zprev, 2, 2) = theta;
+    e.F.block(zi, zi, 2, 2) = -theta;
+  }
+  for (int sigma = 0; sigma <= 1; ++sigma) {
+    Eigen::MatrixXd& B = sigma == 0 ? e.B0 : e.B1;
+    const Eigen::Matrix2d A_sigma = mode_matrix(c, sigma, Ro);
+    B.block(eta, 0, 2, 2) = -theta * (A_sigma + theta);
+    if (r == 1)
+      B.block(0, 0, m, 2) = kappa * theta;  // the θ x part of z_1 = η + θ x feeding ζ̂'
+    else
+      B.block(m + 2, 0, 2, 2) = theta * theta;  // the θ x part of z_1 feeding z_2'
+  }
+  // p̂ = C_p ζ̂.
+  e.H = Eigen::MatrixXd::Zero(2, n);
+  e.H.block(0, 0, 2, m) = C_p;
+  e.J = Eigen::MatrixXd::Zero(2, 2);
+  // Start: ζ̂ = C_p⁺ p̂_0 (the minimum-norm exo-state with C_p ζ̂ = p̂_0: zero derivatives for the
+  // polynomial model), z_1 = 0 (no estimation error assumed) so η = -θ x_0, z_i = 0.
+  e.init_p = Eigen::MatrixXd::Zero(n, 2);
+  e.init_p.block(0, 0, m, 2) = C_p.completeOrthogonalDecomposition().pseudoInverse();
+  e.init_x = Eigen::MatrixXd::Zero(n, 2);
+  e.init_x.block(eta, 0, 2, 2) = -theta;
+  return e;
 }
 
 Eigen::Matrix2d filter_gain(double lambda_per_s, double gamma) {

@@ -60,16 +60,7 @@ double min_control_rate_Hz(const Design& design);
 // Φ - I is kept instead of Φ because Φ ≈ I at firmware rates: in float the increment form keeps
 // the full relative precision of the small entries. init_p, init_x give the state the firmware
 // starts from at its first sample: ξ_0 = init_p p̂_0 + init_x x_0 (ζ̂ = C_p⁺ p̂_0, z_1 = 0).
-struct EstimatorRealization {
-  int m = 0;  // exo-state dimension
-  int r = 0;  // number of first-order filters
-  Eigen::MatrixXd F;       // n×n, 1/s
-  Eigen::MatrixXd B0, B1;  // n×2, mode σ = 0 and σ = 1
-  Eigen::MatrixXd H;       // 2×n
-  Eigen::MatrixXd J;       // 2×2
-  Eigen::MatrixXd init_p;  // n×2
-  Eigen::MatrixXd init_x;  // n×2
-};
+// The filtered estimator of this design (filtered_estimator_realization, estimator.hpp).
 EstimatorRealization estimator_realization(const Design& design);
 
 struct DiscreteEstimator {

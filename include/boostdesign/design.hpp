@@ -74,6 +74,9 @@ DesignResult synthesize(const Config& cfg);
 struct EquilibriumCoefficients {
   double c0 = 0.0;  // vo*^2 / Ro, W
   double c1 = 0.0;  // vo*, V
+  // p1 is clamped below at this floor, V: keeps x*(p̂) finite while p̂1 converges (the C++ and
+  // the generated C controllers both use it).
+  double p1_floor_V = 0.0;
 };
 EquilibriumCoefficients equilibrium_coefficients(const Circuit& c);
 

@@ -45,6 +45,25 @@ EstimatorGain estimator_gain(const ExoModel& exo, const Eigen::Matrix2d& G, doub
 std::vector<std::complex<double>> estimator_poles(const ExoModel& exo, const Eigen::Matrix2d& G,
                                                   const Eigen::MatrixXd& kappa);
 
+// The filtered estimator (DESIGN.md §5, erratum 2: ζ̂ in the η equation) as one linear system
+//   ξ = [ζ̂ (m); η (2); z_2 (2); …; z_r (2)]  (n = m + 2r),   ξ' = F ξ + B_σ x,   p̂ = H ξ + J x,
+// with A_σ at the nominal Ro; ξ_0 = init_p p̂_0 + init_x x_0 starts at ζ̂ = C_p⁺ p̂_0, z_1 = 0.
+// F's eigenvalues are the estimator's whole error dynamics. The C++ controller and the
+// generated C both discretise this one system.
+struct EstimatorRealization {
+  int m = 0;  // exo-state dimension
+  int r = 0;  // number of first-order filters
+  Eigen::MatrixXd F;       // n×n, 1/s
+  Eigen::MatrixXd B0, B1;  // n×2, mode σ = 0 and σ = 1
+  Eigen::MatrixXd H;       // 2×n
+  Eigen::MatrixXd J;       // 2×2
+  Eigen::MatrixXd init_p;  // n×2
+  Eigen::MatrixXd init_x;  // n×2
+};
+EstimatorRealization filtered_estimator_realization(const Circuit& c, const ExoModel& exo,
+                                                    const Eigen::MatrixXd& kappa, const Eigen::Matrix2d& theta,
+                                                    int r);
+
 // θ = γ λ I2 for the filtered estimator.
 Eigen::Matrix2d filter_gain(double lambda_per_s, double gamma);
 
