@@ -190,9 +190,10 @@ void SwitchingController::init(double vin0_V, double iload0_A) {
   x_prev_[0] = x_prev_[1] = 0.0;
   sigma_ = 0;
   duty_ = 0.0;
-  s_ = 0.0;
-  iL_star_ = (c0_ + c1_ * p_hat_[1]) / (p_hat_[0] > p1_floor_ ? p_hat_[0] : p1_floor_);
+  s_scaled_ = 0.0;
+  update_equilibrium();
   h_ = h_scheduled_ ? lookup_h(p_hat_[0], p_hat_[1]) : h_nominal_;
+  h_scaled_ = h_ * p1c_;
 }
 
 }  // namespace boostdesign

@@ -182,6 +182,23 @@ TEST(SimNoise, SpectrumFollowsTheFirstOrderHighPass) {
   EXPECT_LT(psd[3], 0.4 * sigma2);
 }
 
+// The uniform word source: SplitMix64's published first outputs from state 0, and every bit of
+// xoshiro256** set half the time (binomial tolerance).
+TEST(SimNoise, UniformWordsMatchSplitMixAndHaveBalancedBits) {
+  std::uint64_t x = 0;
+  EXPECT_EQ(bd::Xoshiro256::splitmix64(x), 0xe220a8397b1dcdafULL);
+  EXPECT_EQ(bd::Xoshiro256::splitmix64(x), 0x6e789e6aa1b965f4ULL);
+  bd::Xoshiro256 rng(7);
+  const long n = 200000;
+  long ones[64] = {};
+  for (long i = 0; i < n; ++i) {
+    const std::uint64_t w = rng();
+    for (int b = 0; b < 64; ++b) ones[b] += static_cast<long>((w >> b) & 1u);
+  }
+  for (int b = 0; b < 64; ++b)
+    EXPECT_NEAR(static_cast<double>(ones[b]) / n, 0.5, bd::tol::kStatisticalSigmas * 0.5 / std::sqrt(n)) << "bit " << b;
+}
+
 // The ziggurat normal source: moments and tail probabilities of N(0, 1).
 TEST(SimNoise, NormalSourceHasStandardNormalMomentsAndTails) {
   bd::NormalSource src(2024);

@@ -39,7 +39,8 @@ enum class EstimatorForm {
 //   2. p̂_k = Cξ ξ_k + Dξ x_k (Dξ = C_p κ for the basic form, 0 for the filtered one);
 //   3. x*(p̂) = [ (c0 + c1 p̂2) / max(p̂1, p1_floor), vo* ] (DESIGN.md §2 expanded);
 //   4. h = schedule(p̂) (bilinear, clamped) or h_nominal;
-//   5. s = (x_k - x*)' P D x_k; σ = 1 if s ≤ -h, σ = 0 if s ≥ +h, else held.
+//   5. s = (x_k - x*)' P D x_k; σ = 1 if s ≤ -h, σ = 0 if s ≥ +h, else held. Steps 3 and 5 are
+//      evaluated multiplied by max(p̂1, p1_floor) > 0, which leaves out the division.
 class SwitchingController {
  public:
   static constexpr int kMaxStates = limits::kMaxExoStates + 2 * limits::kMaxFilterOrder;  // m + 2r
@@ -62,25 +63,29 @@ class SwitchingController {
   // (noise.seen_by = controller or estimator).
   int step(double iLc_A, double voc_V, double iLe_A, double voe_V) {
     if (form_ != EstimatorForm::None) estimate_from(iLe_A, voe_V);
-    iL_star_ = (c0_ + c1_ * p_hat_[1]) / (p_hat_[0] > p1_floor_ ? p_hat_[0] : p1_floor_);
+    update_equilibrium();
     h_ = h_scheduled_ ? lookup_h(p_hat_[0], p_hat_[1]) : h_nominal_;
-    s_ = surface_at(iLc_A, voc_V);
-    if (s_ <= -h_) sigma_ = 1;
-    else if (s_ >= h_) sigma_ = 0;
+    h_scaled_ = h_ * p1c_;
+    s_scaled_ = surface_scaled_at(iLc_A, voc_V);
+    if (s_scaled_ <= -h_scaled_) sigma_ = 1;
+    else if (s_scaled_ >= h_scaled_) sigma_ = 0;
     duty_ = sigma_;
     return sigma_;
   }
 
   Vector2 estimate() const { return {p_hat_[0], p_hat_[1]}; }  // p̂ = [vin (V), iLoad (A)]
-  double surface() const { return s_; }                        // s at the last sample
+  double surface() const { return s_scaled_ / p1c_; }           // s at the last sample
   double width() const { return h_; }                          // h in use
   int mode() const { return sigma_; }
-  Vector2 equilibrium_estimate() const { return {iL_star_, vo_ref_}; }  // x*(p̂)
+  Vector2 equilibrium_estimate() const { return {iL_num_ / p1c_, vo_ref_}; }  // x*(p̂)
 
-  // s(x) with the current x*(p̂) (no state change): the comparator between samples.
-  double surface_at(double iL_A, double vo_V) const {
-    const double dx0 = iL_A - iL_star_, dx1 = vo_V - vo_ref_;
-    return dx0 * (M_[0] * iL_A + M_[1] * vo_V) + dx1 * (M_[2] * iL_A + M_[3] * vo_V);
+  // s(x) with the current x*(p̂) (no state change).
+  double surface_at(double iL_A, double vo_V) const { return surface_scaled_at(iL_A, vo_V) / p1c_; }
+  // The comparator between samples (event-located switching): ≥ 0 where the comparator leaves
+  // mode σ at state (iL, vo), i.e. s ≥ h in σ = 1 and s ≤ -h in σ = 0, evaluated as p̂1·(±s - h).
+  double switch_condition(double iL_A, double vo_V, int sigma) const {
+    const double s = surface_scaled_at(iL_A, vo_V);
+    return sigma ? s - h_scaled_ : -s - h_scaled_;
   }
   // Event-located switching: the comparator fired between samples.
   void set_mode(int sigma) { sigma_ = sigma; }
@@ -113,6 +118,17 @@ class SwitchingController {
 
  private:
   void estimate_from(double iL_A, double vo_V);
+  // x*(p̂) = [iL_num / p1c, vo*] with p1c = max(p̂1, p1_floor) (DESIGN.md §2). The division is
+  // left out of the per-step path: the comparator works on s·p1c (p1c > 0), as the firmware does.
+  void update_equilibrium() {
+    p1c_ = p_hat_[0] > p1_floor_ ? p_hat_[0] : p1_floor_;
+    iL_num_ = c0_ + c1_ * p_hat_[1];
+  }
+  // s·p1c = (iL·p1c - iL_num)·(PD x)_0 + (vo - vo*)·p1c·(PD x)_1.
+  double surface_scaled_at(double iL_A, double vo_V) const {
+    return (iL_A * p1c_ - iL_num_) * (M_[0] * iL_A + M_[1] * vo_V) +
+           (vo_V - vo_ref_) * p1c_ * (M_[2] * iL_A + M_[3] * vo_V);
+  }
   // ξ ← ξ + (Fd - I) ξ + Bd(σ̄) x_prev; NF > 0 fixes the dimension at compile time, 0 uses n.
   template <int NF>
   void propagate(int n) {
@@ -128,13 +144,16 @@ class SwitchingController {
       bd = bdm;
     }
     if constexpr (NF > 0) {
-      // Fixed size, column-major copy: Eigen vectorises Σ_j col_j ξ_j.
-      using Mat = Eigen::Matrix<double, NF, NF>;
-      using MatB = Eigen::Matrix<double, NF, 2, Eigen::RowMajor>;
-      using Vec = Eigen::Matrix<double, NF, 1>;
-      Eigen::Map<Vec> xi(xi_.data());
-      const Vec next = xi + Eigen::Map<const Mat>(Fd_cm_.data()) * xi + Eigen::Map<const MatB>(bd) * Eigen::Vector2d(u0, u1);
-      xi = next;
+      // Fixed size, column form next = ξ + Σ_j col_j(Fd - I) ξ_j + Bd x: whole-vector operations
+      // the compiler vectorises, and no scalar stores read back as vectors (store forwarding).
+      double next[NF];
+      for (int i = 0; i < NF; ++i) next[i] = xi_[i] + bd[2 * i] * u0 + bd[2 * i + 1] * u1;
+      for (int j = 0; j < NF; ++j) {
+        const double xj = xi_[j];
+        const double* col = &Fd_cm_[static_cast<size_t>(j * NF)];
+        for (int i = 0; i < NF; ++i) next[i] += col[i] * xj;
+      }
+      for (int i = 0; i < NF; ++i) xi_[i] = next[i];
     } else {
       double next[kMaxStates];
       for (int i = 0; i < nn; ++i) {
@@ -175,7 +194,7 @@ class SwitchingController {
   std::array<double, 4 * kMaxGrid * kMaxGrid> cell_{};
 
   double p_hat_[2] = {0.0, 0.0};
-  double iL_star_ = 0, h_ = 0, s_ = 0, duty_ = 0;
+  double p1c_ = 1, iL_num_ = 0, h_ = 0, h_scaled_ = 0, s_scaled_ = 0, duty_ = 0;
   int sigma_ = 0;
 };
 

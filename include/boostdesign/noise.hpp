@@ -3,15 +3,47 @@
 
 #include <cmath>
 #include <cstdint>
-#include <random>
 
 namespace boostdesign {
 
-// Standard normal deviates from std::mt19937_64 through the ziggurat method of Marsaglia &
-// Tsang ("The Ziggurat Method for Generating Random Variables", J. Stat. Software 5(8), 2000;
-// 128 strips), written out here: std::normal_distribution differs between standard libraries,
-// this gives the same bytes wherever std::mt19937_64, std::exp and std::log agree (IEEE-754
-// hosts with glibc). The fast path (≈ 99 % of draws) is one 64-bit draw, a compare and a multiply.
+// Uniform 64-bit words: xoshiro256** (Blackman & Vigna, "Scrambled linear pseudorandom number
+// generators", ACM TOMS 47(4), 2021), its state filled from the seed by SplitMix64 as the authors
+// recommend. Chosen over std::mt19937_64 for speed (a few integer operations per word, no
+// 312-word refill): the simulator draws one word per 50 ns step.
+class Xoshiro256 {
+ public:
+  explicit Xoshiro256(std::uint64_t seed) {
+    for (std::uint64_t& w : s_) w = splitmix64(seed);
+  }
+  std::uint64_t operator()() {
+    const std::uint64_t result = rotl(s_[1] * 5, 7) * 9;
+    const std::uint64_t t = s_[1] << 17;
+    s_[2] ^= s_[0];
+    s_[3] ^= s_[1];
+    s_[1] ^= s_[2];
+    s_[0] ^= s_[3];
+    s_[2] ^= t;
+    s_[3] = rotl(s_[3], 45);
+    return result;
+  }
+  // SplitMix64 (Steele, Lea & Flood 2014): advances x and returns the next mixed word.
+  static std::uint64_t splitmix64(std::uint64_t& x) {
+    std::uint64_t z = (x += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+  }
+
+ private:
+  static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+  std::uint64_t s_[4];
+};
+
+// Standard normal deviates through the ziggurat method of Marsaglia & Tsang ("The Ziggurat
+// Method for Generating Random Variables", J. Stat. Software 5(8), 2000; 128 strips), written out
+// here: std::normal_distribution differs between standard libraries, this gives the same bytes
+// wherever std::exp and std::log agree (IEEE-754 hosts with glibc). The fast path (≈ 99 % of
+// draws) is one 64-bit draw, a compare and a multiply.
 class NormalSource {
  public:
   explicit NormalSource(std::uint64_t seed);
@@ -28,7 +60,7 @@ class NormalSource {
   double tail(std::int32_t hz, unsigned iz);  // wedges and the base strip's tail
   // 53 random bits -> (0, 1) on the double grid.
   double uniform() { return (static_cast<double>(rng_() >> 11) + 0.5) * 0x1.0p-53; }
-  std::mt19937_64 rng_;
+  Xoshiro256 rng_;
   std::uint32_t kn_[128];
   double wn_[128], fn_[128];
 };

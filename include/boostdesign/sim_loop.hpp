@@ -8,7 +8,8 @@
 //   Vector2 estimate() const;  double surface() const;  double width() const;
 // Optional (detected at compile time; a run that needs them returns SimStatus::Unsupported):
 //   int step(double iLc, double voc, double iLe, double voe);  // noise seen by one side only
-//   double surface_at(double iL, double vo) const; void set_mode(int);
+//   double switch_condition(double iL, double vo, int sigma) const;  // ≥ 0: comparator leaves σ
+//   void set_mode(int);
 //   void set_applied_duty(double);                             // event-located switching
 //
 // Everything here is allocation-free per step, has no virtual calls, and uses fixed-size
@@ -293,7 +294,7 @@ struct has_split_step<C, std::void_t<decltype(std::declval<C&>().step(0.0, 0.0, 
 template <class C, class = void>
 struct has_event_interface : std::false_type {};
 template <class C>
-struct has_event_interface<C, std::void_t<decltype(std::declval<const C&>().surface_at(0.0, 0.0)),
+struct has_event_interface<C, std::void_t<decltype(std::declval<const C&>().switch_condition(0.0, 0.0, 0)),
                                           decltype(std::declval<C&>().set_mode(0)),
                                           decltype(std::declval<C&>().set_applied_duty(0.0))>>
     : std::true_type {};
@@ -355,7 +356,7 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
   if constexpr (!has_event_interface<Controller>::value)
     if (ls.event_located) {
       out.status = SimStatus::Unsupported;
-      out.message = "event-located switching needs surface_at/set_mode/set_applied_duty";
+      out.message = "event-located switching needs switch_condition/set_mode/set_applied_duty";
       return out;
     }
   const Modes& modes = drive.modes();
@@ -427,10 +428,7 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
     if constexpr (has_event_interface<Controller>::value) {
       if (ls.event_located) {
         // e(τ) ≥ 0 is the comparator's switching condition in mode sg (DESIGN.md §4).
-        auto event_value = [&](const VecN& xv, int sg) {
-          const double s = ctrl.surface_at(xv(0) + nu_c, xv(1) + nu_c);
-          return sg ? s - ctrl.width() : -s - ctrl.width();
-        };
+        auto event_value = [&](const VecN& xv, int sg) { return ctrl.switch_condition(xv(0) + nu_c, xv(1) + nu_c, sg); };
         double rem = ls.Ts_s;  // time left in the step
         VecN xs = x;           // state at the start of the remainder
         int crossings = 0;
