@@ -76,12 +76,15 @@ SwitchingController::SwitchingController(const Design& design, EstimatorForm for
       throw std::invalid_argument("SwitchingController: hysteresis schedule of unsupported size");
     if (!is_uniform(sch.vin_V) || !is_uniform(sch.iload_A))
       throw std::invalid_argument("SwitchingController: hysteresis schedule grid is not uniform");
-    vin0_ = sch.vin_V.front();
-    iload0_ = sch.iload_A.front();
+    vin_lo_ = sch.vin_V.front();
+    vin_hi_ = sch.vin_V.back();
+    iload_lo_ = sch.iload_A.front();
+    iload_hi_ = sch.iload_A.back();
+    std::copy(sch.vin_V.begin(), sch.vin_V.end(), vin_nodes_.begin());
+    std::copy(sch.iload_A.begin(), sch.iload_A.end(), iload_nodes_.begin());
     n_cell_vin_ = std::max(nv - 1, 1);
     n_cell_iload_ = std::max(ni - 1, 1);
-    cells_vin_ = nv > 1 ? nv - 1 : 0.0;  // a single node: fraction always 0
-    cells_iload_ = ni > 1 ? ni - 1 : 0.0;
+    // A single node: inverse spacing 0, fraction always 0.
     inv_dvin_ = nv > 1 ? (nv - 1) / (sch.vin_V.back() - sch.vin_V.front()) : 0.0;
     inv_diload_ = ni > 1 ? (ni - 1) / (sch.iload_A.back() - sch.iload_A.front()) : 0.0;
     auto node = [&](int i, int j) {
@@ -90,7 +93,7 @@ SwitchingController::SwitchingController(const Design& design, EstimatorForm for
     for (int i = 0; i < n_cell_vin_; ++i)
       for (int j = 0; j < n_cell_iload_; ++j) {
         const double h00 = node(i, j), h10 = node(i + 1, j), h01 = node(i, j + 1), h11 = node(i + 1, j + 1);
-        double* cc = &cell_[static_cast<size_t>(4 * (i * n_cell_iload_ + j))];
+        double* cc = &cells_[static_cast<size_t>(4 * (i * n_cell_iload_ + j))];
         cc[0] = h00;
         cc[1] = h10 - h00;
         cc[2] = h01 - h00;
@@ -172,6 +175,19 @@ SwitchingController::SwitchingController(const Design& design, EstimatorForm for
   if (select_[0] < 0 || select_[1] < 0) select_[0] = select_[1] = -1;
   m_ = static_cast<int>(m);
   init(p_nominal_(0), p_nominal_(1));
+}
+
+void SwitchingController::select_cell(double vin_V, double iload_A) const {
+  // (vin, iLoad) is inside the box; the truncated grid position picks the cell.
+  const int ia = std::min(static_cast<int>((vin_V - vin_lo_) * inv_dvin_), n_cell_vin_ - 1);
+  const int ib = std::min(static_cast<int>((iload_A - iload_lo_) * inv_diload_), n_cell_iload_ - 1);
+  const int nv = inv_dvin_ > 0.0 ? n_cell_vin_ + 1 : 1, ni = inv_diload_ > 0.0 ? n_cell_iload_ + 1 : 1;
+  cell_.vin0 = vin_nodes_[static_cast<size_t>(ia)];
+  cell_.vin1 = vin_nodes_[static_cast<size_t>(std::min(ia + 1, nv - 1))];
+  cell_.iload0 = iload_nodes_[static_cast<size_t>(ib)];
+  cell_.iload1 = iload_nodes_[static_cast<size_t>(std::min(ib + 1, ni - 1))];
+  const double* cc = &cells_[static_cast<size_t>(4 * (ia * n_cell_iload_ + ib))];
+  std::copy(cc, cc + 4, cell_.c);
 }
 
 void SwitchingController::init(double vin0_V, double iload0_A) {

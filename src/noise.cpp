@@ -65,4 +65,17 @@ NoiseGenerator::NoiseGenerator(double power, double highpass_Hz, double Ts_s, st
   }
 }
 
+void NoiseGenerator::refill() {
+  // Locals: the stores to block_ may not alias them, so the recurrence stays in registers.
+  const double sigma = sigma_, a = a_, b = one_minus_a_;
+  double lowpass = lowpass_;
+  for (double& y : block_) {
+    const double w = sigma * normal_.next();
+    y = w - lowpass;
+    lowpass = a * lowpass + b * w;
+  }
+  lowpass_ = lowpass;
+  pos_ = 0;
+}
+
 }  // namespace boostdesign

@@ -23,13 +23,31 @@ MetricsAccumulator::MetricsAccumulator(std::vector<long> boundaries, long n_step
   if (bounds_.empty() || bounds_.front() != 0) bounds_.insert(bounds_.begin(), 0);
   period_steps_ = std::max(1L, std::lround(1.0 / (fs_target_Hz * Ts)));
   next_boundary_ = 0;
+  next_event_ = 0;
   block_mean_.reserve(kMaxBlocks);
   block_end_.reserve(kMaxBlocks);
   block_len_.reserve(kMaxBlocks);
 }
 
-void MetricsAccumulator::start_segment(long k) {
-  if (open_) close_segment(k);
+void MetricsAccumulator::update_next_event() {
+  next_event_ = (!in_window_ && window_start_ < next_boundary_) ? window_start_ : next_boundary_;
+}
+
+void MetricsAccumulator::on_event(long k, BlockSums& open, long switches) {
+  if (k >= next_boundary_) start_segment(k, open, switches);
+  if (!in_window_ && k >= window_start_) {
+    // The open block's steps so far lie before the window; its min/max restart here.
+    pre_window_ = open;
+    open.vo_min = HUGE_VAL;
+    open.vo_max = -HUGE_VAL;
+    w_switches0_ = switches;
+    in_window_ = true;
+  }
+  update_next_event();
+}
+
+void MetricsAccumulator::start_segment(long k, BlockSums& open, long switches) {
+  if (open_) close_segment(k, open, switches);
   seg_k0_ = k;
   seg_k1_ = (seg_ + 1 < bounds_.size()) ? bounds_[seg_ + 1] : n_steps_;
   next_boundary_ = (seg_ + 1 < bounds_.size()) ? seg_k1_ : n_steps_ + 1;
@@ -42,26 +60,34 @@ void MetricsAccumulator::start_segment(long k) {
   block_mean_.clear();
   block_end_.clear();
   block_len_.clear();
-  block_sum_ = 0.0;
-  block_n_ = 0;
   // Blocks of ≥ 10 target periods ending on a 0→1 event: whole cycles (no ripple), with the
   // cycle-to-cycle jitter that measurement noise causes averaged down.
   block_min_ = 10 * period_steps_;
   block_max_ = 20 * period_steps_;
-  w_n_ = w_switches_ = 0;
-  w_vo_ = w_iL_ = w_e1_ = w_e2_ = w_p1_ = w_p2_ = 0.0;
-  w_min_ = HUGE_VAL;
-  w_max_ = -HUGE_VAL;
+  pre_window_ = BlockSums{};
+  window_ = BlockSums{};
+  in_window_ = false;
+  seg_switches0_ = switches;
   open_ = true;
 }
 
-void MetricsAccumulator::close_block(long k_end) {
-  if (block_n_ == 0) return;
-  block_mean_.push_back(block_sum_ / static_cast<double>(block_n_));
+void MetricsAccumulator::close_block(long k_end, BlockSums& b) {
+  if (b.n == 0) return;
+  if (in_window_) {
+    window_.vo += b.vo - pre_window_.vo;
+    window_.iL += b.iL - pre_window_.iL;
+    window_.p1_hat += b.p1_hat - pre_window_.p1_hat;
+    window_.p2_hat += b.p2_hat - pre_window_.p2_hat;
+    window_.p1 += b.p1 - pre_window_.p1;
+    window_.p2 += b.p2 - pre_window_.p2;
+    window_.vo_min = std::min(window_.vo_min, b.vo_min);
+    window_.vo_max = std::max(window_.vo_max, b.vo_max);
+    pre_window_ = BlockSums{};
+  }
+  block_mean_.push_back(b.vo / static_cast<double>(b.n));
   block_end_.push_back(k_end);
-  block_len_.push_back(block_n_);
-  block_sum_ = 0.0;
-  block_n_ = 0;
+  block_len_.push_back(b.n);
+  b = BlockSums{};
   if (block_mean_.size() >= kMaxBlocks) {
     // Merge neighbours: still whole cycles, half the resolution, memory bounded.
     size_t j = 0;
@@ -80,20 +106,22 @@ void MetricsAccumulator::close_block(long k_end) {
   }
 }
 
-void MetricsAccumulator::close_segment(long k_stop) {
-  close_block(k_stop);
+void MetricsAccumulator::close_segment(long k_stop, BlockSums& open, long switches) {
+  close_block(k_stop, open);
   cur_.t_end = static_cast<double>(k_stop) * Ts_;
-  if (w_n_ > 0) {
-    const double n = static_cast<double>(w_n_);
-    cur_.vo_mean = w_vo_ / n;
+  cur_.switch_count = switches - seg_switches0_;
+  const long w_n = in_window_ ? k_stop - window_start_ : 0;
+  if (w_n > 0) {
+    const double n = static_cast<double>(w_n);
+    cur_.vo_mean = window_.vo / n;
     cur_.vo_error = cur_.vo_mean - vo_ref_;
-    cur_.vo_ripple_pp = w_max_ - w_min_;
-    cur_.iL_mean = w_iL_ / n;
-    cur_.fs_avg = static_cast<double>(w_switches_) / (2.0 * n * Ts_);
-    cur_.p1_hat_error = w_e1_ / n;
-    cur_.p2_hat_error = w_e2_ / n;
-    cur_.vin_mean = w_p1_ / n;
-    cur_.iload_mean = w_p2_ / n;
+    cur_.vo_ripple_pp = window_.vo_max - window_.vo_min;
+    cur_.iL_mean = window_.iL / n;
+    cur_.fs_avg = static_cast<double>(switches - w_switches0_) / (2.0 * n * Ts_);
+    cur_.p1_hat_error = (window_.p1_hat - window_.p1) / n;
+    cur_.p2_hat_error = (window_.p2_hat - window_.p2) / n;
+    cur_.vin_mean = window_.p1 / n;
+    cur_.iload_mean = window_.p2 / n;
     // 2 % settling on the cycle-averaged vo: the last block outside ±2 % of the peak deviation
     // from the final (steady-state) value; deviations below 1e-4 vo* do not count.
     double max_dev = 0.0;
@@ -114,8 +142,8 @@ void MetricsAccumulator::close_segment(long k_stop) {
   open_ = false;
 }
 
-void MetricsAccumulator::finish(long k_stop) {
-  if (open_) close_segment(k_stop);
+void MetricsAccumulator::finish(long k_stop, BlockSums& open, long switches) {
+  if (open_) close_segment(k_stop, open, switches);
 }
 
 namespace {

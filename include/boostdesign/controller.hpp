@@ -7,6 +7,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <array>
+#include <cmath>
 
 #include "boostdesign/config.hpp"
 #include "boostdesign/design.hpp"
@@ -93,17 +94,15 @@ class SwitchingController {
   void set_applied_duty(double duty) { duty_ = duty; }
 
   // Schedule lookup as the controller evaluates it (uniform grid, bilinear, clamped to the
-  // box edges): the same values as HysteresisSchedule::lookup up to rounding.
+  // box edges): the same values as HysteresisSchedule::lookup up to rounding. p̂ moves slowly, so
+  // the cell of the last lookup is kept and only searched again when p̂ leaves it.
   double lookup_h(double vin_V, double iload_A) const {
-    // Position on the grid, clamped to the box: cell (ia, ib), fractions (fa, fb) ∈ [0, 1].
-    const double ta = std::min(std::max((vin_V - vin0_) * inv_dvin_, 0.0), cells_vin_);
-    const double tb = std::min(std::max((iload_A - iload0_) * inv_diload_, 0.0), cells_iload_);
-    const int ia = std::min(static_cast<int>(ta), n_cell_vin_ - 1);
-    const int ib = std::min(static_cast<int>(tb), n_cell_iload_ - 1);
-    const double fa = ta - ia, fb = tb - ib;
-    // Bilinear form per cell: h = c0 + c1 fa + c2 fb + c3 fa fb.
-    const double* c = &cell_[static_cast<size_t>(4 * (ia * n_cell_iload_ + ib))];
-    return c[0] + fa * (c[1] + fb * c[3]) + fb * c[2];
+    const double v = std::min(std::max(vin_V, vin_lo_), vin_hi_);
+    const double i = std::min(std::max(iload_A, iload_lo_), iload_hi_);
+    if (v < cell_.vin0 || v > cell_.vin1 || i < cell_.iload0 || i > cell_.iload1) select_cell(v, i);
+    // Bilinear form per cell in the fractions (fa, fb) ∈ [0, 1]: h = c0 + c1 fa + c2 fb + c3 fa fb.
+    const double fa = (v - cell_.vin0) * inv_dvin_, fb = (i - cell_.iload0) * inv_diload_;
+    return cell_.c[0] + fa * (cell_.c[1] + fb * cell_.c[3]) + fb * cell_.c[2];
   }
 
   EstimatorForm form() const { return form_; }
@@ -118,6 +117,7 @@ class SwitchingController {
 
  private:
   void estimate_from(double iL_A, double vo_V);
+  void select_cell(double vin_V, double iload_A) const;  // the schedule cell holding (vin, iLoad)
   // x*(p̂) = [iL_num / p1c, vo*] with p1c = max(p̂1, p1_floor) (DESIGN.md §2). The division is
   // left out of the per-step path: the comparator works on s·p1c (p1c > 0), as the firmware does.
   void update_equilibrium() {
@@ -189,9 +189,15 @@ class SwitchingController {
   double h_nominal_ = 0;
   // Uniform schedule grid as bilinear cells (an axis with one node counts as one cell).
   int n_cell_vin_ = 1, n_cell_iload_ = 1;
-  double cells_vin_ = 1, cells_iload_ = 1;
-  double vin0_ = 0, iload0_ = 0, inv_dvin_ = 0, inv_diload_ = 0;
-  std::array<double, 4 * kMaxGrid * kMaxGrid> cell_{};
+  double vin_lo_ = 0, vin_hi_ = 0, iload_lo_ = 0, iload_hi_ = 0;  // the box
+  double inv_dvin_ = 0, inv_diload_ = 0;
+  std::array<double, kMaxGrid> vin_nodes_{}, iload_nodes_{};
+  std::array<double, 4 * kMaxGrid * kMaxGrid> cells_{};
+  struct Cell {  // the cell of the last lookup (empty at first)
+    double vin0 = HUGE_VAL, vin1 = -HUGE_VAL, iload0 = HUGE_VAL, iload1 = -HUGE_VAL;
+    double c[4] = {0, 0, 0, 0};
+  };
+  mutable Cell cell_;
 
   double p_hat_[2] = {0.0, 0.0};
   double p1c_ = 1, iL_num_ = 0, h_ = 0, h_scaled_ = 0, s_scaled_ = 0, duty_ = 0;

@@ -73,11 +73,11 @@ class NormalSource {
 class NoiseGenerator {
  public:
   NoiseGenerator(double power, double highpass_Hz, double Ts_s, std::uint64_t seed);
+  // Deviates are made kBlock at a time (refill): a tight loop of its own, out of the simulator's
+  // step, which keeps the step loop short; the sequence is the same as one at a time.
   double next() {
-    const double w = sigma_ * normal_.next();
-    const double y = w - lowpass_;
-    lowpass_ = a_ * lowpass_ + one_minus_a_ * w;
-    return y;
+    if (pos_ == kBlock) refill();
+    return block_[pos_++];
   }
   double sample_std() const { return sigma_; }  // σ = sqrt(power / Ts) of the white input
   double pole() const { return a_; }            // a = exp(-ωc Ts)
@@ -88,6 +88,10 @@ class NoiseGenerator {
   double a_ = 0.0;
   double one_minus_a_ = 1.0;
   double lowpass_ = 0.0;
+  static constexpr int kBlock = 256;
+  void refill();
+  int pos_ = kBlock;
+  double block_[kBlock];
 };
 
 }  // namespace boostdesign

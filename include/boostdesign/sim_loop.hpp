@@ -215,41 +215,52 @@ class PvBatteryDrive {
 // ---------------------------------------------------------------------------------------
 // Per-segment metrics, streamed (memory independent of the horizon).
 
+// Sums over the open block of steps, held by the loop (in registers rather than in the
+// accumulator's memory) and handed to the accumulator when the block closes.
+struct BlockSums {
+  long n = 0;
+  double vo = 0, iL = 0, p1_hat = 0, p2_hat = 0, p1 = 0, p2 = 0;
+  double vo_min = HUGE_VAL, vo_max = -HUGE_VAL;
+  void add(double vo_V, double iL_A, double p1_hat_V, double p2_hat_A, double p1_V, double p2_A) {
+    ++n;
+    vo += vo_V;
+    iL += iL_A;
+    p1_hat += p1_hat_V;
+    p2_hat += p2_hat_A;
+    p1 += p1_V;
+    p2 += p2_A;
+    vo_min = vo_V < vo_min ? vo_V : vo_min;
+    vo_max = vo_V > vo_max ? vo_V : vo_max;
+  }
+};
+
+// Per step the loop adds the plant state at the step start, the estimate and the true p to a
+// BlockSums; a block closes on a 0→1 switch event after block_min steps or at block_max steps
+// (whole switching cycles: cycle-averaged vo for the settling time), and at segment ends. The
+// steady-state window's sums are the blocks' sums, split where the window starts.
 class MetricsAccumulator {
  public:
   // boundaries: segment start steps, ascending, first 0; n_steps: end of the last segment.
   MetricsAccumulator(std::vector<long> boundaries, long n_steps, double Ts, double vo_ref,
                      double fs_target_Hz, double steady_fraction);
-  // One step at t_k = k Ts: plant state at the step start, estimate, true p, switch events
-  // during the step (rose: at least one 0→1 event).
-  void add(long k, double iL, double vo, double p1_hat, double p2_hat, double p1, double p2,
-           int switches, bool rose) {
-    if (k >= next_boundary_) start_segment(k);
-    cur_.switch_count += switches;
-    block_sum_ += vo;
-    ++block_n_;
-    if ((rose && block_n_ >= block_min_) || block_n_ >= block_max_) close_block(k + 1);
-    if (k >= window_start_) {
-      ++w_n_;
-      w_vo_ += vo;
-      w_iL_ += iL;
-      w_e1_ += p1_hat - p1;
-      w_e2_ += p2_hat - p2;
-      w_p1_ += p1;
-      w_p2_ += p2;
-      w_switches_ += switches;
-      if (vo < w_min_) w_min_ = vo;
-      if (vo > w_max_) w_max_ = vo;
-    }
+  // The next step at which on_event must be called, before that step is added.
+  long next_event() const { return next_event_; }
+  // Segment start or window start at step k; switches: switch events in steps < k.
+  void on_event(long k, BlockSums& open, long switches);
+  // Whether the open block ends with the step just added (rose: a 0→1 event in that step).
+  bool block_full(const BlockSums& b, bool rose) const {
+    return (rose && b.n >= block_min_) || b.n >= block_max_;
   }
+  // Closes the open block at step k_end (exclusive) and empties it.
+  void close_block(long k_end, BlockSums& b);
   // Closes the open segment at step k_stop (the run may have stopped early).
-  void finish(long k_stop);
+  void finish(long k_stop, BlockSums& open, long switches);
   const std::vector<SegmentMetrics>& segments() const { return done_; }
 
  private:
-  void start_segment(long k);
-  void close_block(long k_end);
-  void close_segment(long k_stop);
+  void start_segment(long k, BlockSums& open, long switches);
+  void close_segment(long k_stop, BlockSums& open, long switches);
+  void update_next_event();
 
   static constexpr size_t kMaxBlocks = 8192;
   std::vector<long> bounds_;
@@ -257,16 +268,16 @@ class MetricsAccumulator {
   double Ts_, vo_ref_, steady_fraction_;
   long period_steps_;
   size_t seg_ = 0;
-  long next_boundary_ = 0, seg_k0_ = 0, seg_k1_ = 0, window_start_ = 0;
-  bool open_ = false;
+  long next_boundary_ = 0, seg_k0_ = 0, seg_k1_ = 0, window_start_ = 0, next_event_ = 0;
+  bool open_ = false, in_window_ = false;
+  long seg_switches0_ = 0, w_switches0_ = 0;  // switch totals at segment and window start
   SegmentMetrics cur_;
   // Cycle-averaged vo: blocks that end on a 0→1 switch event (whole switching cycles).
   std::vector<double> block_mean_;
   std::vector<long> block_end_, block_len_;
-  double block_sum_ = 0;
-  long block_n_ = 0, block_min_ = 1, block_max_ = 1;
-  long w_n_ = 0, w_switches_ = 0;
-  double w_vo_ = 0, w_iL_ = 0, w_e1_ = 0, w_e2_ = 0, w_p1_ = 0, w_p2_ = 0, w_min_ = 0, w_max_ = 0;
+  long block_min_ = 1, block_max_ = 1;
+  BlockSums pre_window_;  // the part of the open block before the window start
+  BlockSums window_;      // window sums (n unused: the window length follows from k)
   std::vector<SegmentMetrics> done_;
 };
 
@@ -341,8 +352,9 @@ struct LoopOutcome {
 // (fixed: x ← Φσ x + Γσ u; event-located: switch where s(x(τ) + ν) crosses ±h inside the
 // step, root found on the exact series solution, and continue in the new mode).
 template <class Controller, class Drive, class Sink>
-LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, const LoopSettings& ls,
+LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, const LoopSettings& settings,
                      NoiseGenerator* noise, MetricsAccumulator& metrics, Sink&& sink) {
+  const LoopSettings ls = settings;  // a local copy: no stores in the loop can alias it
   using Modes = ExactModes<Drive::N>;
   using VecN = typename Drive::VecN;
   LoopOutcome out;
@@ -367,6 +379,8 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
   [[maybe_unused]] double time_on = 0.0;  // s in σ = 1 during the current controller period (event-located)
   [[maybe_unused]] const double inv_period = 1.0 / (ls.ctrl_every * ls.Ts_s);
   typename Modes::Series series;
+  BlockSums blk;  // metrics of the open block
+  long metrics_event = metrics.next_event();
 
   for (long k = 0; k < ls.n_steps; ++k) {
     drive.update(k, x);
@@ -402,7 +416,7 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
         out.status = SimStatus::NonFinite;
         out.message = "state not finite at t = " + std::to_string(k * ls.Ts_s) + " s";
         out.steps = k;
-        metrics.finish(k);
+        metrics.finish(k, blk, out.switches);
         return out;
       }
       Sample smp;
@@ -438,8 +452,8 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
             out.message = "more than " + std::to_string(ls.max_crossings_per_step) +
                           " switching events inside one step at t = " + std::to_string(k * ls.Ts_s) + " s";
             out.steps = k;
+            metrics.finish(k, blk, out.switches);
             out.switches += switches;
-            metrics.finish(k);
             return out;
           }
           modes.series(sigma, xs, u, series);
@@ -459,8 +473,12 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
         if (sigma) time_on += rem;
       }
     }
-    metrics.add(k, x(0), x(1), ctrl.estimate()(0), ctrl.estimate()(1), drive.p()(0), drive.p()(1),
-                switches, rose);
+    if (k == metrics_event) {
+      metrics.on_event(k, blk, out.switches);
+      metrics_event = metrics.next_event();
+    }
+    blk.add(x(1), x(0), ctrl.estimate()(0), ctrl.estimate()(1), drive.p()(0), drive.p()(1));
+    if (metrics.block_full(blk, rose)) metrics.close_block(k + 1, blk);
     x = x_end;
     out.switches += switches;
     guard_switches += switches;
@@ -470,7 +488,7 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
                     std::to_string(ls.guard_window_steps) + " steps (bound " +
                     std::to_string(ls.guard_max_switches) + ") at t = " + std::to_string(k * ls.Ts_s) + " s";
       out.steps = k + 1;
-      metrics.finish(k + 1);
+      metrics.finish(k + 1, blk, out.switches);
       return out;
     }
     if (++guard_count == ls.guard_window_steps) {
@@ -479,7 +497,7 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
     }
   }
   out.steps = ls.n_steps;
-  metrics.finish(ls.n_steps);
+  metrics.finish(ls.n_steps, blk, out.switches);
   return out;
 }
 
