@@ -340,6 +340,60 @@ double locate_crossing(const typename Modes::Series& series, double rem, double 
   return hi;
 }
 
+// The switching events inside one step of length Ts from x in mode σ, given that the comparator
+// condition holds at the step's end: each crossing located on the exact series solution, the
+// mode flipped there (ctrl.set_mode) and the rest of the step continued in the new mode. On
+// return x_end is the state at the step's end, on the time in σ = 1 during the step, rose set
+// on a 0→1 event. Returns the number of events, or -1 past max_crossings (chattering).
+template <class Controller, class Modes>
+[[gnu::noinline]] int locate_switches(Controller& ctrl, const Modes& modes, const typename Modes::VecN& x,
+                                      const Eigen::Vector2d& u, double nu_c, double Ts, int max_crossings,
+                                      int& sigma, typename Modes::VecN& x_end, double& on, bool& rose,
+                                      typename Modes::Series& series) {
+  using VecN = typename Modes::VecN;
+  auto event_value = [&](const VecN& xv, int sg) { return ctrl.switch_condition(xv(0) + nu_c, xv(1) + nu_c, sg); };
+  double rem = Ts;  // time left in the step
+  VecN xs = x;      // state at the start of the remainder
+  int crossings = 0;
+  on = 0.0;
+  while (event_value(x_end, sigma) >= 0.0) {
+    if (++crossings > max_crossings) return -1;
+    modes.series(sigma, xs, u, series);
+    const double tau = locate_crossing<Modes>(series, rem, event_value(xs, sigma), event_value(x_end, sigma),
+                                              [&](const VecN& xv) { return event_value(xv, sigma); });
+    xs = Modes::eval(series, tau);
+    if (sigma) on += tau;
+    rem -= tau;
+    sigma = 1 - sigma;
+    ctrl.set_mode(sigma);
+    if (sigma == 1) rose = true;
+    modes.series(sigma, xs, u, series);
+    x_end = Modes::eval(series, rem);
+  }
+  if (sigma) on += rem;
+  return crossings;
+}
+
+// One decimated output sample at time t (out of line: once every `decimation` steps).
+template <class Controller, class Drive, class Sink>
+[[gnu::noinline]] void emit_sample(const Controller& ctrl, const Drive& drive, const typename Drive::VecN& x,
+                                   int sigma, double t_s, Sink& sink) {
+  Sample smp;
+  smp.t_s = t_s;
+  smp.iL_A = x(0);
+  smp.vo_V = x(1);
+  smp.vin_V = drive.p()(0);
+  smp.iload_A = drive.p()(1);
+  smp.sigma = sigma;
+  const Vector2 ph = ctrl.estimate();
+  smp.p1_hat_V = ph(0);
+  smp.p2_hat_A = ph(1);
+  smp.s = ctrl.surface();
+  smp.h = ctrl.width();
+  drive.fill(smp);
+  sink(smp);
+}
+
 struct LoopOutcome {
   SimStatus status = SimStatus::Completed;
   long steps = 0;
@@ -376,7 +430,10 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
   int sigma = 0;
   int ctrl_count = 0;
   long dec_count = 0, guard_count = 0, guard_switches = 0;
-  [[maybe_unused]] double time_on = 0.0;  // s in σ = 1 during the current controller period (event-located)
+  // Event-located: time in σ = 1 during the current controller period (s), and whether the mode
+  // changed inside it (if not, the duty is exactly the mode held).
+  [[maybe_unused]] double time_on = 0.0;
+  [[maybe_unused]] bool crossed = false;
   [[maybe_unused]] const double inv_period = 1.0 / (ls.ctrl_every * ls.Ts_s);
   typename Modes::Series series;
   BlockSums blk;  // metrics of the open block
@@ -391,8 +448,9 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
     if (ctrl_count == 0) {
       int next = 0;
       if constexpr (has_event_interface<Controller>::value)
-        if (ls.event_located && k > 0) ctrl.set_applied_duty(time_on * inv_period);
+        if (ls.event_located && k > 0) ctrl.set_applied_duty(crossed ? time_on * inv_period : sigma);
       time_on = 0.0;
+      crossed = false;
       if constexpr (has_split_step<Controller>::value) {
         if (split) {
           const double nu_e = ls.noise_to_estimator ? nu : 0.0;
@@ -419,20 +477,7 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
         metrics.finish(k, blk, out.switches);
         return out;
       }
-      Sample smp;
-      smp.t_s = k * ls.Ts_s;
-      smp.iL_A = x(0);
-      smp.vo_V = x(1);
-      smp.vin_V = drive.p()(0);
-      smp.iload_A = drive.p()(1);
-      smp.sigma = sigma;
-      const Vector2 ph = ctrl.estimate();
-      smp.p1_hat_V = ph(0);
-      smp.p2_hat_A = ph(1);
-      smp.s = ctrl.surface();
-      smp.h = ctrl.width();
-      drive.fill(smp);
-      sink(smp);
+      emit_sample(ctrl, drive, x, sigma, static_cast<double>(k) * ls.Ts_s, sink);
     }
     if (++dec_count == ls.decimation) dec_count = 0;
 
@@ -441,13 +486,13 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
     VecN x_end = modes.step(sigma, x, u);
     if constexpr (has_event_interface<Controller>::value) {
       if (ls.event_located) {
-        // e(τ) ≥ 0 is the comparator's switching condition in mode sg (DESIGN.md §4).
-        auto event_value = [&](const VecN& xv, int sg) { return ctrl.switch_condition(xv(0) + nu_c, xv(1) + nu_c, sg); };
-        double rem = ls.Ts_s;  // time left in the step
-        VecN xs = x;           // state at the start of the remainder
-        int crossings = 0;
-        while (event_value(x_end, sigma) >= 0.0) {
-          if (++crossings > ls.max_crossings_per_step) {
+        // e(τ) ≥ 0 is the comparator's switching condition in mode σ (DESIGN.md §4); the
+        // crossings themselves are rare (two a switching period) and handled out of line.
+        if (ctrl.switch_condition(x_end(0) + nu_c, x_end(1) + nu_c, sigma) >= 0.0) {
+          double on = 0.0;
+          const int n = locate_switches(ctrl, modes, x, u, nu_c, ls.Ts_s, ls.max_crossings_per_step, sigma,
+                                        x_end, on, rose, series);
+          if (n < 0) {
             out.status = SimStatus::ChatteringGuard;
             out.message = "more than " + std::to_string(ls.max_crossings_per_step) +
                           " switching events inside one step at t = " + std::to_string(k * ls.Ts_s) + " s";
@@ -456,21 +501,12 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
             out.switches += switches;
             return out;
           }
-          modes.series(sigma, xs, u, series);
-          const double tau = locate_crossing<Modes>(series, rem, event_value(xs, sigma),
-                                                    event_value(x_end, sigma),
-                                                    [&](const VecN& xv) { return event_value(xv, sigma); });
-          xs = Modes::eval(series, tau);
-          if (sigma) time_on += tau;
-          rem -= tau;
-          sigma = 1 - sigma;
-          ctrl.set_mode(sigma);
-          ++switches;
-          if (sigma == 1) rose = true;
-          modes.series(sigma, xs, u, series);
-          x_end = Modes::eval(series, rem);
+          switches += n;
+          time_on += on;
+          crossed = true;
+        } else if (sigma) {
+          time_on += ls.Ts_s;
         }
-        if (sigma) time_on += rem;
       }
     }
     if (k == metrics_event) {
