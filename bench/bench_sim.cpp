@@ -2,6 +2,8 @@
 // measurement noise, fixed-step and event-located. Reported as plant steps per second.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <cmath>
 #include <string>
 
 #include "boostdesign/config.hpp"
@@ -40,6 +42,35 @@ BENCHMARK(BM_SimulateS2)
     ->ArgNames({"noise", "event"})
     ->Unit(benchmark::kMillisecond)
     ->MinTime(2.0);
+
+// Event-located switching does not quantize the switching instants to the step, so it keeps its
+// accuracy at a step 10× longer than the paper's: S2 noise-free at Ts = controller period = 0.5 µs
+// (800 000 steps). Reports the worst fs deviation from the target over the segments next to the speed.
+void BM_SimulateS2EventLocatedCoarse(benchmark::State& state) {
+  static const bd::Design d = [] {
+    bd::Config cfg = bd::load_config(std::string(BOOSTDESIGN_SOURCE_DIR) + "/configs/paper.json");
+    cfg.simulation.Ts_s = 5e-7;
+    cfg.simulation.controller_period_s = 5e-7;
+    return bd::synthesize(cfg).design;
+  }();
+  const bd::Scenario s2 = bd::scenario_s2(d.config.circuit);
+  bd::SimOptions o;
+  o.noise = false;
+  o.event_located = true;
+  long steps = 0;
+  double fs_err = 0.0;
+  for (auto _ : state) {
+    const bd::SimResult r = bd::simulate(d, s2, o);
+    benchmark::DoNotOptimize(r.switch_count);
+    steps += r.steps;
+    for (const bd::SegmentMetrics& m : r.segments)
+      if (m.fs_avg > 0) fs_err = std::max(fs_err, std::fabs(m.fs_avg / d.fs_target_Hz - 1.0));
+  }
+  state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate);
+  state.counters["fs_err_pct"] = 100.0 * fs_err;
+  state.SetLabel("no noise, event-located, Ts = 0.5 us");
+}
+BENCHMARK(BM_SimulateS2EventLocatedCoarse)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 void BM_ValidateDesign(benchmark::State& state) {
   long steps = 0;
