@@ -928,7 +928,7 @@ TEST(Config, ShippedVariantsDifferFromThePaperOnlyWhereIntended) {
   EXPECT_EQ(poly.estimator.A_p.rows(), 4);
   const Config lv =
       load_config(source_path("configs/lv_12to24.json"));  // written with unit strings
-  EXPECT_NEAR(lv.circuit.L_H, 22e-6, 22e-6 * tol::kUnitStringRel);
+  EXPECT_NEAR(lv.circuit.L_H, 47e-6, 47e-6 * tol::kUnitStringRel);
   EXPECT_NEAR(lv.circuit.C_F, 470e-6, 470e-6 * tol::kUnitStringRel);
   EXPECT_EQ(lv.circuit.vin_V.min, 10.0);
   EXPECT_EQ(lv.circuit.vin_V.max, 14.0);

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <iostream>
+#include <string>
 
 #include "boostdesign/config.hpp"
 #include "boostdesign/design.hpp"
@@ -91,3 +92,20 @@ TEST(SimValidation, TooShortAHorizonFailsAsNotSettled) {
   EXPECT_FALSE(v.pass);
   EXPECT_NE(v.reason.find("settled"), std::string::npos) << v.reason;
 }
+
+// Every design config shipped in configs/ passes the validation that `synth` runs by default
+// (with the config's noise, fs judged on the noise-free twins), so the examples are designs a
+// user can start from.
+class ShippedConfigValidation : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(ShippedConfigValidation, PassesTheDefaultValidation) {
+  const bd::Config cfg = bd::load_config(std::string(BOOSTDESIGN_SOURCE_DIR) + "/configs/" + GetParam());
+  const bd::DesignResult r = bd::synthesize(cfg);
+  ASSERT_EQ(r.status, bd::DesignStatus::Done) << r.message;
+  const bd::ValidationResult v = bd::validate_design(r.design);
+  EXPECT_TRUE(v.pass) << GetParam() << ": " << v.reason;
+  EXPECT_EQ(v.checks.size(), 50u);
+}
+INSTANTIATE_TEST_SUITE_P(Configs, ShippedConfigValidation,
+                         ::testing::Values("paper.json", "lv_12to24.json", "ev_400to800.json", "ro_range.json",
+                                           "polynomial.json"));
