@@ -168,6 +168,8 @@ struct SimulateArgs {
   bool no_noise = false;
   bool plot = false;
   bool quiet = false;
+  std::string irradiance_csv;
+  double irradiance_time_scale = 1.0;
 };
 
 void print_metrics(const bd::SimResult& r) {
@@ -194,7 +196,11 @@ int run_simulate(const SimulateArgs& a) {
   const bd::Design& d = s.result.design;
   bd::Scenario scenario;
   try {
-    scenario = bd::scenario_by_name(d.config, a.scenario);
+    if (!a.irradiance_csv.empty() && a.scenario != "S3")
+      throw bd::ConfigError("--irradiance", a.irradiance_csv, "applies to scenario S3 only (--scenario S3)");
+    scenario = a.irradiance_csv.empty()
+                   ? bd::scenario_by_name(d.config, a.scenario)
+                   : bd::scenario_s3(d.config.circuit, bd::load_irradiance_csv(a.irradiance_csv, a.irradiance_time_scale));
   } catch (const bd::ConfigError& e) {
     std::cerr << "boostdesign: " << e.what() << '\n';
     return kInvalidInput;
@@ -369,6 +375,11 @@ int main(int argc, char** argv) {
   sim_cmd->add_flag("--no-noise", sim.no_noise, "Disable measurement noise");
   sim_cmd->add_flag("--plot", sim.plot, "Draw PNG figures next to the CSV (python3-matplotlib)");
   sim_cmd->add_flag("-q,--quiet", sim.quiet, "Print nothing but errors");
+  sim_cmd->add_option("--irradiance", sim.irradiance_csv,
+                      "S3: irradiance CSV 'time in s,irradiance in W/m²' instead of the synthetic profile");
+  sim_cmd->add_option("--irradiance-time-scale", sim.irradiance_time_scale,
+                      "S3: multiply the CSV's times by this (e.g. 1e-3: 400 s of weather in 0.4 s)")
+      ->capture_default_str();
 
   SweepArgs sweep;
   CLI::App* sweep_cmd = app.add_subcommand("sweep", "Synthesize and validate a grid / Monte Carlo set of designs");

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <fstream>
 #include <set>
+#include <string>
 
 namespace boostdesign {
 
@@ -15,6 +17,19 @@ std::string fmt(double v) {
   char buf[64];
   const auto res = std::to_chars(buf, buf + sizeof buf, v);
   return std::string(buf, res.ptr);
+}
+
+// Below this the array S3 would need to carry the load grows without bound (W/m²).
+constexpr double kMinSizingIrradiance_W_m2 = 50.0;
+
+// A whole field as a finite or infinite double (surrounding blanks allowed), as from_chars reads it.
+bool parse_number(const std::string& field, double& out) {
+  const auto b = field.find_first_not_of(" \t"), e = field.find_last_not_of(" \t");
+  if (b == std::string::npos) return false;
+  const char* first = field.data() + b;
+  const char* last = field.data() + e + 1;
+  const auto res = std::from_chars(first, last, out);
+  return res.ec == std::errc() && res.ptr == last;
 }
 
 Profile steps(std::initializer_list<std::pair<double, double>> pts) {
@@ -140,20 +155,72 @@ IrradianceProfile synthetic_irradiance() {
   return p;
 }
 
-Scenario scenario_s3(const Circuit& c) {
+Scenario scenario_s3(const Circuit& c) { return scenario_s3(c, synthetic_irradiance()); }
+
+IrradianceProfile load_irradiance_csv(const std::string& path, double time_scale) {
+  if (!(time_scale > 0.0) || !std::isfinite(time_scale))
+    throw ConfigError("irradiance time scale", fmt(time_scale), "must be a finite number > 0");
+  std::ifstream in(path);
+  if (!in) throw ConfigError("irradiance", path, "cannot be read");
+  IrradianceProfile p;
+  std::string line;
+  bool header_allowed = true;
+  for (int n = 1; std::getline(in, line); ++n) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const auto first = line.find_first_not_of(" \t");
+    if (first == std::string::npos || line[first] == '#') continue;
+    const std::string where = path + " line " + std::to_string(n) + ": '" + line + "'";
+    const auto comma = line.find(',');
+    double t = NAN, G = NAN;
+    const bool numeric = comma != std::string::npos && parse_number(line.substr(0, comma), t) &&
+                         parse_number(line.substr(comma + 1), G);
+    if (!numeric) {
+      if (header_allowed) {  // a header row such as "t,G"
+        header_allowed = false;
+        continue;
+      }
+      throw ConfigError("irradiance", where, "each line must be 'time in s,irradiance in W/m²' (two numbers)");
+    }
+    header_allowed = false;
+    t *= time_scale;
+    if (!std::isfinite(t) || t < 0.0) throw ConfigError("irradiance", where, "time must be finite and >= 0 s");
+    if (!p.t_s.empty() && !(t > p.t_s.back()))
+      throw ConfigError("irradiance", where, "times must be strictly increasing");
+    if (!std::isfinite(G) || G < 0.0 || G > 1500.0)
+      throw ConfigError("irradiance", where, "irradiance must be within [0, 1500] W/m²");
+    p.t_s.push_back(t);
+    p.G_W_m2.push_back(G);
+  }
+  if (p.t_s.empty()) throw ConfigError("irradiance", path, "holds no data line 'time,irradiance'");
+  return p;
+}
+
+Scenario scenario_s3(const Circuit& c, const IrradianceProfile& irradiance) {
+  if (irradiance.t_s.empty() || irradiance.t_s.size() != irradiance.G_W_m2.size())
+    throw ConfigError("irradiance", std::to_string(irradiance.t_s.size()) + " points",
+                      "needs at least one (time, irradiance) point");
   Scenario s;
   s.name = "S3";
+  IrradianceProfile held = irradiance;
+  if (held.t_s.front() > 0.0) {  // the first value holds from t = 0
+    held.t_s.insert(held.t_s.begin(), 0.0);
+    held.G_W_m2.insert(held.G_W_m2.begin(), held.G_W_m2.front());
+  }
   s.t_end_s = 0.4;
   s.estimator = true;
   s.pv_battery = true;
   PvBatterySetup& pv = s.pv;
-  pv.irradiance = synthetic_irradiance();
+  pv.irradiance = held;
   pv.battery = tremblay_parameters(pack_300V_50Ah());
   pv.soc0 = 0.5;
   const double G_min = *std::min_element(pv.irradiance.G_W_m2.begin(), pv.irradiance.G_W_m2.end());
   const double G_max = *std::max_element(pv.irradiance.G_W_m2.begin(), pv.irradiance.G_W_m2.end());
   // Sizing: the most modules in series whose open-circuit voltage at G_max stays ≤ vin.max,
   // then strings in parallel so that the MPP power at G_min is ≥ 1.5 × the largest demand.
+  if (G_min < kMinSizingIrradiance_W_m2)
+    throw ConfigError("irradiance", fmt(G_min) + " W/m² (minimum of the profile)",
+                      "S3 sizes the PV array to carry the load at the profile's lowest irradiance, which must "
+                      "be at least " + fmt(kMinSizingIrradiance_W_m2) + " W/m²");
   const PvModuleParams mod = kyocera_kc200gt();
   const PvArray one(mod, 1, 1);
   const int ns = static_cast<int>(std::floor(c.vin_V.max / one.open_circuit_voltage(G_max)));

@@ -125,6 +125,28 @@ TEST(Cli, InvalidConfigNamesFieldValueRuleAndTouchesNothing) {
   EXPECT_EQ(slurp(dir + "/out/report.json"), report_before);
 }
 
+TEST(Cli, SimulateReadsAnIrradianceCsvAndRejectsABadOne) {
+  const std::string dir = fresh_dir("cli_irradiance");
+  const std::string config = "'" + source_dir() + "/configs/paper.json'";
+  {
+    std::ofstream(dir + "/sun.csv") << "time_s,G_W_m2\n0,820\n150,400\n260,900\n400,950\n";
+    std::ofstream(dir + "/bad.csv") << "time_s,G_W_m2\n0,820\n150,4000\n";
+  }
+  const CliRun ok = run_cli("simulate " + config + " -s S3 --irradiance sun.csv --irradiance-time-scale 1e-3 "
+                            "--t-end 0.05 --no-noise -q -o out", dir);
+  EXPECT_EQ(ok.exit_code, 0) << ok.err;
+  EXPECT_TRUE(std::filesystem::exists(dir + "/out/S3.csv"));
+  const CliRun bad = run_cli("simulate " + config + " -s S3 --irradiance bad.csv -q -o bad_out", dir);
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("bad.csv line 3"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("[0, 1500] W/m²"), std::string::npos) << bad.err;
+  EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << "one message: " << bad.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/bad_out"));
+  const CliRun wrong = run_cli("simulate " + config + " -s S2 --irradiance sun.csv -q -o s2_out", dir);
+  EXPECT_EQ(wrong.exit_code, 2);
+  EXPECT_NE(wrong.err.find("S3 only"), std::string::npos) << wrong.err;
+}
+
 TEST(Cli, InputAboveOutputIsRejected) {
   const std::string dir = fresh_dir("cli_vin");
   const CliRun r = run_cli("synth '" + paper_with(dir, "circuit.vin.max", 460) + "' --no-validate -o out", dir);

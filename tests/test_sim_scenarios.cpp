@@ -3,8 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <iostream>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "boostdesign/config.hpp"
 #include "boostdesign/design.hpp"
@@ -129,6 +132,89 @@ TEST(SimScenario, S3KeepsVinInRangeAndTracksVoWhileChargingTheBattery) {
   long rows = 0;
   for (std::string line; std::getline(in, line);) ++rows;
   EXPECT_EQ(rows, (r.steps + o.decimation - 1) / o.decimation);
+}
+
+// S3 with a user's irradiance CSV: header, comments, CRLF and a time scale are read as documented;
+// the run sees the file's values (linear between points, at each step's midpoint) and sizes the
+// array for the file's lowest irradiance.
+TEST(SimScenario, S3FollowsAnIrradianceCsv) {
+  const std::string path = ::testing::TempDir() + "irradiance_ok.csv";
+  {
+    std::ofstream f(path, std::ios::binary);
+    f << "# roof sensor, 1 s resolution\r\ntime_s,G_W_m2\r\n\r\n0,820\r\n100,830\r\n150,400\r\n"
+         "200,420\r\n260,900\r\n400,950\r\n";
+  }
+  const bd::IrradianceProfile p = bd::load_irradiance_csv(path, 1e-3);
+  ASSERT_EQ(p.t_s.size(), 6u);
+  EXPECT_DOUBLE_EQ(p.t_s[2], 0.15);
+  EXPECT_EQ(p.G_W_m2[2], 400.0);
+  EXPECT_DOUBLE_EQ(p.value(0.125), 615.0);  // halfway between 830 and 400
+  const bd::Design& d = paper();
+  const bd::Scenario s3 = bd::scenario_s3(d.config.circuit, p);
+  const bd::Scenario synthetic = bd::scenario_s3(d.config.circuit);
+  // 400 W/m² at the bottom instead of the synthetic 650: more strings in parallel.
+  EXPECT_GT(s3.pv.array.n_parallel(), synthetic.pv.array.n_parallel());
+  bd::SimOptions o;
+  o.decimation = 20000;
+  o.noise = false;
+  std::ostringstream csv;
+  const bd::SimResult r = bd::simulate_to_csv(d, s3, csv, o);
+  ASSERT_EQ(r.status, bd::SimStatus::Completed) << r.message;
+  const double Ts = d.config.simulation.Ts_s;
+  std::istringstream in(csv.str());
+  std::string line;
+  std::getline(in, line);
+  long rows = 0;
+  while (std::getline(in, line)) {
+    std::vector<double> v;
+    std::istringstream ls(line);
+    for (std::string cell; std::getline(ls, cell, ',');) v.push_back(std::stod(cell));
+    ASSERT_EQ(v.size(), 16u);
+    EXPECT_NEAR(v[10], p.value(v[0] + 0.5 * Ts), 1e-9) << "t = " << v[0];
+    ++rows;
+  }
+  EXPECT_EQ(rows, (r.steps + o.decimation - 1) / o.decimation);
+  ASSERT_TRUE(r.pv_battery.has_value());
+  EXPECT_NEAR(r.pv_battery->irradiance_min, 400.0, 1e-3);
+  EXPECT_NEAR(r.pv_battery->irradiance_max, 950.0, 1e-3);
+  EXPECT_TRUE(r.pv_battery->vin_in_range);
+  for (const bd::SegmentMetrics& m : r.segments) EXPECT_LE(std::fabs(m.vo_error), 5e-3 * d.config.circuit.vo_ref_V);
+}
+
+struct BadIrradiance {
+  const char* text;
+  const char* rule;  // a part of the message
+};
+class IrradianceCsvRejected : public ::testing::TestWithParam<BadIrradiance> {};
+
+TEST_P(IrradianceCsvRejected, NamesTheLineAndTheRule) {
+  const std::string path = ::testing::TempDir() + "irradiance_bad.csv";
+  {
+    std::ofstream f(path, std::ios::binary);
+    f << GetParam().text;
+  }
+  try {
+    bd::scenario_s3(paper().config.circuit, bd::load_irradiance_csv(path));
+    FAIL() << "accepted: " << GetParam().text;
+  } catch (const bd::ConfigError& e) {
+    EXPECT_EQ(e.path(), "irradiance");
+    EXPECT_NE(std::string(e.what()).find(GetParam().rule), std::string::npos) << e.what();
+  }
+}
+INSTANTIATE_TEST_SUITE_P(
+    Files, IrradianceCsvRejected,
+    ::testing::Values(BadIrradiance{"t,G\n0,900\n0.1,abc\n", "line 3: '0.1,abc'"},
+                      BadIrradiance{"0,900\n0.2,800\n0.1,700\n", "strictly increasing"},
+                      BadIrradiance{"0,900\n0.2,1600\n", "[0, 1500] W/m²"},
+                      BadIrradiance{"0,900\n0.2,-5\n", "[0, 1500] W/m²"},
+                      BadIrradiance{"-1,900\n", ">= 0 s"},
+                      BadIrradiance{"t,G\n0,900,7\n", "two numbers"},
+                      BadIrradiance{"t,G\n# nothing\n", "holds no data line"},
+                      BadIrradiance{"0,900\n0.2,20\n", "at least 50 W/m²"}));
+
+TEST(SimScenario, IrradianceCsvMissingFileOrBadScaleIsAConfigError) {
+  EXPECT_THROW(bd::load_irradiance_csv(::testing::TempDir() + "no_such_irradiance.csv"), bd::ConfigError);
+  EXPECT_THROW(bd::load_irradiance_csv(::testing::TempDir() + "irradiance_ok.csv", 0.0), bd::ConfigError);
 }
 
 TEST(SimScenario, MetricsJsonUsesTheDocumentedNames) {

@@ -82,9 +82,17 @@ Scenario scenario_s2(const Circuit& c);
 // S3: PV array of KC200GT modules sized for the circuit's vin range, Cin = 10 µF, the
 // synthetic irradiance profile, the 300 V/50 Ah pack at 50 % SOC, the paper's CC-CV profile.
 Scenario scenario_s3(const Circuit& c);
+// S3 with a given irradiance profile (the PV array is sized from its minimum and maximum).
+Scenario scenario_s3(const Circuit& c, const IrradianceProfile& irradiance);
 // The synthetic irradiance profile of S3 (docs/simulator.md): clear-sky level with two
 // cloud passages, time contracted so that the 0.4 s scenario spans them.
 IrradianceProfile synthetic_irradiance();
+// An irradiance profile from a CSV file of two columns, time (s) and irradiance (W/m²), one
+// point a line; an optional header line, blank lines and lines starting with '#' are skipped.
+// Times are multiplied by time_scale (> 0; e.g. 1e-3 contracts 400 s of weather into 0.4 s).
+// Rules: at least one point, times ≥ 0 and strictly increasing, 0 ≤ G ≤ 1500 W/m² (above the
+// solar constant at ground level). Throws ConfigError("irradiance", "FILE line N: ...", rule).
+IrradianceProfile load_irradiance_csv(const std::string& path, double time_scale = 1.0);
 
 // A scenario with every time (events, breakpoints, horizon) multiplied by factor.
 Scenario time_scaled(const Scenario& s, double factor);
