@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fstream>
 #include <iostream>
+#include <iterator>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -228,6 +229,17 @@ TEST(SimScenario, MetricsJsonUsesTheDocumentedNames) {
     EXPECT_TRUE(j["segments"][0].contains(key)) << key;
   EXPECT_EQ(j.at("status"), "completed");
   EXPECT_EQ(j.at("steps"), 400000);
+  // Every key the JSON holds is documented in README.md (as `key`).
+  std::ifstream readme_file(std::string(BOOSTDESIGN_SOURCE_DIR) + "/README.md");
+  const std::string readme((std::istreambuf_iterator<char>(readme_file)), std::istreambuf_iterator<char>());
+  for (auto it = j.begin(); it != j.end(); ++it)
+    EXPECT_NE(readme.find("`" + it.key() + "`"), std::string::npos) << it.key();
+  for (auto it = j["segments"][0].begin(); it != j["segments"][0].end(); ++it)
+    EXPECT_NE(readme.find("`" + it.key() + "`"), std::string::npos) << it.key();
+  const bd::SimResult r3 = bd::simulate(paper(), bd::scenario_s3(paper().config.circuit), o);
+  const json j3 = bd::metrics_json(r3);
+  for (auto it = j3.at("pv_battery").begin(); it != j3.at("pv_battery").end(); ++it)
+    EXPECT_NE(readme.find("`" + it.key() + "`"), std::string::npos) << it.key();
 }
 
 TEST(SimScenario, SameSeedGivesIdenticalBytesOtherSeedDiffers) {
