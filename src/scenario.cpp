@@ -215,8 +215,10 @@ Scenario scenario_s3(const Circuit& c, const IrradianceProfile& irradiance) {
   pv.soc0 = 0.5;
   const double G_min = *std::min_element(pv.irradiance.G_W_m2.begin(), pv.irradiance.G_W_m2.end());
   const double G_max = *std::max_element(pv.irradiance.G_W_m2.begin(), pv.irradiance.G_W_m2.end());
-  // Sizing: the most modules in series whose open-circuit voltage at G_max stays ≤ vin.max,
-  // then strings in parallel so that the MPP power at G_min is ≥ 1.5 × the largest demand.
+  // Sizing: the most modules in series whose open-circuit voltage at G_max stays ≤ vin.max; then
+  // strings in parallel so that the MPP power at G_min is ≥ 1.5 × the largest demand, and more
+  // if needed to hold the operating point (right of the MPP, where it is stable) at G_min and
+  // the largest demand above vin.min: more strings carry the same power nearer to Voc.
   if (G_min < kMinSizingIrradiance_W_m2)
     throw ConfigError("irradiance", fmt(G_min) + " W/m² (minimum of the profile)",
                       "S3 sizes the PV array to carry the load at the profile's lowest irradiance, which must "
@@ -225,14 +227,22 @@ Scenario scenario_s3(const Circuit& c, const IrradianceProfile& irradiance) {
   const PvArray one(mod, 1, 1);
   const int ns = static_cast<int>(std::floor(c.vin_V.max / one.open_circuit_voltage(G_max)));
   const PvArray string(mod, std::max(ns, 1), 1);
-  if (ns < 1 || string.max_power_point(G_min).v_V < c.vin_V.min)
-    throw ConfigError("circuit.vin", "[" + fmt(c.vin_V.min) + ", " + fmt(c.vin_V.max) + "] V",
-                      "S3 needs a vin range that a string of KC200GT modules can span between its MPP "
-                      "at " + fmt(G_min) + " W/m² and its open-circuit voltage at " + fmt(G_max) + " W/m²");
+  const std::string vin_range = "[" + fmt(c.vin_V.min) + ", " + fmt(c.vin_V.max) + "] V";
+  if (ns < 1 || !(string.open_circuit_voltage(G_min) > c.vin_V.min))
+    throw ConfigError("circuit.vin", vin_range,
+                      "S3 needs a vin range that a string of KC200GT modules can span: its open-circuit voltage "
+                      "must stay <= vin.max at " + fmt(G_max) + " W/m² and above vin.min at " + fmt(G_min) + " W/m²");
   Battery full(pv.battery, 1.0);
   const double v_bat_max = full.voltage(-pv.charging.i_cc_A);
   const double p_demand = c.vo_ref_V * c.vo_ref_V / c.Ro_ohm.nominal + pv.charging.i_cc_A * v_bat_max / pv.charging.efficiency;
-  const int np = static_cast<int>(std::ceil(1.5 * p_demand / string.max_power_point(G_min).p_W));
+  int np = static_cast<int>(std::ceil(1.5 * p_demand / string.max_power_point(G_min).p_W));
+  const double v_floor = c.vin_V.min + 0.02 * (c.vin_V.max - c.vin_V.min);
+  constexpr int kMaxStrings = 4096;
+  while (np < kMaxStrings && operating_voltage(PvArray(mod, ns, np), G_min, p_demand) < v_floor) ++np;
+  if (np >= kMaxStrings)
+    throw ConfigError("circuit.vin", vin_range,
+                      "S3 cannot hold the PV voltage above vin.min at " + fmt(G_min) + " W/m² with up to " +
+                          std::to_string(kMaxStrings) + " strings of " + std::to_string(ns) + " KC200GT modules");
   pv.array = PvArray(mod, ns, np);
   // Start at the steady state for the initial irradiance (the paper shows no start-up).
   const double G0 = pv.irradiance.value(0.0);

@@ -182,6 +182,39 @@ TEST(SimScenario, S3FollowsAnIrradianceCsv) {
   for (const bd::SegmentMetrics& m : r.segments) EXPECT_LE(std::fabs(m.vo_error), 5e-3 * d.config.circuit.vo_ref_V);
 }
 
+// S3 on the EV-charger config (vin 350–450 V): the strings of 13 modules have their MPP below
+// vin.min at 650 W/m², so the sizing adds strings until the operating point at the lowest
+// irradiance and full demand sits above vin.min; a 10–14 V circuit cannot be fed by any string of
+// these modules and is refused with the rule.
+TEST(SimScenario, S3SizesTheArrayForOtherVinRangesOrSaysWhyNot) {
+  const bd::DesignResult ev =
+      bd::synthesize(bd::load_config(std::string(BOOSTDESIGN_SOURCE_DIR) + "/configs/ev_400to800.json"));
+  ASSERT_EQ(ev.status, bd::DesignStatus::Done) << ev.message;
+  const bd::Circuit& c = ev.design.config.circuit;
+  const bd::Scenario s3 = bd::scenario_s3(c);
+  EXPECT_EQ(s3.pv.array.n_series(), 13);
+  EXPECT_LT(s3.pv.array.max_power_point(650.0).v_V, c.vin_V.min);  // MPP alone would not do
+  bd::SimOptions o;
+  o.noise = false;
+  o.decimation = 100000;
+  const bd::SimResult r = bd::simulate(ev.design, s3, o);
+  ASSERT_EQ(r.status, bd::SimStatus::Completed) << r.message;
+  ASSERT_TRUE(r.pv_battery.has_value());
+  std::cout << "[figure] S3 ev_400to800: " << s3.pv.array.n_series() << " x " << s3.pv.array.n_parallel()
+            << ", vin in [" << r.pv_battery->vin_min << ", " << r.pv_battery->vin_max << "] V\n";
+  EXPECT_TRUE(r.pv_battery->vin_in_range);
+  for (const bd::SegmentMetrics& m : r.segments) EXPECT_LE(std::fabs(m.vo_error), 5e-3 * c.vo_ref_V) << m.t_start;
+  const bd::Circuit lv =
+      bd::load_config(std::string(BOOSTDESIGN_SOURCE_DIR) + "/configs/lv_12to24.json").circuit;
+  try {
+    bd::scenario_s3(lv);
+    FAIL() << "S3 accepted a 10-14 V input";
+  } catch (const bd::ConfigError& e) {
+    EXPECT_EQ(e.path(), "circuit.vin");
+    EXPECT_NE(std::string(e.what()).find("open-circuit voltage"), std::string::npos) << e.what();
+  }
+}
+
 struct BadIrradiance {
   const char* text;
   const char* rule;  // a part of the message
