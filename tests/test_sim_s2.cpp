@@ -100,6 +100,42 @@ TEST(SimS2, FixedStepErrorsAndTheirDifferenceFromEventLocation) {
 
 // After each step the 2 % settling time is that of the sliding pole at the new operating point,
 // 4/|pole| (DESIGN.md §4b): measured ratios 0.99–1.12 (the reaching phase adds a little).
+// The fixed-step fs shortfall is the step's quantization of the switching instants: at the
+// worst point of the box (vin = 400 V, duty 0.11, on-time ≈ 11 steps of 50 ns) halving Ts roughly
+// halves it. A comparator sampled every Ts detects each crossing on average Ts/2 late, which
+// lengthens the period by about (Ts/2)(2 + r + 1/r), r the ratio of the two ramp rates of s
+// (≈ (1-D)/D = 8 here): 5 % at 50 ns, and the measured 7.15 % includes the locking of the short
+// on-time to the step grid. Measured: -7.15 % at 50 ns, -3.25 % at 25 ns.
+TEST(SimS2, FixedStepFsShortfallShrinksWithTheStep) {
+  auto gap_at = [](double Ts) {
+    bd::Design d = paper();
+    d.config.simulation.Ts_s = Ts;
+    d.config.simulation.controller_period_s = Ts;
+    bd::Scenario sc;
+    sc.name = "vin_max";
+    sc.t_end_s = 0.02;
+    sc.vin.points = {{0.0, 400.0, false}};
+    sc.iload.points = {{0.0, 10.0, false}};
+    sc.has_initial_state = true;  // start on x*(p) so that 20 ms is steady state
+    sc.iL0_A = bd::equilibrium(d.config.circuit, bd::Vector2(400.0, 10.0))(0);
+    sc.vo0_V = d.config.circuit.vo_ref_V;
+    bd::SimOptions o;
+    o.noise = false;
+    o.event_located = false;
+    const bd::SimResult r = bd::simulate(d, sc, o);
+    EXPECT_EQ(r.status, bd::SimStatus::Completed) << r.message;
+    EXPECT_EQ(r.segments.size(), 1u);
+    return r.segments.at(0).fs_avg / fs_formula(d, r.segments.at(0)) - 1.0;
+  };
+  const double g50 = gap_at(50e-9), g25 = gap_at(25e-9);
+  std::cout << "[figure] fixed-step fs gap at vin = 400 V, 10 A: " << 100 * g50 << " % at 50 ns, " << 100 * g25
+            << " % at 25 ns\n";
+  EXPECT_LT(g50, -0.04);
+  EXPECT_GT(g50, -0.08);
+  EXPECT_LT(g25, 0.0);
+  EXPECT_GT(g25, 0.6 * g50);  // shrinks at least in proportion to Ts, with a margin
+}
+
 TEST(SimS2, SettlingTimeFollowsTheSlidingPole) {
   const bd::Design& d = paper();
   const bd::SimResult& r = s2_run(true);
