@@ -13,6 +13,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "boostdesign/controller.hpp"
 #include "boostdesign/model.hpp"
 
 #ifndef BOOSTDESIGN_VERSION
@@ -67,49 +68,21 @@ EstimatorRealization estimator_realization(const Design& design) {
                                         design.config.estimator.r);
 }
 
-namespace {
-
-// e^X - I by a Taylor series on X / 2^s with ‖X / 2^s‖∞ ≤ 1/8 (16 terms: remainder below
-// (1/8)^17 / 17! ≈ 1e-30 relative) and s squarings E ← E² + 2E. Unlike forming e^X and
-// subtracting I, every entry keeps its relative accuracy, also the small ones.
-Eigen::MatrixXd expm1_scaled_taylor(const Eigen::MatrixXd& X) {
-  const double norm = X.cwiseAbs().rowwise().sum().maxCoeff();
-  int squarings = 0;
-  double scale = 1.0;
-  while (norm * scale > 0.125) {
-    scale *= 0.5;
-    ++squarings;
-  }
-  const Eigen::MatrixXd Xs = X * scale;
-  Eigen::MatrixXd term = Xs;
-  Eigen::MatrixXd E = Xs;
-  for (int k = 2; k <= 16; ++k) {
-    term = term * Xs / static_cast<double>(k);
-    E += term;
-  }
-  for (int i = 0; i < squarings; ++i) E = E * E + 2.0 * E;
-  return E;
-}
-
-}  // namespace
-
 DiscreteEstimator discretize_estimator(const EstimatorRealization& est, double period_s) {
   if (!(period_s > 0.0) || !std::isfinite(period_s))
     throw std::invalid_argument("codegen: the control period must be positive and finite");
   const Eigen::Index n = est.F.rows();
-  // Augmented generator M = [[F, B0, B1], [0, 0, 0]]: e^{MT} - I = [[Φ - I, Γ0, Γ1], [0, 0]]
-  // (Van Loan), with Γ_σ = ∫_0^T e^{Fτ} dτ B_σ.
-  const Eigen::Index N = n + 4;
-  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(N, N);
-  M.block(0, 0, n, n) = est.F;
-  M.block(0, n, n, 2) = est.B0;
-  M.block(0, n + 2, n, 2) = est.B1;
-  const Eigen::MatrixXd E = expm1_scaled_taylor(M * period_s);
+  // Both modes in one augmented exponential (Van Loan): [Φ - I, Γ0, Γ1] from B = [B0, B1], with
+  // Γ_σ = ∫_0^T e^{Fτ} dτ B_σ; the same routine as the C++ reference controller.
+  Eigen::MatrixXd B(n, 4);
+  B << est.B0, est.B1;
+  Eigen::MatrixXd Phi_minus_I, Gamma;
+  affine_expm1(est.F, B, period_s, Phi_minus_I, Gamma);
   DiscreteEstimator d;
   d.period_s = period_s;
-  d.Phi_minus_I = E.block(0, 0, n, n);
-  d.Gamma0 = E.block(0, n, n, 2);
-  d.Gamma1 = E.block(0, n + 2, n, 2);
+  d.Phi_minus_I = Phi_minus_I;
+  d.Gamma0 = Gamma.leftCols(2);
+  d.Gamma1 = Gamma.rightCols(2);
   return d;
 }
 
