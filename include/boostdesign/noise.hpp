@@ -36,7 +36,7 @@ class Xoshiro256 {
 
  private:
   static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
-  std::uint64_t s_[4];
+  std::uint64_t s_[4] = {0, 0, 0, 0};
 };
 
 // Standard normal deviates through the ziggurat method of Marsaglia & Tsang ("The Ziggurat
@@ -91,7 +91,7 @@ class NoiseGenerator {
   static constexpr int kBlock = 256;
   void refill();
   int pos_ = kBlock;
-  double block_[kBlock];
+  double block_[kBlock] = {};
 };
 
 }  // namespace boostdesign
