@@ -2,6 +2,7 @@
 // metrics JSON, determinism, chattering guard.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iostream>
@@ -273,6 +274,67 @@ TEST(SimScenario, MetricsJsonUsesTheDocumentedNames) {
   const json j3 = bd::metrics_json(r3);
   for (auto it = j3.at("pv_battery").begin(); it != j3.at("pv_battery").end(); ++it)
     EXPECT_NE(readme.find("`" + it.key() + "`"), std::string::npos) << it.key();
+}
+
+// The streamed metrics against the same quantities computed from every step of the CSV
+// (decimation 1): window means, ripple, p̂ errors and the switch counts, for a run with two
+// segments whose window starts inside a settling block (noise on, so nothing lines up).
+TEST(SimScenario, StreamedMetricsEqualTheirFullResolutionValues) {
+  bd::Scenario sc;
+  sc.name = "two_steps";
+  sc.t_end_s = 0.006;
+  sc.vin.points = {{0.0, 350.0, false}, {0.0037, 330.0, false}};
+  sc.iload.points = {{0.0, 5.0, false}};
+  sc.events_s = {0.0037};
+  bd::SimOptions o;
+  o.decimation = 1;
+  o.steady_fraction = 0.37;
+  std::ostringstream csv;
+  const bd::SimResult r = bd::simulate_to_csv(paper(), sc, csv, o);
+  ASSERT_EQ(r.status, bd::SimStatus::Completed) << r.message;
+  ASSERT_EQ(r.segments.size(), 2u);
+  struct Row { double vo, iL, vin, iload, p1h, p2h; int sigma; };
+  std::vector<Row> rows;
+  std::istringstream in(csv.str());
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line)) {
+    std::vector<double> v;
+    std::istringstream ls(line);
+    for (std::string cell; std::getline(ls, cell, ',');) v.push_back(std::stod(cell));
+    rows.push_back({v[2], v[1], v[3], v[4], v[6], v[7], static_cast<int>(v[5])});
+  }
+  ASSERT_EQ(static_cast<long>(rows.size()), r.steps);
+  const double Ts = paper().config.simulation.Ts_s;
+  const long bounds[3] = {0, std::lround(0.0037 / Ts), r.steps};
+  for (int seg = 0; seg < 2; ++seg) {
+    const long k0 = bounds[seg], k1 = bounds[seg + 1];
+    const long w0 = k1 - std::max(1L, std::lround(o.steady_fraction * static_cast<double>(k1 - k0)));
+    double vo = 0, iL = 0, e1 = 0, e2 = 0, lo = HUGE_VAL, hi = -HUGE_VAL;
+    long sw_window = 0, sw_segment = 0;
+    for (long k = k0; k < k1; ++k) {
+      const Row& q = rows[static_cast<size_t>(k)];
+      const int prev = k > 0 ? rows[static_cast<size_t>(k - 1)].sigma : 0;
+      sw_segment += q.sigma != prev;
+      if (k < w0) continue;
+      vo += q.vo;
+      iL += q.iL;
+      e1 += q.p1h - q.vin;
+      e2 += q.p2h - q.iload;
+      lo = std::min(lo, q.vo);
+      hi = std::max(hi, q.vo);
+      sw_window += q.sigma != prev;
+    }
+    const double n = static_cast<double>(k1 - w0);
+    const bd::SegmentMetrics& m = r.segments[static_cast<size_t>(seg)];
+    EXPECT_NEAR(m.vo_mean, vo / n, 1e-12 * 450.0) << seg;
+    EXPECT_NEAR(m.iL_mean, iL / n, 1e-11 * 60.0) << seg;
+    EXPECT_NEAR(m.p1_hat_error, e1 / n, 1e-9) << seg;
+    EXPECT_NEAR(m.p2_hat_error, e2 / n, 1e-10) << seg;
+    EXPECT_EQ(m.vo_ripple_pp, hi - lo) << seg;
+    EXPECT_EQ(m.switch_count, sw_segment) << seg;
+    EXPECT_DOUBLE_EQ(m.fs_avg, static_cast<double>(sw_window) / (2.0 * n * Ts)) << seg;
+  }
 }
 
 TEST(SimScenario, SameSeedGivesIdenticalBytesOtherSeedDiffers) {
