@@ -67,7 +67,7 @@ def main(argv):
             ax.legend(loc="best", fontsize="small")
     axes[-1, 0].set_xlabel("time (s)")
     fig.suptitle(f"boostdesign simulation: {name}")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.98))  # leave room for the title
     fig.savefig(out, dpi=120, metadata={"Software": None})
     print(out)
     return 0
