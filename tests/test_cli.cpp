@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <utility>
+#include <cmath>
 #include <nlohmann/json.hpp>
 
 #include "cli_runner.hpp"
@@ -145,6 +147,29 @@ TEST(Cli, SimulateReadsAnIrradianceCsvAndRejectsABadOne) {
   const CliRun wrong = run_cli("simulate " + config + " -s S2 --irradiance sun.csv -q -o s2_out", dir);
   EXPECT_EQ(wrong.exit_code, 2);
   EXPECT_NE(wrong.err.find("S3 only"), std::string::npos) << wrong.err;
+}
+
+// simulate --plot draws the paper's figure set (scripts/plot.py, matplotlib): one PNG per run whose
+// height tells the number of stacked panels (8 × 2.2·n inches at 120 dpi): S1 vo, iL; S2 also vin
+// with p̂1 and iLoad with p̂2; S3 also irradiance, battery current and battery voltage.
+TEST(Cli, SimulatePlotDrawsThePaperFigureSet) {
+  const std::string dir = fresh_dir("cli_plot");
+  const std::string config = "'" + source_dir() + "/configs/paper.json'";
+  for (const auto& [scenario, panels] : {std::pair<const char*, int>{"S1", 2}, {"S2", 4}, {"S3", 7}}) {
+    const CliRun r = run_cli("simulate " + config + " -s " + scenario + " --t-end 0.02 --plot -q -o out", dir);
+    ASSERT_EQ(r.exit_code, 0) << scenario << ": " << r.err;
+    const std::string png = slurp(dir + "/out/" + scenario + ".png");
+    ASSERT_GT(png.size(), 24u) << scenario;
+    EXPECT_EQ(png.substr(1, 3), "PNG") << scenario;
+    auto be32 = [&](size_t at) {
+      return (static_cast<unsigned>(static_cast<unsigned char>(png[at])) << 24) |
+             (static_cast<unsigned>(static_cast<unsigned char>(png[at + 1])) << 16) |
+             (static_cast<unsigned>(static_cast<unsigned char>(png[at + 2])) << 8) |
+             static_cast<unsigned>(static_cast<unsigned char>(png[at + 3]));
+    };
+    EXPECT_EQ(be32(16), 960u) << scenario;  // IHDR width: 8 in × 120 dpi
+    EXPECT_EQ(be32(20), static_cast<unsigned>(std::lround(2.2 * panels * 120))) << scenario;
+  }
 }
 
 TEST(Cli, InputAboveOutputIsRejected) {
