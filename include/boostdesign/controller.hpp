@@ -117,6 +117,19 @@ class SwitchingController {
 
  private:
   void estimate_from(double iL_A, double vo_V);
+  // Out of the step's inline path (kept short for the common n = 4): the first sample, and the
+  // estimator update for the other dimensions (fixed-size kernels for n = 2, 6, generic otherwise).
+  [[gnu::noinline]] void start(double iL_A, double vo_V) {
+    for (int i = 0; i < n_; ++i) xi_[i] = xi0_[i] + Init_[2 * i] * iL_A + Init_[2 * i + 1] * vo_V;
+    started_ = true;
+  }
+  [[gnu::noinline]] void propagate_other(int n) {
+    switch (n) {
+      case 2: propagate<2>(n); break;
+      case 6: propagate<6>(n); break;
+      default: propagate<0>(n); break;
+    }
+  }
   void select_cell(double vin_V, double iload_A) const;  // the schedule cell holding (vin, iLoad)
   // x*(p̂) = [iL_num / p1c, vo*] with p1c = max(p̂1, p1_floor) (DESIGN.md §2). The division is
   // left out of the per-step path: the comparator works on s·p1c (p1c > 0), as the firmware does.
@@ -207,16 +220,11 @@ class SwitchingController {
 inline void SwitchingController::estimate_from(double iL_A, double vo_V) {
   const int n = n_;
   if (!started_) {
-    for (int i = 0; i < n; ++i) xi_[i] = xi0_[i] + Init_[2 * i] * iL_A + Init_[2 * i + 1] * vo_V;
-    started_ = true;
+    start(iL_A, vo_V);
+  } else if (n == 4) {  // the constant model with r = 1 (m = 2 exo-states + 2 filter states)
+    propagate<4>(n);
   } else {
-    // Fixed-size kernels for the common dimensions (constant model: m = 2, r = 1 → 4).
-    switch (n) {
-      case 2: propagate<2>(n); break;
-      case 4: propagate<4>(n); break;
-      case 6: propagate<6>(n); break;
-      default: propagate<0>(n); break;
-    }
+    propagate_other(n);
   }
   double p0 = 0.0, p1 = 0.0;
   if (select_[0] >= 0) {  // C_p picks two exo-states (constant and polynomial models)
