@@ -406,9 +406,8 @@ struct LoopOutcome {
 // (fixed: x ← Φσ x + Γσ u; event-located: switch where s(x(τ) + ν) crosses ±h inside the
 // step, root found on the exact series solution, and continue in the new mode).
 template <class Controller, class Drive, class Sink>
-LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, const LoopSettings& settings,
+LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, const LoopSettings& ls,
                      NoiseGenerator* noise, MetricsAccumulator& metrics, Sink&& sink) {
-  const LoopSettings ls = settings;  // a local copy: no stores in the loop can alias it
   using Modes = ExactModes<Drive::N>;
   using VecN = typename Drive::VecN;
   LoopOutcome out;
