@@ -57,16 +57,6 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
   throw ConfigError(path, value, rule);
 }
 
-// A value as written, for messages: compact JSON, cut to a readable length.
-std::string written(const json& j) {
-  std::string s = j.dump(-1, ' ', false, json::error_handler_t::replace);
-  constexpr std::size_t kMax = 80;
-  if (s.size() <= kMax) return s;
-  std::size_t cut = kMax - 3;
-  while (cut > 0 && (static_cast<unsigned char>(s[cut]) & 0xC0) == 0x80) --cut;  // UTF-8 boundary
-  return s.substr(0, cut) + "...";
-}
-
 const char* type_name(const json& j) {
   switch (j.type()) {
     case json::value_t::null:
@@ -147,7 +137,7 @@ void check_known_keys(const json& obj, const std::string& path, Keys keys) {
     if (auto guess = closest(it.key(), keys)) rule += " (did you mean " + join(path, *guess) + "?)";
     rule += "; allowed here: ";
     for (std::string_view k : keys) rule += (k == *keys.begin() ? "" : ", ") + std::string(k);
-    fail(join(path, it.key()), written(it.value()), rule);
+    fail(join(path, it.key()), json_excerpt(it.value()), rule);
   }
 }
 
@@ -176,7 +166,7 @@ Obj section(const Obj& parent, std::string_view key, Keys keys, bool required) {
     return {empty_object(), path};
   }
   if (!j->is_object())
-    fail(path, written(*j), std::string("must be an object, not ") + type_name(*j));
+    fail(path, json_excerpt(*j), std::string("must be an object, not ") + type_name(*j));
   check_known_keys(*j, path, keys);
   return {*j, path};
 }
@@ -229,12 +219,12 @@ Number number_at(const json& j, const std::string& path, Unit unit) {
   } else if (j.is_string() && unit != Unit::None) {
     n.text = j.get<std::string>();  // later rules quote it as written: "460 V"
     const ParsedQuantity q = parse_quantity(n.text, unit);
-    if (!q.ok()) fail(path, written(j), q.error);  // quoted, so "4000" reads as a string
+    if (!q.ok()) fail(path, json_excerpt(j), q.error);  // quoted, so "4000" reads as a string
     n.value = q.value_si;
   } else if (unit == Unit::None) {
-    fail(path, written(j), std::string("must be a number, not ") + type_name(j));
+    fail(path, json_excerpt(j), std::string("must be a number, not ") + type_name(j));
   } else {
-    fail(path, written(j),
+    fail(path, json_excerpt(j),
          std::string("must be a number in ") + unit_symbol(unit) +
              " or a string with a unit such as \"" + with_unit("1", unit) + "\", not " +
              type_name(j));
@@ -300,20 +290,20 @@ long long read_int(const Obj& o, std::string_view key, long long lo, long long h
     return *fallback;
   }
   if (!j->is_number())
-    fail(path, written(*j), std::string("must be an integer, not ") + type_name(*j));
+    fail(path, json_excerpt(*j), std::string("must be an integer, not ") + type_name(*j));
   const std::string range_rule = "must be from " + std::to_string(lo) + " to " + std::to_string(hi);
   if (j->is_number_unsigned() && j->get<unsigned long long>() > static_cast<unsigned long long>(hi))
-    fail(path, written(*j), range_rule);
+    fail(path, json_excerpt(*j), range_rule);
   if (j->is_number_integer()) {
     const long long v = j->get<long long>();
-    if (v < lo || v > hi) fail(path, written(*j), range_rule);
+    if (v < lo || v > hi) fail(path, json_excerpt(*j), range_rule);
     return v;
   }
   const double v = j->get<double>();
   if (!std::isfinite(v)) fail(path, std::isnan(v) ? "nan" : "inf", "must be a finite integer");
-  if (v != std::floor(v)) fail(path, written(*j), "must be an integer (no fractional part)");
+  if (v != std::floor(v)) fail(path, json_excerpt(*j), "must be an integer (no fractional part)");
   if (v < static_cast<double>(lo) || v > static_cast<double>(hi))
-    fail(path, written(*j), range_rule);
+    fail(path, json_excerpt(*j), range_rule);
   return static_cast<long long>(v);
 }
 
@@ -321,7 +311,7 @@ bool read_bool(const Obj& o, std::string_view key, bool fallback) {
   const json* j = find(o, key);
   if (j == nullptr) return fallback;
   if (!j->is_boolean())
-    fail(join(o.path, key), written(*j),
+    fail(join(o.path, key), json_excerpt(*j),
          std::string("must be true or false, not ") + type_name(*j));
   return j->get<bool>();
 }
@@ -367,7 +357,7 @@ E read_enum(const Obj& o, std::string_view key, const Names<E, N>& names, E fall
   if (j->is_string())
     if (auto guess = closest(j->get<std::string>(), texts))
       rule += " (did you mean \"" + *guess + "\"?)";
-  fail(path, written(*j), rule);
+  fail(path, json_excerpt(*j), rule);
 }
 
 // name: a C identifier (it prefixes generated C symbols and names the output directory).
@@ -377,7 +367,7 @@ std::string read_name(const Obj& root) {
     fail("name", "", "required field is missing (a C identifier such as \"paper\")");
   const std::string rule = "must be a C identifier: a letter or _ followed by at most " +
                            std::to_string(limits::kNameMaxLength - 1) + " letters, digits or _";
-  if (!j->is_string()) fail("name", written(*j), rule + ", not " + type_name(*j));
+  if (!j->is_string()) fail("name", json_excerpt(*j), rule + ", not " + type_name(*j));
   const std::string name = j->get<std::string>();
   auto ascii_alpha = [](char c) {
     return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_';
@@ -386,7 +376,7 @@ std::string read_name(const Obj& root) {
   const bool ok = !name.empty() &&
                   name.size() <= static_cast<std::size_t>(limits::kNameMaxLength) &&
                   ascii_alpha(name[0]) && std::all_of(name.begin(), name.end(), ascii_alnum);
-  if (!ok) fail("name", written(*j), rule);
+  if (!ok) fail("name", json_excerpt(*j), rule);
   return name;
 }
 
@@ -431,13 +421,13 @@ void polynomial_exo_model(int order, Eigen::MatrixXd& A_p, Eigen::MatrixXd& C_p)
 Eigen::MatrixXd matrix_at(const json& j, const std::string& path, Eigen::Index rows,
                           Eigen::Index cols, const std::string& shape) {
   if (!j.is_array() || static_cast<Eigen::Index>(j.size()) != rows)
-    fail(path, written(j), "must be " + shape + ": an array of " + std::to_string(rows) + " rows");
+    fail(path, json_excerpt(j), "must be " + shape + ": an array of " + std::to_string(rows) + " rows");
   Eigen::MatrixXd m(rows, cols);
   for (Eigen::Index i = 0; i < rows; ++i) {
     const json& row = j[static_cast<std::size_t>(i)];
     const std::string row_path = path + "[" + std::to_string(i) + "]";
     if (!row.is_array() || static_cast<Eigen::Index>(row.size()) != cols)
-      fail(row_path, written(row),
+      fail(row_path, json_excerpt(row),
            "must be a row of " + std::to_string(cols) + " numbers (" + shape + ")");
     for (Eigen::Index k = 0; k < cols; ++k)
       m(i, k) = number_at(row[static_cast<std::size_t>(k)],
@@ -460,9 +450,9 @@ void read_exo_matrices(const Obj& e, EstimatorSettings& s) {
     const std::string rule = "must equal the matrix implied by " + join(e.path, "model") + " = \"" +
                              model + "\" (use model \"general\" for another exo-model)";
     if (a && matrix_at(*a, a_path, s.A_p.rows(), s.A_p.cols(), size + "\u00d7" + size) != s.A_p)
-      fail(a_path, written(*a), rule);
+      fail(a_path, json_excerpt(*a), rule);
     if (c && matrix_at(*c, c_path, 2, s.C_p.cols(), "2\u00d7" + size) != s.C_p)
-      fail(c_path, written(*c), rule);
+      fail(c_path, json_excerpt(*c), rule);
     return;
   }
   const std::string a_shape =
@@ -471,7 +461,7 @@ void read_exo_matrices(const Obj& e, EstimatorSettings& s) {
     fail(a_path, "", "required field is missing with model \"general\" (" + a_shape + ")");
   const std::string a_rule = "must be " + a_shape;
   if (!a->is_array() || a->empty() || a->size() > static_cast<std::size_t>(limits::kMaxExoStates))
-    fail(a_path, written(*a), a_rule);
+    fail(a_path, json_excerpt(*a), a_rule);
   const auto m = static_cast<Eigen::Index>(a->size());
   const std::string mm = std::to_string(m);
   s.A_p = matrix_at(*a, a_path, m, m, mm + "\u00d7" + mm);
@@ -490,7 +480,7 @@ EstimatorSettings read_estimator(const Obj& root) {
     s.order = static_cast<int>(
         read_int(e, "order", 1, limits::kMaxPolynomialOrder, defaults::kPolynomialOrder));
   } else if (const json* order = find(e, "order")) {
-    fail(join(e.path, "order"), written(*order),
+    fail(join(e.path, "order"), json_excerpt(*order),
          "only allowed with " + join(e.path, "model") + " = \"polynomial\"");
   }
   read_exo_matrices(e, s);
@@ -533,7 +523,7 @@ void read_initial_state(const Obj& sim, const Circuit& circuit, SimulationSettin
   s.vo0_V = circuit.vin_V.nominal;
   if (j == nullptr || (j->is_string() && *j == "power-up")) return;
   if (!j->is_object())
-    fail(path, written(*j),
+    fail(path, json_excerpt(*j),
          std::string("must be \"power-up\" or an object {\"iL\", \"vo\"}, not ") + type_name(*j));
   const Obj x = section(sim, "initial_state", {"iL", "vo"}, false);
   s.has_initial_state = true;
@@ -624,7 +614,7 @@ std::string parse_error_detail(const std::string& what) {
 
 Config parse_config(const json& j) {
   if (!j.is_object())
-    fail("", written(j), std::string("must be a JSON object, not ") + type_name(j));
+    fail("", json_excerpt(j), std::string("must be a JSON object, not ") + type_name(j));
   check_known_keys(j, "",
                    {"name", "circuit", "controller", "estimator", "lmi", "hysteresis", "simulation",
                     "validation", "firmware", "scenarios"});

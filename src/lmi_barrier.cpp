@@ -1,11 +1,11 @@
 #include "lmi_barrier.hpp"
 
 #include <algorithm>
-#include <array>
-#include <charconv>
 #include <cmath>
 #include <limits>
 #include <string>
+
+#include "boostdesign/units.hpp"
 
 namespace boostdesign::detail {
 
@@ -29,12 +29,6 @@ double max_eigenvalue(const MatrixXd& S) {
 double min_eigenvalue(const MatrixXd& S) {
   Eigen::SelfAdjointEigenSolver<MatrixXd> es(S, Eigen::EigenvaluesOnly);
   return es.eigenvalues().minCoeff();
-}
-
-std::string shortest(double v) {
-  std::array<char, 32> buf{};
-  const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), v);
-  return std::string(buf.data(), r.ptr);
 }
 
 // Equality-constrained Newton direction for min f(y) s.t. a'y = const (y already on the
@@ -193,7 +187,7 @@ std::string normalization_text(const ScaledLmi& s) {
   std::string t = "trace(T' P T) = 1, T = diag(";
   for (int i = 0; i < s.n; ++i) {
     if (i > 0) t += ", ";
-    t += shortest(s.T(i));
+    t += format_number(s.T(i));
   }
   return t + ")";
 }
@@ -356,7 +350,7 @@ FeasibilityResult phase1(const ScaledLmi& s, Phase1Goal goal, const MatrixXd* wa
       return result;
     }
     if (gap < kPhase1GapTol * (1.0 + std::fabs(y(m)))) {
-      result.message = "no strictly feasible P: phase 1 optimum is within " + shortest(kPhase1GapTol) +
+      result.message = "no strictly feasible P: phase 1 optimum is within " + format_number(kPhase1GapTol) +
                        " of 0 (boundary of the feasible set)";
       return result;
     }

@@ -7,17 +7,13 @@
 #include <set>
 #include <string>
 
+#include "boostdesign/units.hpp"
+
 namespace boostdesign {
 
 namespace {
 
 using nlohmann::json;
-
-std::string fmt(double v) {
-  char buf[64];
-  const auto res = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, res.ptr);
-}
 
 // Below this the array S3 would need to carry the load grows without bound (W/m²).
 constexpr double kMinSizingIrradiance_W_m2 = 50.0;
@@ -98,7 +94,7 @@ Profile read_profile(const json& arr, const std::string& path, double t_end, boo
     if (i == 0 && q.t_s != 0.0) bad(pi + ".t", *t, "the first point must be at t = 0");
     if (i == 0 && q.ramp) bad(pi + ".ramp", json(true), "the first point cannot be a ramp end");
     if (i > 0 && !(q.t_s > p.points.back().t_s)) bad(pi + ".t", *t, "times must increase strictly");
-    if (q.t_s > t_end) bad(pi + ".t", *t, "must not exceed t_end = " + fmt(t_end) + " s");
+    if (q.t_s > t_end) bad(pi + ".t", *t, "must not exceed t_end = " + format_number(t_end) + " s");
     if (!std::isfinite(q.value) || (positive && !(q.value > 0.0)))
       bad(pi + ".value", *v, positive ? "must be a positive voltage (V)" : "must be a finite current (A)");
     p.points.push_back(q);
@@ -159,7 +155,7 @@ Scenario scenario_s3(const Circuit& c) { return scenario_s3(c, synthetic_irradia
 
 IrradianceProfile load_irradiance_csv(const std::string& path, double time_scale) {
   if (!(time_scale > 0.0) || !std::isfinite(time_scale))
-    throw ConfigError("irradiance time scale", fmt(time_scale), "must be a finite number > 0");
+    throw ConfigError("irradiance time scale", format_number(time_scale), "must be a finite number > 0");
   std::ifstream in(path);
   if (!in) throw ConfigError("irradiance", path, "cannot be read");
   IrradianceProfile p;
@@ -220,18 +216,18 @@ Scenario scenario_s3(const Circuit& c, const IrradianceProfile& irradiance) {
   // if needed to hold the operating point (right of the MPP, where it is stable) at G_min and
   // the largest demand above vin.min: more strings carry the same power nearer to Voc.
   if (G_min < kMinSizingIrradiance_W_m2)
-    throw ConfigError("irradiance", fmt(G_min) + " W/m² (minimum of the profile)",
+    throw ConfigError("irradiance", format_number(G_min) + " W/m² (minimum of the profile)",
                       "S3 sizes the PV array to carry the load at the profile's lowest irradiance, which must "
-                      "be at least " + fmt(kMinSizingIrradiance_W_m2) + " W/m²");
+                      "be at least " + format_number(kMinSizingIrradiance_W_m2) + " W/m²");
   const PvModuleParams mod = kyocera_kc200gt();
   const PvArray one(mod, 1, 1);
   const int ns = static_cast<int>(std::floor(c.vin_V.max / one.open_circuit_voltage(G_max)));
   const PvArray string(mod, std::max(ns, 1), 1);
-  const std::string vin_range = "[" + fmt(c.vin_V.min) + ", " + fmt(c.vin_V.max) + "] V";
+  const std::string vin_range = "[" + format_number(c.vin_V.min) + ", " + format_number(c.vin_V.max) + "] V";
   if (ns < 1 || !(string.open_circuit_voltage(G_min) > c.vin_V.min))
     throw ConfigError("circuit.vin", vin_range,
                       "S3 needs a vin range that a string of KC200GT modules can span: its open-circuit voltage "
-                      "must stay <= vin.max at " + fmt(G_max) + " W/m² and above vin.min at " + fmt(G_min) + " W/m²");
+                      "must stay <= vin.max at " + format_number(G_max) + " W/m² and above vin.min at " + format_number(G_min) + " W/m²");
   Battery full(pv.battery, 1.0);
   const double v_bat_max = full.voltage(-pv.charging.i_cc_A);
   const double p_demand = c.vo_ref_V * c.vo_ref_V / c.Ro_ohm.nominal + pv.charging.i_cc_A * v_bat_max / pv.charging.efficiency;
@@ -241,7 +237,7 @@ Scenario scenario_s3(const Circuit& c, const IrradianceProfile& irradiance) {
   while (np < kMaxStrings && operating_voltage(PvArray(mod, ns, np), G_min, p_demand) < v_floor) ++np;
   if (np >= kMaxStrings)
     throw ConfigError("circuit.vin", vin_range,
-                      "S3 cannot hold the PV voltage above vin.min at " + fmt(G_min) + " W/m² with up to " +
+                      "S3 cannot hold the PV voltage above vin.min at " + format_number(G_min) + " W/m² with up to " +
                           std::to_string(kMaxStrings) + " strings of " + std::to_string(ns) + " KC200GT modules");
   pv.array = PvArray(mod, ns, np);
   // Start at the steady state for the initial irradiance (the paper shows no start-up).

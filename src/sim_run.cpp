@@ -1,21 +1,15 @@
 // simulate(): run setup, the C++ reference controller in the loop, CSV output.
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <ostream>
 #include <set>
 
 #include "boostdesign/sim_loop.hpp"
+#include "boostdesign/units.hpp"
 
 namespace boostdesign {
 
 namespace {
-
-std::string fmt(double v) {
-  char buf[64];
-  const auto res = std::to_chars(buf, buf + sizeof buf, v);  // shortest round-trip form
-  return std::string(buf, res.ptr);
-}
 
 long steps_for(double t_s, double Ts) { return std::lround(t_s / Ts); }
 
@@ -39,15 +33,15 @@ RunSetup make_run_setup(const Design& design, const Scenario& sc, const SimOptio
   const double ratio = ss.controller_period_s / ss.Ts_s;
   const long every = std::lround(ratio);
   if (every < 1 || std::fabs(ratio - static_cast<double>(every)) > 1e-9 * ratio)
-    throw ConfigError("simulation.controller_period", fmt(ss.controller_period_s),
-                      "must be an integer multiple of simulation.Ts = " + fmt(ss.Ts_s) + " s");
+    throw ConfigError("simulation.controller_period", format_number(ss.controller_period_s),
+                      "must be an integer multiple of simulation.Ts = " + format_number(ss.Ts_s) + " s");
   ls.ctrl_every = static_cast<int>(every);
   ls.decimation = effective_decimation(design, sc, options);
   ls.event_located = options.event_located.value_or(ss.event_located);
   if (ls.event_located) {
     const ExactModes<2> m = converter_modes(cfg.circuit, ls.Ts_s);
     if (!m.supports_series())
-      throw ConfigError("simulation.Ts", fmt(ss.Ts_s),
+      throw ConfigError("simulation.Ts", format_number(ss.Ts_s),
                         "too long for event-located switching (needs Ts·‖A_σ‖∞ ≤ 4)");
   }
   const NoiseSettings& nz = ss.noise;
@@ -112,18 +106,18 @@ void CsvWriter::operator()(const Sample& s) {
   std::string line;
   line.reserve(256);
   for (double v : {s.t_s, s.iL_A, s.vo_V, s.vin_V, s.iload_A}) {
-    line += fmt(v);
+    line += format_number(v);
     line += ',';
   }
   line += s.sigma ? '1' : '0';
   for (double v : {s.p1_hat_V, s.p2_hat_A, s.s, s.h}) {
     line += ',';
-    line += fmt(v);
+    line += format_number(v);
   }
   if (pv_battery_)
     for (double v : {s.irradiance_W_m2, s.v_pv_V, s.i_pv_A, s.i_bat_A, s.v_bat_V, s.soc}) {
       line += ',';
-      line += fmt(v);
+      line += format_number(v);
     }
   line += '\n';
   *out_ << line;

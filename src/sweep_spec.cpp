@@ -25,16 +25,6 @@ constexpr std::uint64_t kMaxPoints = std::uint64_t{1} << 40;
   throw ConfigError(path, value, rule);
 }
 
-template <class J>
-std::string written(const J& j) {
-  std::string s = j.dump(-1, ' ', false, J::error_handler_t::replace);
-  constexpr std::size_t kMax = 80;
-  if (s.size() <= kMax) return s;
-  std::size_t cut = kMax - 3;
-  while (cut > 0 && (static_cast<unsigned char>(s[cut]) & 0xC0) == 0x80) --cut;  // UTF-8 boundary
-  return s.substr(0, cut) + "...";
-}
-
 std::string join(const std::string& path, std::string_view key) {
   return path.empty() ? std::string(key) : path + "." + std::string(key);
 }
@@ -44,7 +34,7 @@ void check_keys(const ojson& obj, const std::string& path, std::initializer_list
     if (std::find(keys.begin(), keys.end(), it.key()) != keys.end()) continue;
     std::string rule = "unknown key; allowed here:";
     for (std::string_view k : keys) rule += " " + std::string(k);
-    fail(join(path, it.key()), written(it.value()), rule);
+    fail(join(path, it.key()), json_excerpt(it.value()), rule);
   }
 }
 
@@ -60,9 +50,9 @@ const ojson& require(const ojson& obj, const std::string& path, const char* key,
 }
 
 double finite_number(const ojson& j, const std::string& path) {
-  if (!j.is_number()) fail(path, written(j), "must be a number");
+  if (!j.is_number()) fail(path, json_excerpt(j), "must be a number");
   const double v = j.get<double>();
-  if (!std::isfinite(v)) fail(path, written(j), "must be a finite number");
+  if (!std::isfinite(v)) fail(path, json_excerpt(j), "must be a finite number");
   return v;
 }
 
@@ -73,16 +63,16 @@ std::uint64_t integer_at_least(const ojson& j, const std::string& path, std::uin
   if (j.is_number_unsigned()) {
     v = j.get<std::uint64_t>();
   } else if (j.is_number_integer()) {
-    if (j.get<std::int64_t>() < 0) fail(path, written(j), rule);
+    if (j.get<std::int64_t>() < 0) fail(path, json_excerpt(j), rule);
     v = static_cast<std::uint64_t>(j.get<std::int64_t>());
   } else if (j.is_number_float()) {
     const double d = j.get<double>();
-    if (!(d >= 0.0 && d < 1.8e19 && d == std::floor(d))) fail(path, written(j), rule);
+    if (!(d >= 0.0 && d < 1.8e19 && d == std::floor(d))) fail(path, json_excerpt(j), rule);
     v = static_cast<std::uint64_t>(d);
   } else {
-    fail(path, written(j), rule);
+    fail(path, json_excerpt(j), rule);
   }
-  if (v < lo) fail(path, written(j), rule);
+  if (v < lo) fail(path, json_excerpt(j), rule);
   return v;
 }
 
@@ -105,12 +95,12 @@ struct SpaceArgs {
 };
 
 SpaceArgs space_args(const ojson& j, const std::string& path) {
-  if (!j.is_array() || j.size() != 3) fail(path, written(j), "must be [first, last, count]");
+  if (!j.is_array() || j.size() != 3) fail(path, json_excerpt(j), "must be [first, last, count]");
   SpaceArgs s;
   s.a = finite_number(j[0], path + "[0]");
   s.b = finite_number(j[1], path + "[1]");
   s.n = integer_at_least(j[2], path + "[2]", 2);
-  if (s.n > kMaxPoints) fail(path + "[2]", written(j[2]), "must be \u2264 2^40");
+  if (s.n > kMaxPoints) fail(path + "[2]", json_excerpt(j[2]), "must be \u2264 2^40");
   s.integers = j[0].is_number_integer() && j[1].is_number_integer();
   return s;
 }
@@ -148,7 +138,7 @@ GridAxis read_axis(const std::string& key, const ojson& j, const std::string& pa
   check_dotted_key(key, path);
   GridAxis axis{key, {}};
   if (j.is_array()) {
-    if (j.empty()) fail(path, written(j), "must list at least one value");
+    if (j.empty()) fail(path, json_excerpt(j), "must list at least one value");
     for (std::size_t i = 0; i < j.size(); ++i) {
       const ojson& v = j[i];
       if (v.is_null()) fail(path + "[" + std::to_string(i) + "]", "null", "must be a config value, not null");
@@ -158,17 +148,17 @@ GridAxis read_axis(const std::string& key, const ojson& j, const std::string& pa
   }
   const std::string rule = "must be an array of values, {\"linspace\": [first, last, count]} or "
                            "{\"logspace\": [first, last, count]}";
-  if (!j.is_object() || j.size() != 1) fail(path, written(j), rule);
+  if (!j.is_object() || j.size() != 1) fail(path, json_excerpt(j), rule);
   if (const ojson* lin = find(j, "linspace")) {
     axis.values = linspace(space_args(*lin, join(path, "linspace")));
   } else if (const ojson* log = find(j, "logspace")) {
     const std::string lpath = join(path, "logspace");
     const SpaceArgs s = space_args(*log, lpath);
-    if (s.a <= 0.0) fail(lpath + "[0]", written((*log)[0]), "must be > 0 for a logspace");
-    if (s.b <= 0.0) fail(lpath + "[1]", written((*log)[1]), "must be > 0 for a logspace");
+    if (s.a <= 0.0) fail(lpath + "[0]", json_excerpt((*log)[0]), "must be > 0 for a logspace");
+    if (s.b <= 0.0) fail(lpath + "[1]", json_excerpt((*log)[1]), "must be > 0 for a logspace");
     axis.values = logspace(s);
   } else {
-    fail(path, written(j), rule);
+    fail(path, json_excerpt(j), rule);
   }
   return axis;
 }
@@ -198,21 +188,21 @@ double relative_base_value(const std::string& key, const json& base, const json&
   if (raw != nullptr && raw->is_number()) return raw->get<double>();
   const json* si = find_dotted(resolved, key);
   if (raw != nullptr && raw->is_string() && si != nullptr && si->is_number()) return si->get<double>();
-  fail(path, raw == nullptr ? "" : written(*raw),
+  fail(path, raw == nullptr ? "" : json_excerpt(*raw),
        "a relative tolerance needs a plain number at " + key +
            " in the base config; give \"min\"/\"max\" (uniform) or \"mean\"/\"sigma\" (normal) instead");
 }
 
 double relative_width(const ojson& j, const std::string& path) {
   const double r = finite_number(j, path);
-  if (!(r > 0.0 && r < 1.0)) fail(path, written(j), "must be > 0 and < 1");
+  if (!(r > 0.0 && r < 1.0)) fail(path, json_excerpt(j), "must be > 0 and < 1");
   return r;
 }
 
 MonteCarloParam read_param(const std::string& key, const ojson& j, const std::string& path,
                            const json& base, const json& resolved) {
   check_dotted_key(key, path);
-  if (!j.is_object()) fail(path, written(j), "must be an object {\"dist\": \"uniform\" | \"normal\", ...}");
+  if (!j.is_object()) fail(path, json_excerpt(j), "must be an object {\"dist\": \"uniform\" | \"normal\", ...}");
   MonteCarloParam p;
   p.key = key;
   const ojson& dist = require(j, path, "dist", "\"uniform\" or \"normal\"");
@@ -222,7 +212,7 @@ MonteCarloParam read_param(const std::string& key, const ojson& j, const std::st
     check_keys(j, path, {"dist", "rel", "min", "max"});
     if (const ojson* rel = find(j, "rel")) {
       if (find(j, "min") || find(j, "max"))
-        fail(path, written(j), "give either \"rel\" or \"min\" and \"max\", not both");
+        fail(path, json_excerpt(j), "give either \"rel\" or \"min\" and \"max\", not both");
       const double r = relative_width(*rel, join(path, "rel"));
       p.relative = true;
       p.a = -r;
@@ -230,24 +220,24 @@ MonteCarloParam read_param(const std::string& key, const ojson& j, const std::st
     } else {
       p.a = finite_number(require(j, path, "min", "a number; or give \"rel\" instead"), join(path, "min"));
       p.b = finite_number(require(j, path, "max", "a number, with \"min\""), join(path, "max"));
-      if (!(p.a < p.b)) fail(join(path, "min"), written(j["min"]), "must be < " + join(path, "max") + " = " + written(j["max"]));
+      if (!(p.a < p.b)) fail(join(path, "min"), json_excerpt(j["min"]), "must be < " + join(path, "max") + " = " + json_excerpt(j["max"]));
     }
   } else if (dist == "normal") {
     p.dist = Distribution::Normal;
     check_keys(j, path, {"dist", "rel_3sigma", "mean", "sigma"});
     if (const ojson* rel = find(j, "rel_3sigma")) {
       if (find(j, "mean") || find(j, "sigma"))
-        fail(path, written(j), "give either \"rel_3sigma\" or \"mean\" and \"sigma\", not both");
+        fail(path, json_excerpt(j), "give either \"rel_3sigma\" or \"mean\" and \"sigma\", not both");
       p.relative = true;
       p.a = 0.0;
       p.b = relative_width(*rel, join(path, "rel_3sigma")) / 3.0;
     } else {
       p.a = finite_number(require(j, path, "mean", "a number; or give \"rel_3sigma\" instead"), join(path, "mean"));
       p.b = finite_number(require(j, path, "sigma", "a number > 0, with \"mean\""), join(path, "sigma"));
-      if (!(p.b > 0.0)) fail(join(path, "sigma"), written(j["sigma"]), "must be > 0");
+      if (!(p.b > 0.0)) fail(join(path, "sigma"), json_excerpt(j["sigma"]), "must be > 0");
     }
   } else {
-    fail(dpath, written(dist), "must be \"uniform\" or \"normal\"");
+    fail(dpath, json_excerpt(dist), "must be \"uniform\" or \"normal\"");
   }
   if (p.relative) p.base_value = relative_base_value(key, base, resolved, path);
   return p;
@@ -255,16 +245,16 @@ MonteCarloParam read_param(const std::string& key, const ojson& j, const std::st
 
 MonteCarlo read_monte_carlo(const ojson& j, const json& base, const json& resolved) {
   const std::string path = "monte_carlo";
-  if (!j.is_object()) fail(path, written(j), "must be an object {\"samples\", \"seed\", \"params\"}");
+  if (!j.is_object()) fail(path, json_excerpt(j), "must be an object {\"samples\", \"seed\", \"params\"}");
   check_keys(j, path, {"samples", "seed", "params"});
   MonteCarlo mc;
   mc.samples = integer_at_least(require(j, path, "samples", "an integer \u2265 1"), join(path, "samples"), 1);
-  if (mc.samples > kMaxPoints) fail(join(path, "samples"), written(j["samples"]), "must be \u2264 2^40");
+  if (mc.samples > kMaxPoints) fail(join(path, "samples"), json_excerpt(j["samples"]), "must be \u2264 2^40");
   mc.seed = integer_at_least(require(j, path, "seed", "an integer \u2265 0"), join(path, "seed"), 0);
   const ojson& params = require(j, path, "params", "an object of dotted config keys");
   const std::string ppath = join(path, "params");
   if (!params.is_object() || params.empty())
-    fail(ppath, written(params), "must be a non-empty object {\"circuit.L\": {\"dist\": ...}, ...}");
+    fail(ppath, json_excerpt(params), "must be a non-empty object {\"circuit.L\": {\"dist\": ...}, ...}");
   for (auto it = params.begin(); it != params.end(); ++it)
     mc.params.push_back(read_param(it.key(), it.value(), join(ppath, it.key()), base, resolved));
   return mc;
@@ -302,7 +292,7 @@ json read_base(const ojson& j, const std::string& base_dir, std::string& base_so
     return plain(j);
   }
   if (!j.is_string() || j.get<std::string>().empty())
-    fail("base", written(j), "must be a config file path (relative to the sweep file) or a config object");
+    fail("base", json_excerpt(j), "must be a config file path (relative to the sweep file) or a config object");
   std::filesystem::path p(j.get<std::string>());
   if (p.is_relative() && !base_dir.empty()) p = std::filesystem::path(base_dir) / p;
   base_source = p.lexically_normal().string();
@@ -310,12 +300,12 @@ json read_base(const ojson& j, const std::string& base_dir, std::string& base_so
   try {
     text = read_file(base_source);
   } catch (const std::runtime_error& e) {
-    fail("base", written(j), std::string("cannot read the base config: ") + e.what());
+    fail("base", json_excerpt(j), std::string("cannot read the base config: ") + e.what());
   }
   try {
     return parse_json_text<json>(text, base_source);
   } catch (const ConfigError& e) {
-    fail("base", written(j), e.what());
+    fail("base", json_excerpt(j), e.what());
   }
 }
 
@@ -397,7 +387,7 @@ void set_dotted_key(json& config, const std::string& key, const json& value) {
     const std::size_t dot = key.find('.', start);
     const std::string seg = key.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
     if (!node->is_object())
-      fail(key, written(*node), "cannot set: " + key.substr(0, start == 0 ? 0 : start - 1) + " is not an object");
+      fail(key, json_excerpt(*node), "cannot set: " + key.substr(0, start == 0 ? 0 : start - 1) + " is not an object");
     if (dot == std::string::npos) {
       (*node)[seg] = value;
       return;
@@ -417,14 +407,14 @@ void set_dotted_key(json& config, const std::string& key, const json& value) {
 
 SweepSpec parse_sweep(const ojson& doc, const std::string& base_dir, const std::string& source,
                       const std::string& default_name) {
-  if (!doc.is_object()) fail("", written(doc), "a sweep file must be a JSON object");
+  if (!doc.is_object()) fail("", json_excerpt(doc), "a sweep file must be a JSON object");
   check_keys(doc, "", {"name", "base", "grid", "monte_carlo", "validation"});
   SweepSpec spec;
   spec.source = source;
   spec.name = default_name;
   if (const ojson* name = find(doc, "name")) {
     if (!name->is_string() || name->get<std::string>().empty())
-      fail("name", written(*name), "must be a non-empty string");
+      fail("name", json_excerpt(*name), "must be a non-empty string");
     spec.name = name->get<std::string>();
   }
 
@@ -440,21 +430,21 @@ SweepSpec parse_sweep(const ojson& doc, const std::string& base_dir, const std::
   const json resolved = resolved_config(base_cfg);
 
   if (const ojson* grid = find(doc, "grid")) {
-    if (!grid->is_object()) fail("grid", written(*grid), "must be an object {\"dotted.key\": values, ...}");
+    if (!grid->is_object()) fail("grid", json_excerpt(*grid), "must be an object {\"dotted.key\": values, ...}");
     for (auto it = grid->begin(); it != grid->end(); ++it)
       spec.grid.push_back(read_axis(it.key(), it.value(), join("grid", it.key())));
   }
   if (const ojson* mc = find(doc, "monte_carlo")) spec.monte_carlo = read_monte_carlo(*mc, spec.base, resolved);
   if (const ojson* v = find(doc, "validation")) {
-    if (!v->is_object()) fail("validation", written(*v), "must be an object {\"time_scale\", \"noise\"}");
+    if (!v->is_object()) fail("validation", json_excerpt(*v), "must be an object {\"time_scale\", \"noise\"}");
     check_keys(*v, "validation", {"time_scale", "noise"});
     if (const ojson* t = find(*v, "time_scale")) {
       spec.validation.time_scale = finite_number(*t, "validation.time_scale");
       if (!(spec.validation.time_scale > 0.0 && spec.validation.time_scale <= 1.0))
-        fail("validation.time_scale", written(*t), "must be > 0 and \u2264 1 (a shortening factor)");
+        fail("validation.time_scale", json_excerpt(*t), "must be > 0 and \u2264 1 (a shortening factor)");
     }
     if (const ojson* noise = find(*v, "noise")) {
-      if (!noise->is_boolean()) fail("validation.noise", written(*noise), "must be true or false");
+      if (!noise->is_boolean()) fail("validation.noise", json_excerpt(*noise), "must be true or false");
       spec.validation.noise = noise->get<bool>();
     }
   }

@@ -309,7 +309,7 @@ TEST(CodegenHeader, EveryLiteralReadsBackBitExactly) {
 }
 
 TEST(CodegenHeader, DeterministicAndPrecisionSelectsTheDefaultType) {
-  const std::string json = read_text(source_path("configs/paper.json"));
+  const std::string json = slurp(source_path("configs/paper.json"));
   const Design& cached = design_from_json(json);
   const DesignResult again = synthesize(parse_config(nlohmann::json::parse(json)));
   ASSERT_EQ(again.status, DesignStatus::Done);
@@ -381,7 +381,7 @@ TEST(CodegenGolden, HeadersMatchTheCheckedInFiles) {
         write_file_atomic(path, text);
         continue;
       }
-      const std::string golden = read_text(path);
+      const std::string golden = slurp(path);
       ASSERT_FALSE(golden.empty()) << path << " missing: run with BOOSTDESIGN_UPDATE_GOLDEN=1";
       if (golden != text) {
         // Report the first differing line to make the review easy.

@@ -139,10 +139,10 @@ void expect_agreement(const Design& d, const Trace& c, const Trace& ref, const s
 
 // The compiled-in golden headers are the current generator output for these designs.
 void expect_golden_current(const Design& d) {
-  EXPECT_EQ(params_header(d, Precision::Float), read_text(source_path("tests/codegen/golden/" + params_header_name(d))))
+  EXPECT_EQ(params_header(d, Precision::Float), slurp(source_path("tests/codegen/golden/" + params_header_name(d))))
       << "regenerate the golden files (docs/firmware.md)";
   EXPECT_EQ(controller_header(d, Precision::Float),
-            read_text(source_path("tests/codegen/golden/" + controller_header_name(d))))
+            slurp(source_path("tests/codegen/golden/" + controller_header_name(d))))
       << "regenerate the golden files (docs/firmware.md)";
 }
 

@@ -141,16 +141,7 @@ TEST(FastSliding, OtherCircuitsStayCertifiedAndAreNeverSlower) {
         return c;
       }(),
       // 48 V -> 400 V at 2 kW.
-      [] {
-        Circuit c;
-        c.L_H = 470e-6;
-        c.C_F = 100e-6;
-        c.Ro_ohm = {80.0, 80.0, 80.0};
-        c.vin_V = {48.0, 40.0, 56.0};
-        c.iload_A = {0.0, 0.0, 2.0};
-        c.vo_ref_V = 400.0;
-        return c;
-      }(),
+      testing::make_circuit(470e-6, 100e-6, testing::fixed(80.0), {48.0, 40.0, 56.0}, {0.0, 0.0, 2.0}, 400.0),
   };
   for (const Circuit& c : cs) {
     const double alpha = 0.3 * max_decay_rate(boost_lmi_problem(c, 0.0)).alpha_max_per_s;

@@ -26,18 +26,8 @@ struct NamedCircuit {
   Circuit c;
 };
 
-Circuit make_circuit(double L, double C, Range Ro, Range vin, Range iload, double vo) {
-  Circuit c;
-  c.L_H = L;
-  c.C_F = C;
-  c.Ro_ohm = Ro;
-  c.vin_V = vin;
-  c.iload_A = iload;
-  c.vo_ref_V = vo;
-  return c;
-}
-
-Range fixed(double v) { return {v, v, v}; }
+using testing::fixed;
+using testing::make_circuit;
 
 // The paper's circuit and five others spanning orders of magnitude (vin.max < vo* always).
 std::vector<NamedCircuit> circuits() {

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Dense>
+#include <cstddef>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
@@ -136,6 +137,18 @@ class ConfigError : public std::runtime_error {
  private:
   std::string path_, value_, rule_;
 };
+
+// A JSON value as written, for ConfigError values: compact, cut to 80 characters on a UTF-8
+// boundary (nlohmann::json or ordered_json).
+template <class Json>
+std::string json_excerpt(const Json& j) {
+  std::string s = j.dump(-1, ' ', false, Json::error_handler_t::replace);
+  constexpr std::size_t kMax = 80;
+  if (s.size() <= kMax) return s;
+  std::size_t cut = kMax - 3;
+  while (cut > 0 && (static_cast<unsigned char>(s[cut]) & 0xC0) == 0x80) --cut;
+  return s.substr(0, cut) + "...";
+}
 
 // Parse + validate (every key and rule: docs/config-reference.md). Fills every default.
 // Throws ConfigError; what() is one line "path = value: rule".

@@ -18,17 +18,11 @@
 #include "boostdesign/codegen.hpp"
 #include "boostdesign/config.hpp"
 #include "boostdesign/design.hpp"
+#include "cli_runner.hpp"
 
 namespace boostdesign::testing {
 
 inline std::string source_path(const std::string& rel) { return std::string(BOOSTDESIGN_SOURCE_DIR) + "/" + rel; }
-
-inline std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 inline void write_text(const std::string& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary);
@@ -47,7 +41,7 @@ inline const Design& design_from_json(const std::string& json_text) {
   return it->second;
 }
 inline const Design& design_from_config(const std::string& config_file) {
-  return design_from_json(read_text(source_path("configs/" + config_file)));
+  return design_from_json(slurp(source_path("configs/" + config_file)));
 }
 
 // A fresh private directory (mkdtemp), removed when the object goes out of scope unless
@@ -101,7 +95,7 @@ inline void write_consumer(const Design& d, Precision precision, const std::stri
   write_generated(d, precision, dir);
   write_text(dir + "/dut.h", dut_header(d));
   for (const char* src : {"consumer_main.c", "consumer_second.c", "step_only.c", "trajectory_main.c"})
-    write_text(dir + "/" + src, read_text(source_path(std::string("tests/codegen/") + src)));
+    write_text(dir + "/" + src, slurp(source_path(std::string("tests/codegen/") + src)));
 }
 
 struct CommandResult {
@@ -115,7 +109,7 @@ inline CommandResult run_command(const std::string& cmd, const std::string& dir)
   const int status = std::system((cmd + " >'" + log + "' 2>&1").c_str());
   CommandResult r;
   r.exit_code = (status != -1 && WIFEXITED(status)) ? WEXITSTATUS(status) : -1;
-  r.output = read_text(log);
+  r.output = slurp(log);
   std::filesystem::remove(log);
   return r;
 }
@@ -155,8 +149,8 @@ inline std::string paper_json_variant(const std::string& name, const std::string
 }
 inline std::vector<std::string> variant_configs() {
   return {
-      read_text(source_path("configs/paper.json")),
-      read_text(source_path("configs/polynomial.json")),
+      slurp(source_path("configs/paper.json")),
+      slurp(source_path("configs/polynomial.json")),
       paper_json_variant("r3_filters", R"({"model": "constant", "lambda": 4000, "gamma": 2.5, "r": 3})",
                          R"({"nominal": 0, "min": 0, "max": 20})", ""),
       paper_json_variant("fixed_load2", R"({"model": "polynomial", "order": 2, "lambda": 4000, "gamma": 2.5, "r": 1})",
