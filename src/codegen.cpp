@@ -46,45 +46,9 @@ std::string config_hash(const Design& design) {
   return std::string("fnv1a64:") + buf;
 }
 
-double control_rate_Hz(const Design& design) {
-  const Config& cfg = design.config;
-  if (cfg.firmware.f_ctrl_Hz > 0.0) return cfg.firmware.f_ctrl_Hz;
-  if (cfg.simulation.Ts_s > 0.0) return 1.0 / cfg.simulation.Ts_s;
-  return defaults::kStepsPerSwitchingPeriod * cfg.controller.fs_Hz;
-}
+double control_rate_Hz(const Design& design) { return 1.0 / design.realization.period_s; }
 
-double p1_floor_V(const Design& design) { return equilibrium_coefficients(design.config.circuit).p1_floor_V; }
-
-double min_control_rate_Hz(const Design& design) {
-  const double fs = design.fs_target_Hz > 0.0 ? design.fs_target_Hz : design.config.controller.fs_Hz;
-  return codegen_defaults::kMinSamplesPerSwitchingPeriod * fs;
-}
-
-// ---------------------------------------------------------------------------------------------
-// The estimator as one linear system (DESIGN.md §5, filtered form, Errata 2: ζ̂ in the η equation).
-
-EstimatorRealization estimator_realization(const Design& design) {
-  return filtered_estimator_realization(design.config.circuit, design.exo, design.kappa, design.theta,
-                                        design.config.estimator.r);
-}
-
-DiscreteEstimator discretize_estimator(const EstimatorRealization& est, double period_s) {
-  if (!(period_s > 0.0) || !std::isfinite(period_s))
-    throw std::invalid_argument("codegen: the control period must be positive and finite");
-  const Eigen::Index n = est.F.rows();
-  // Both modes in one augmented exponential (Van Loan): [Φ - I, Γ0, Γ1] from B = [B0, B1], with
-  // Γ_σ = ∫_0^T e^{Fτ} dτ B_σ; the same routine as the C++ reference controller.
-  Eigen::MatrixXd B(n, 4);
-  B << est.B0, est.B1;
-  Eigen::MatrixXd Phi_minus_I, Gamma;
-  affine_expm1(est.F, B, period_s, Phi_minus_I, Gamma);
-  DiscreteEstimator d;
-  d.period_s = period_s;
-  d.Phi_minus_I = Phi_minus_I;
-  d.Gamma0 = Gamma.leftCols(2);
-  d.Gamma1 = Gamma.rightCols(2);
-  return d;
-}
+double p1_floor_V(const Design& design) { return design.realization.p1_floor_V; }
 
 // ---------------------------------------------------------------------------------------------
 // Numbers.
@@ -238,10 +202,7 @@ std::string idx(const std::string& table, Eigen::Index i, Eigen::Index j) {
 
 struct Prepared {
   Names names;
-  EstimatorRealization est;
-  DiscreteEstimator disc;
-  Eigen::Matrix2d PD;            // P D, the surface's bilinear form s = (x - x*)' (P D) x
-  EquilibriumCoefficients eq;
+  const ControllerRealization* rz = nullptr;  // what is printed (never recomputed here)
   UniformAxis vin_axis, iload_axis;
   double f_ctrl_Hz = 0.0;
   std::string hash;
@@ -250,25 +211,25 @@ struct Prepared {
 
 Prepared prepare(const Design& d) {
   Prepared pr(d);
-  const Circuit& c = d.config.circuit;
-  if (!(c.vin_V.min > 0.0))
+  const ControllerRealization& rz = d.realization;
+  pr.rz = &rz;
+  if (!(d.config.circuit.vin_V.min > 0.0))
     throw std::invalid_argument("codegen: vin.min must be positive (the surface is scaled by p1 > 0)");
+  if (!(rz.period_s > 0.0)) throw std::invalid_argument("codegen: the design has no controller realization");
   check_finite(d.P, "P");
-  check_finite(d.kappa, "kappa");
-  check_finite(d.theta, "theta");
-  pr.est = estimator_realization(d);
-  pr.f_ctrl_Hz = control_rate_Hz(d);
-  pr.disc = discretize_estimator(pr.est, 1.0 / pr.f_ctrl_Hz);
-  check_finite(pr.disc.Phi_minus_I, "Phi - I");
-  check_finite(pr.disc.Gamma0, "Gamma0");
-  check_finite(pr.disc.Gamma1, "Gamma1");
-  pr.PD = d.P * switch_difference(c);
-  pr.eq = equilibrium_coefficients(c);
-  const HysteresisSchedule& s = d.schedule;
-  if (s.h.size() != s.vin_V.size() * s.iload_A.size() || s.h.empty())
+  check_finite(rz.PD, "PD");
+  check_finite(rz.estimator.H, "est_H");
+  check_finite(rz.sampled.Phi_minus_I, "Phi - I");
+  for (int sg = 0; sg < 2; ++sg) {
+    check_finite(rz.sampled.E_prev[sg], "E_prev");
+    check_finite(rz.sampled.E_curr[sg], "E_curr");
+  }
+  const HysteresisSchedule& s = rz.schedule;
+  if (s.h.size() != s.vin_V.size() * s.iload_A.size() || s.h.empty() || s.vo_offset.size() != s.h.size())
     throw std::invalid_argument("codegen: h schedule size does not match its grid");
   pr.vin_axis = uniform_axis(s.vin_V, "vin");
   pr.iload_axis = uniform_axis(s.iload_A, "iload");
+  pr.f_ctrl_Hz = 1.0 / rz.period_s;
   pr.hash = config_hash(d);
   return pr;
 }
@@ -335,7 +296,8 @@ std::string params_header(const Design& d, Precision precision) {
   const Prepared pr = prepare(d);
   const Names& n = pr.names;
   const Circuit& c = d.config.circuit;
-  const int m = pr.est.m, r = pr.est.r;
+  const ControllerRealization& rz = *pr.rz;
+  const int m = rz.estimator.m, r = rz.estimator.r;
   const int nxi = m + 2 * r;
   Emitter e(n);
   std::ostringstream& os = e.out();
@@ -346,21 +308,26 @@ std::string params_header(const Design& d, Precision precision) {
      << " * Switching surface (DESIGN.md section 4): s(x) = (x - x*)' P D x, D = A1 - A0; P in units\n"
      << " * 1/A^2, 1/(A V), 1/V^2, so s and the hysteresis half-width h are in 1/s. The controller\n"
      << " * evaluates s through PD = P D: with y = PD x, s = (iL - iL*) y[0] + (vo - vo*) y[1].\n"
-     << " * Equilibrium (DESIGN.md section 2): vo* = vo_ref, iL* = (eq_c0 + eq_c1 p2) / p1. To avoid\n"
-     << " * the division the controller compares v s with +-v h, v = max(p1, p1_floor_V) > 0, so the\n"
-     << " * comparison is the one of s with +-h. The floor keeps x*(p_hat) finite while the estimate\n"
-     << " * converges (the same rule as boostdesign's reference controller, controller.hpp).\n"
-     << " * h schedule (DESIGN.md section 4): h_table[i][j] = h(vin_i, iload_j) on the uniform grid\n"
+     << " * Equilibrium (DESIGN.md section 2) for the corrected reference v_r = vo_ref + vo_offset(p):\n"
+     << " * vo* = v_r, iL* = v_r (v_r inv_Ro + p2) / p1. To avoid the division the controller compares\n"
+     << " * v s with +-v h, v = max(p1, p1_floor_V) > 0, so the comparison is the one of s with +-h. The\n"
+     << " * floor keeps x*(p_hat) finite while the estimate converges (the same rule as boostdesign's\n"
+     << " * reference controller, controller.hpp).\n"
+     << " * h schedule (DESIGN.md section 4, calibrated: docs/calibration.md): h_table[i][j] and the\n"
+     << " * reference correction vo_offset_table[i][j] at (vin_i, iload_j) on the uniform grid\n"
      << " * vin_i = h_vin0 + i / h_inv_dvin, iload_j = h_iload0 + j / h_inv_diload, bilinear\n"
      << " * interpolation, p clamped to the grid box first (constant extrapolation).\n"
+     << " * Start-up/stall rule: after stall_samples control periods without a change of the command\n"
+     << " * the band is dropped (sigma = 1 if s <= 0, else 0) until the command changes; the count\n"
+     << " * starts full, so the first decision has no band.\n"
      << " * Estimator (DESIGN.md section 5, filtered, r = " << r << "), state\n"
      << " *   xi = [zeta_hat (NZ); eta (2); z_2 .. z_r (2 each)],  NXI = NZ + 2 r = " << nxi << ",\n"
-     << " * discretised for the control period T = 1 / f_ctrl EXACTLY by zero-order hold of its\n"
-     << " * linear dynamics (x and sigma held over the period):\n"
-     << " *   xi[k+1] = xi[k] + est_Phi_minus_I xi[k] + est_Gamma<sigma> x[k],  p_hat = est_H xi,\n"
-     << " * Phi = expm(F T), Gamma = int_0^T expm(F t) dt B_sigma, computed offline in double as\n"
-     << " * expm(M T) - I of the augmented M = [[F, B0, B1], 0] (Taylor series with scaling and\n"
-     << " * squaring E <- E^2 + 2E, which keeps the small entries of Phi - I relatively exact).\n"
+     << " * sampled every T = 1 / f_ctrl along the plant's own motion between two samples\n"
+     << " * (docs/estimator.md; exact when sigma is held over the period and p is constant):\n"
+     << " *   xi[k] = xi[k-1] + est_Phi_minus_I xi[k-1] + est_E_prev<s> x[k-1] + est_E_curr<s> x[k],\n"
+     << " * s the command held over the period, p_hat = est_H xi. Computed offline in double from the\n"
+     << " * exponential of the joint plant-estimator system (Taylor series with scaling and squaring\n"
+     << " * E <- E^2 + 2E, which keeps the small entries of Phi - I relatively exact).\n"
      << " * First sample: xi = est_init_p p_init + est_init_x x (zeta_hat = C_p^+ p_init, z_1 = 0).\n"
      << " */\n"
      << "#ifndef " << guard << "\n#define " << guard << "\n\n";
@@ -380,7 +347,7 @@ std::string params_header(const Design& d, Precision precision) {
 
   os << "/* ---- Timing ---- */\n\n";
   e.scalar("f_ctrl_Hz", pr.f_ctrl_Hz, "firmware control rate f_ctrl (Hz): call step() once per 1/f_ctrl");
-  e.scalar("T_ctrl_s", pr.disc.period_s, "control period T = 1 / f_ctrl (s), the estimator's discretisation step");
+  e.scalar("T_ctrl_s", rz.period_s, "control period T = 1 / f_ctrl (s), the estimator's discretisation step");
   e.scalar("fs_target_Hz", d.fs_target_Hz, "target switching frequency fs (Hz)");
 
   os << "/* ---- Circuit and operating box ---- */\n\n";
@@ -395,23 +362,30 @@ std::string params_header(const Design& d, Precision precision) {
   os << "/* ---- Switching surface ---- */\n\n";
   e.matrix("P", n.P + "_NX", n.P + "_NX", d.P,
            "Lyapunov matrix P, 2x2 symmetric, physical units (1/A^2, 1/(A V), 1/V^2), certified by the LMI");
-  e.matrix("PD", n.P + "_NX", n.P + "_NX", pr.PD,
+  e.matrix("PD", n.P + "_NX", n.P + "_NX", rz.PD,
            "P D, 2x2: s(x) = (x - x*)' PD x (rows: PD[0] in 1/(A s), PD[1] in 1/(V s))");
-  e.scalar("eq_c0", pr.eq.c0, "iL* numerator constant vo*^2 / Ro (W): iL* = (eq_c0 + eq_c1 p2) / p1");
-  e.scalar("eq_c1", pr.eq.c1, "iL* numerator slope vo* (V)");
-  e.scalar("p1_floor_V", p1_floor_V(d),
+  e.scalar("inv_Ro", rz.inv_Ro_per_ohm, "1 / Ro (1/Ohm): iL* = v_r (v_r inv_Ro + p2) / p1");
+  e.scalar("p1_floor_V", rz.p1_floor_V,
            "lower bound on p_hat[0] in x*(p_hat) (V): 0.01 vin_min, keeps iL* finite and v > 0");
+  os << "/* start-up/stall rule: control periods without a command change before the band is dropped */\n"
+     << "#define " << n.P << "_STALL_SAMPLES " << rz.stall_samples << "L\n\n";
 
   os << "/* ---- Hysteresis ---- */\n\n";
-  e.scalar("h_nominal", d.h_nominal, "hysteresis half-width h at the nominal p (1/s)");
+  e.scalar("h_nominal", rz.h_nominal, "hysteresis half-width h at the nominal p (1/s)");
+  e.scalar("vo_offset_nominal_V", rz.vo_offset_nominal_V, "reference correction at the nominal p (V)");
   {
-    Eigen::MatrixXd T(pr.vin_axis.n, pr.iload_axis.n);
+    Eigen::MatrixXd T(pr.vin_axis.n, pr.iload_axis.n), O(pr.vin_axis.n, pr.iload_axis.n);
     for (int i = 0; i < pr.vin_axis.n; ++i)
-      for (int j = 0; j < pr.iload_axis.n; ++j)
-        T(i, j) = d.schedule.h[static_cast<size_t>(i * pr.iload_axis.n + j)];
+      for (int j = 0; j < pr.iload_axis.n; ++j) {
+        T(i, j) = rz.schedule.h[static_cast<size_t>(i * pr.iload_axis.n + j)];
+        O(i, j) = rz.schedule.vo_offset[static_cast<size_t>(i * pr.iload_axis.n + j)];
+      }
     check_finite(T, "h schedule");
+    check_finite(O, "vo_offset schedule");
     e.matrix("h_table", n.P + "_N_VIN", n.P + "_N_ILOAD", T,
              "h schedule (1/s): h_table[i][j] = h(vin_i, iload_j), giving fs_target at every node");
+    e.matrix("vo_offset_table", n.P + "_N_VIN", n.P + "_N_ILOAD", O,
+             "reference correction (V): v_r = vo_ref + vo_offset, giving mean vo = vo_ref at every node");
   }
   e.scalar("h_vin0_V", pr.vin_axis.first, "first vin node of the h grid (V)");
   e.scalar("h_inv_dvin_per_V", pr.vin_axis.inv_step, "reciprocal vin node spacing (1/V; 0 for one node)");
@@ -425,16 +399,19 @@ std::string params_header(const Design& d, Precision precision) {
   e.matrix("kappa", n.P + "_NZ", n.P + "_NX", d.kappa,
            "estimator gain kappa (NZ x 2): eigenvalues of A_p - kappa G C_p all at -lambda");
   e.matrix("theta", n.P + "_NX", n.P + "_NX", d.theta, "filter gain theta = gamma lambda I2 (1/s)");
-  e.matrix("est_Phi_minus_I", n.P + "_NXI", n.P + "_NXI", pr.disc.Phi_minus_I,
-           "expm(F T) - I (NXI x NXI), exact zero-order hold");
-  e.matrix("est_Gamma0", n.P + "_NXI", n.P + "_NX", pr.disc.Gamma0,
-           "int_0^T expm(F t) dt B_0 (NXI x 2), switch off over the period");
-  e.matrix("est_Gamma1", n.P + "_NXI", n.P + "_NX", pr.disc.Gamma1,
-           "int_0^T expm(F t) dt B_1 (NXI x 2), switch on over the period");
-  e.matrix("est_H", n.P + "_NP", n.P + "_NXI", pr.est.H, "output map: p_hat = est_H xi");
-  e.matrix("est_init_p", n.P + "_NXI", n.P + "_NP", pr.est.init_p,
+  e.matrix("est_Phi_minus_I", n.P + "_NXI", n.P + "_NXI", rz.sampled.Phi_minus_I,
+           "expm(F T) - I (NXI x NXI)");
+  for (int sg = 0; sg < 2; ++sg) {
+    const std::string mode = sg ? "switch on" : "switch off";
+    e.matrix("est_E_prev" + std::to_string(sg), n.P + "_NXI", n.P + "_NX", rz.sampled.E_prev[sg],
+             "weight of the previous sample x[k-1] (NXI x 2), " + mode + " over the period");
+    e.matrix("est_E_curr" + std::to_string(sg), n.P + "_NXI", n.P + "_NX", rz.sampled.E_curr[sg],
+             "weight of the new sample x[k] (NXI x 2), " + mode + " over the period");
+  }
+  e.matrix("est_H", n.P + "_NP", n.P + "_NXI", rz.estimator.H, "output map: p_hat = est_H xi");
+  e.matrix("est_init_p", n.P + "_NXI", n.P + "_NP", rz.estimator.init_p,
            "first-sample state from the guess: xi = est_init_p p_init + est_init_x x");
-  e.matrix("est_init_x", n.P + "_NXI", n.P + "_NX", pr.est.init_x,
+  e.matrix("est_init_x", n.P + "_NXI", n.P + "_NX", rz.estimator.init_x,
            "first-sample state from the first measurement (eta = -theta x, so z_1 = 0)");
 
   os << "#endif /* " << guard << " */\n";
@@ -444,10 +421,12 @@ std::string params_header(const Design& d, Precision precision) {
 std::string controller_header(const Design& d, Precision precision) {
   const Prepared pr = prepare(d);
   const Names& n = pr.names;
+  const ControllerRealization& rz = *pr.rz;
   const std::string& p = n.p;
   const std::string R = n.lit;
-  const int nxi = pr.est.m + 2 * pr.est.r;
+  const int nxi = static_cast<int>(rz.estimator.F.rows());
   const std::string guard = n.P + "_CONTROLLER_H";
+  const bool scheduled = rz.h_scheduled;
   std::ostringstream os;
   (void)precision;  // the scalar type is chosen by the params header this one includes
 
@@ -459,20 +438,24 @@ std::string controller_header(const Design& d, Precision precision) {
      << " *   every control period T = 1/f_ctrl (" << p << "_f_ctrl_Hz), with the sampled iL (A), vo (V):\n"
      << " *     sigma = " << p << "_step(&st, iL, vo);   apply sigma (0 or 1) until the next call\n"
      << " *   " << p << "_estimate(&st, &vin_hat, &iload_hat);   the estimate used by the last step\n"
+     << " * Timing: the sample is taken at the start of the period and sigma applied at once; the\n"
+     << " * estimator assumes sigma is held over the whole period (docs/firmware.md).\n"
      << " * step(), per call (DESIGN.md sections 2, 4, 5):\n"
-     << " *   1. p_hat = est_H xi (the estimate of p from the samples so far);\n"
-     << " *   2. v = max(p_hat[0], p1_floor_V) > 0; the scaled surface\n"
-     << " *      v s(x) = (v iL - (eq_c0 + eq_c1 p_hat[1])) (PD x)[0] + v (vo - vo_ref) (PD x)[1],\n"
+     << " *   1. complete the estimator update over the period just ended with the new sample:\n"
+     << " *      xi += est_E_curr<sigma> x (sigma the command held over that period);\n"
+     << " *   2. p_hat = est_H xi (the estimate of p from the samples so far);\n"
+     << (scheduled ? " *   3. h and the reference correction vo_offset from h_table and vo_offset_table, bilinear,\n"
+                     " *      p_hat clamped to the grid box; v_r = vo_ref + vo_offset;\n"
+                   : " *   3. h = h_nominal, v_r = vo_ref + vo_offset_nominal (simulation.h_scheduled = false);\n")
+     << " *   4. v = max(p_hat[0], p1_floor_V) > 0; the scaled surface\n"
+     << " *      v s(x) = (v iL - v_r (v_r inv_Ro + p_hat[1])) (PD x)[0] + v (vo - v_r) (PD x)[1],\n"
      << " *      i.e. s(x) = (x - x*(p_hat))' P D x without dividing by p_hat[0];\n"
-     << (d.config.simulation.h_scheduled
-             ? " *   3. h = h(p_hat) from h_table, bilinear, p_hat clamped to the grid box;\n"
-             : " *   3. h = h_nominal (the design asks for a fixed width: simulation.h_scheduled = false);\n")
-     << " *   4. hysteresis: sigma = 1 if v s <= -v h, sigma = 0 if v s >= +v h, else sigma held;\n"
-     << " *   5. estimator update over the coming period with x and the new sigma held:\n"
-     << " *      xi += est_Phi_minus_I xi + est_Gamma<sigma> x, the sum compensated (Kahan: xi_c\n"
-     << " *      keeps the low-order part an increment far below the resolution of xi would lose).\n"
-     << " * The first step primes xi from the init() guess and that first measurement\n"
-     << " * (xi = est_init_p p_init + est_init_x x). init() sets sigma = 0 (switch off).\n"
+     << " *   5. hysteresis: sigma = 1 if v s <= -v h, sigma = 0 if v s >= +v h, else sigma held; after\n"
+     << " *      STALL_SAMPLES periods without a change h = 0 (start-up/stall rule);\n"
+     << " *   6. the estimator update's part known now: xi += est_Phi_minus_I xi + est_E_prev<sigma> x.\n"
+     << " * Both updates are compensated (Kahan: xi_c keeps the low-order part an increment far below\n"
+     << " * the resolution of xi would lose). The first step primes xi from the init() guess and that\n"
+     << " * first measurement (xi = est_init_p p_init + est_init_x x). init() sets sigma = 0.\n"
      << " * One state per converter; the functions are reentrant across different states.\n"
      << " */\n"
      << "#ifndef " << guard << "\n#define " << guard << "\n\n"
@@ -487,6 +470,7 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    BD_REAL vin_used;          /* max(p_hat[0], p1_floor_V) at the last step (V) */\n"
      << "    BD_REAL s_scaled;          /* vin_used * s(x) at the last step (V/s) */\n"
      << "    BD_REAL h;                 /* hysteresis half-width h(p_hat) at the last step (1/s) */\n"
+     << "    long since_switch;         /* control periods since the command last changed (saturates) */\n"
      << "    int sigma;                 /* switch command held by the hysteresis: 1 on, 0 off */\n"
      << "    int primed;                /* 0 until the first step has initialised xi */\n"
      << "} " << p << "_state;\n\n";
@@ -496,17 +480,18 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    return (v < lo) ? lo : ((v > hi) ? hi : v);\n"
      << "}\n\n";
 
-  // h lookup, specialised at generation time to the grid shape (one node on an axis: no
-  // interpolation along it).
-  os << "/* h(p) from " << p << "_h_table: bilinear on the uniform grid, p clamped to the grid box. */\n"
-     << "static inline BD_REAL " << p << "_h_lookup(BD_REAL vin, BD_REAL iload)\n"
+  // h and vo_offset lookup, specialised at generation time to the grid shape (one node on an
+  // axis: no interpolation along it).
+  os << "/* h(p) from " << p << "_h_table and the reference correction from " << p << "_vo_offset_table:\n"
+     << " * bilinear on the uniform grid, p clamped to the grid box. */\n"
+     << "static inline BD_REAL " << p << "_h_lookup(BD_REAL vin, BD_REAL iload, BD_REAL *vo_offset)\n"
      << "{\n";
   const bool interp_vin = pr.vin_axis.n > 1, interp_iload = pr.iload_axis.n > 1;
   // Declarations first, then the cell location per axis: u = (clamp(v) - v0) / dv as a
   // product with the precomputed reciprocal, clamped to [0, n-1], cell i = (int)u ≤ n-2.
   if (interp_vin) os << "    BD_REAL t;\n    int i;\n";
   if (interp_iload) os << "    BD_REAL w;\n    int j;\n";
-  if (interp_vin && interp_iload) os << "    BD_REAL h0;\n    BD_REAL h1;\n";
+  if (interp_vin && interp_iload) os << "    BD_REAL a0;\n    BD_REAL a1;\n";
   auto axis_code = [&](const std::string& var, const std::string& lo, const std::string& hi,
                        const std::string& first, const std::string& inv, const std::string& count,
                        int n_nodes, const std::string& u, const std::string& i) {
@@ -529,29 +514,32 @@ std::string controller_header(const Design& d, Precision precision) {
               pr.iload_axis.n, "w", "j");
   else
     os << "    (void)iload;\n";
-  const std::string tab = p + "_h_table";
-  if (interp_vin && interp_iload) {
-    os << "    h0 = " << tab << "[i][j] + (w * (" << tab << "[i][j + 1] - " << tab << "[i][j]));\n"
-       << "    h1 = " << tab << "[i + 1][j] + (w * (" << tab << "[i + 1][j + 1] - " << tab << "[i + 1][j]));\n"
-       << "    return h0 + (t * (h1 - h0));\n";
-  } else if (interp_vin) {
-    os << "    return " << tab << "[i][0] + (t * (" << tab << "[i + 1][0] - " << tab << "[i][0]));\n";
-  } else if (interp_iload) {
-    os << "    return " << tab << "[0][j] + (w * (" << tab << "[0][j + 1] - " << tab << "[0][j]));\n";
-  } else {
-    os << "    return " << tab << "[0][0];\n";
-  }
+  auto interpolate = [&](const std::string& tab) {
+    if (interp_vin && interp_iload)
+      return "a0 = " + tab + "[i][j] + (w * (" + tab + "[i][j + 1] - " + tab + "[i][j]));\n" +
+             "    a1 = " + tab + "[i + 1][j] + (w * (" + tab + "[i + 1][j + 1] - " + tab + "[i + 1][j]));\n" +
+             "    RESULT a0 + (t * (a1 - a0));\n";
+    if (interp_vin) return "RESULT " + tab + "[i][0] + (t * (" + tab + "[i + 1][0] - " + tab + "[i][0]));\n";
+    if (interp_iload) return "RESULT " + tab + "[0][j] + (w * (" + tab + "[0][j + 1] - " + tab + "[0][j]));\n";
+    return "RESULT " + tab + "[0][0];\n";
+  };
+  auto with_result = [](std::string code, const std::string& result) {
+    const std::string key = "RESULT ";
+    const size_t at = code.find(key);
+    return code.replace(at, key.size(), result);
+  };
+  os << "    " << with_result(interpolate(p + "_vo_offset_table"), "*vo_offset = ")
+     << "    " << with_result(interpolate(p + "_h_table"), "return ");
   os << "}\n\n";
 
-  // simulation.h_scheduled = false: the controller keeps h_nominal (as the reference does).
-  const bool scheduled = d.config.simulation.h_scheduled;
-  auto h_expr = [&](const std::string& vin, const std::string& iload) {
-    return scheduled ? p + "_h_lookup(" + vin + ", " + iload + ")" : p + "_h_nominal";
+  auto h_expr = [&](const std::string& vin, const std::string& iload, const std::string& offset) {
+    return scheduled ? p + "_h_lookup(" + vin + ", " + iload + ", " + offset + ")" : p + "_h_nominal";
   };
   os << "/* Starts the controller from a guess of p = [vin0 (V), iload0 (A)], switch off. */\n"
      << "static inline void " << p << "_init(" << p << "_state *st, BD_REAL vin0, BD_REAL iload0)\n"
      << "{\n"
      << "    int k;\n"
+     << "    BD_REAL vo_offset = " << p << "_vo_offset_nominal_V;\n"
      << "    for (k = 0; k < " << n.P << "_NXI; ++k) {\n"
      << "        st->xi[k] = " << R << "(0.0);\n"
      << "        st->xi_c[k] = " << R << "(0.0);\n"
@@ -562,7 +550,9 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    st->p_hat[1] = iload0;\n"
      << "    st->vin_used = (vin0 > " << p << "_p1_floor_V) ? vin0 : " << p << "_p1_floor_V;\n"
      << "    st->s_scaled = " << R << "(0.0);\n"
-     << "    st->h = " << h_expr("vin0", "iload0") << ";\n"
+     << "    st->h = " << h_expr("vin0", "iload0", "&vo_offset") << ";\n"
+     << "    (void)vo_offset;\n"
+     << "    st->since_switch = " << n.P << "_STALL_SAMPLES;\n"
      << "    st->sigma = 0;\n"
      << "    st->primed = 0;\n"
      << "}\n\n";
@@ -570,12 +560,39 @@ std::string controller_header(const Design& d, Precision precision) {
   const std::vector<std::string> x_vars = {"iL_meas", "vo_meas"};
   const std::vector<std::string> pinit_vars = {"st->p_init[0]", "st->p_init[1]"};
   auto xi_var = [](Eigen::Index k) { return "st->xi[" + std::to_string(k) + "]"; };
+  const SampledEstimator& sd = rz.sampled;
+  const EstimatorRealization& est = rz.estimator;
+
+  // The compensated addition xi += d (Kahan): at firmware rates an increment is ~λT ≈ 2e-4 of the
+  // estimation error, far below the float resolution of ζ̂ (~350 V: ulp 3e-5 V), so plain xi += d
+  // would drop it and leave a dead zone of tenths of a volt. The compensation keeps the lost
+  // low-order part and feeds it into the next increment (needs IEEE arithmetic: the params header
+  // refuses -ffast-math).
+  auto compensated_add = [&](const std::string& indent) {
+    for (int k = 0; k < nxi; ++k) {
+      const std::string x = xi_var(k), c = "st->xi_c[" + std::to_string(k) + "]";
+      os << indent << "y = d" << k << " - " << c << ";\n"
+         << indent << "sum = " << x << " + y;\n"
+         << indent << c << " = (sum - " << x << ") - y;\n"
+         << indent << x << " = sum;\n";
+    }
+  };
+  // d_k = Σ_j E<σ>[k][j] x_j with E selected at run time: keep a term if either mode has it.
+  auto mode_terms = [&](int k, const Eigen::MatrixXd (&E)[2], std::vector<Term>& t) {
+    for (int j = 0; j < 2; ++j) {
+      const bool any = E[0](k, j) != 0.0 || E[1](k, j) != 0.0;
+      t.push_back({any ? 2.0 : 0.0, "e[" + std::to_string(k) + "][" + std::to_string(j) + "]",
+                   x_vars[static_cast<size_t>(j)]});
+    }
+  };
 
   os << "/* One control period: returns the switch command sigma (0 or 1) for the coming period. */\n"
      << "static inline int " << p << "_step(" << p << "_state *st, BD_REAL iL_meas, BD_REAL vo_meas)\n"
      << "{\n"
      << "    BD_REAL vin_hat;   /* p_hat[0] (V) */\n"
      << "    BD_REAL iload_hat; /* p_hat[1] (A) */\n"
+     << "    BD_REAL vo_offset; /* reference correction (V) */\n"
+     << "    BD_REAL v_r;       /* corrected reference vo_ref + vo_offset (V) */\n"
      << "    BD_REAL v;         /* max(p_hat[0], p1_floor_V) (V) */\n"
      << "    BD_REAL y0;        /* (PD x)[0] (1/s) */\n"
      << "    BD_REAL y1;        /* (PD x)[1] (1/s) */\n"
@@ -584,37 +601,53 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    BD_REAL h_scaled;  /* v h (V/s) */\n";
   for (int k = 0; k < nxi; ++k) os << "    BD_REAL d" << k << ";        /* increment of xi[" << k << "] */\n";
   os << "    BD_REAL y;         /* compensated increment */\n"
-     << "    BD_REAL sum;       /* xi + y, rounded */\n";
-  os << ""
-     << "    const BD_REAL (*gam)[" << n.P << "_NX];\n"
+     << "    BD_REAL sum;       /* xi + y, rounded */\n"
+     << "    int before;        /* the command held over the period just ended */\n"
+     << "    const BD_REAL (*e)[" << n.P << "_NX];\n"
      << "    if (st->primed == 0) {\n";
   for (int k = 0; k < nxi; ++k) {
     std::vector<Term> t;
-    for (int j = 0; j < 2; ++j) t.push_back({pr.est.init_p(k, j), idx(p + "_est_init_p", k, j), pinit_vars[static_cast<size_t>(j)]});
-    for (int j = 0; j < 2; ++j) t.push_back({pr.est.init_x(k, j), idx(p + "_est_init_x", k, j), x_vars[static_cast<size_t>(j)]});
+    for (int j = 0; j < 2; ++j) t.push_back({est.init_p(k, j), idx(p + "_est_init_p", k, j), pinit_vars[static_cast<size_t>(j)]});
+    for (int j = 0; j < 2; ++j) t.push_back({est.init_x(k, j), idx(p + "_est_init_x", k, j), x_vars[static_cast<size_t>(j)]});
     os << "        " << xi_var(k) << " = " << linear_combination(t, R + "(0.0)") << ";\n";
   }
   os << "        st->primed = 1;\n"
-     << "    }\n"
-     << "    /* 1. estimate (DESIGN.md section 5) */\n";
+     << "    } else {\n"
+     << "        /* 1. the estimator update over the period just ended, completed with the new sample */\n"
+     << "        e = (st->sigma != 0) ? " << p << "_est_E_curr1 : " << p << "_est_E_curr0;\n";
+  for (int k = 0; k < nxi; ++k) {
+    std::vector<Term> t;
+    mode_terms(k, sd.E_curr, t);
+    os << "        d" << k << " = " << linear_combination(t, R + "(0.0)") << ";\n";
+  }
+  compensated_add("        ");
+  os << "    }\n"
+     << "    /* 2. estimate (DESIGN.md section 5) */\n";
   const char* p_hat_vars[2] = {"vin_hat", "iload_hat"};
   for (int i = 0; i < 2; ++i) {
     std::vector<Term> t;
-    for (int k = 0; k < nxi; ++k) t.push_back({pr.est.H(i, k), idx(p + "_est_H", i, k), xi_var(k)});
-    for (int j = 0; j < 2; ++j) t.push_back({pr.est.J(i, j), "", x_vars[static_cast<size_t>(j)]});
+    for (int k = 0; k < nxi; ++k) t.push_back({est.H(i, k), idx(p + "_est_H", i, k), xi_var(k)});
+    for (int j = 0; j < 2; ++j) t.push_back({est.J(i, j), "", x_vars[static_cast<size_t>(j)]});
     os << "    " << p_hat_vars[i] << " = " << linear_combination(t, R + "(0.0)") << ";\n";
   }
-  os << "    /* 2. surface times v = max(p_hat[0], p1_floor) > 0 (DESIGN.md sections 2 and 4) */\n"
+  os << (scheduled ? "    /* 3. hysteresis width and reference correction from the schedule */\n"
+                   : "    /* 3. fixed hysteresis width and correction (simulation.h_scheduled = false) */\n")
+     << "    vo_offset = " << p << "_vo_offset_nominal_V;\n"
+     << "    h = " << h_expr("vin_hat", "iload_hat", "&vo_offset") << ";\n"
+     << "    v_r = " << p << "_vo_ref_V + vo_offset;\n"
+     << "    /* 4. surface times v = max(p_hat[0], p1_floor) > 0 (DESIGN.md sections 2 and 4) */\n"
      << "    v = (vin_hat > " << p << "_p1_floor_V) ? vin_hat : " << p << "_p1_floor_V;\n"
      << "    y0 = (" << p << "_PD[0][0] * iL_meas) + (" << p << "_PD[0][1] * vo_meas);\n"
      << "    y1 = (" << p << "_PD[1][0] * iL_meas) + (" << p << "_PD[1][1] * vo_meas);\n"
-     << "    s_scaled = (((v * iL_meas) - (" << p << "_eq_c0 + (" << p << "_eq_c1 * iload_hat))) * y0)\n"
-     << "             + ((v * (vo_meas - " << p << "_vo_ref_V)) * y1);\n"
-     << (scheduled ? "    /* 3. hysteresis width from the schedule */\n"
-                   : "    /* 3. fixed hysteresis width (simulation.h_scheduled = false) */\n")
-     << "    h = " << h_expr("vin_hat", "iload_hat") << ";\n"
-     << "    h_scaled = v * h;\n"
-     << "    /* 4. hysteresis decision: switch on at s <= -h, off at s >= +h, else hold */\n"
+     << "    s_scaled = (((v * iL_meas) - (v_r * ((v_r * " << p << "_inv_Ro) + iload_hat))) * y0)\n"
+     << "             + ((v * (vo_meas - v_r)) * y1);\n"
+     << "    /* 5. hysteresis decision: switch on at s <= -h, off at s >= +h, else hold; no band after\n"
+     << "     *    STALL_SAMPLES periods without a change (start-up/stall rule) */\n"
+     << "    if (st->since_switch <= " << n.P << "_STALL_SAMPLES) {\n"
+     << "        st->since_switch += 1;\n"
+     << "    }\n"
+     << "    h_scaled = (st->since_switch > " << n.P << "_STALL_SAMPLES) ? " << R << "(0.0) : (v * h);\n"
+     << "    before = st->sigma;\n"
      << "    if (s_scaled <= -h_scaled) {\n"
      << "        st->sigma = 1;\n"
      << "    } else if (s_scaled >= h_scaled) {\n"
@@ -622,39 +655,24 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    } else {\n"
      << "        /* inside the band: keep the previous command */\n"
      << "    }\n"
+     << "    if (st->sigma != before) {\n"
+     << "        st->since_switch = 0;\n"
+     << "    }\n"
      << "    st->p_hat[0] = vin_hat;\n"
      << "    st->p_hat[1] = iload_hat;\n"
      << "    st->vin_used = v;\n"
      << "    st->s_scaled = s_scaled;\n"
      << "    st->h = h;\n"
-     << "    /* 5. estimator over the coming period, x and sigma held (exact zero-order hold) */\n"
-     << "    gam = (st->sigma != 0) ? " << p << "_est_Gamma1 : " << p << "_est_Gamma0;\n";
+     << "    /* 6. the part of the next update known now (sigma held over the coming period) */\n"
+     << "    e = (st->sigma != 0) ? " << p << "_est_E_prev1 : " << p << "_est_E_prev0;\n";
   for (int k = 0; k < nxi; ++k) {
     std::vector<Term> t;
     for (int l = 0; l < nxi; ++l)
-      t.push_back({pr.disc.Phi_minus_I(k, l), idx(p + "_est_Phi_minus_I", k, l), xi_var(l)});
-    for (int j = 0; j < 2; ++j) {
-      // Γ_σ is selected at run time: keep a term if either mode has it (and never shortcut ±1).
-      const bool any = pr.disc.Gamma0(k, j) != 0.0 || pr.disc.Gamma1(k, j) != 0.0;
-      t.push_back({any ? 2.0 : 0.0, "gam[" + std::to_string(k) + "][" + std::to_string(j) + "]",
-                   x_vars[static_cast<size_t>(j)]});
-    }
+      t.push_back({sd.Phi_minus_I(k, l), idx(p + "_est_Phi_minus_I", k, l), xi_var(l)});
+    mode_terms(k, sd.E_prev, t);
     os << "    d" << k << " = " << linear_combination(t, R + "(0.0)") << ";\n";
   }
-  // Compensated (Kahan) summation: at firmware rates an increment is ~λT ≈ 2e-4 of the
-  // estimation error, far below the float resolution of ζ̂ (~350 V: ulp 3e-5 V), so plain
-  // xi += d would drop it and leave a dead zone of tenths of a volt. The compensation keeps
-  // the lost low-order part and feeds it into the next increment (needs IEEE arithmetic: the
-  // params header refuses -ffast-math).
-  os << "    /* 6. xi += d, compensated (Kahan) so that increments far below the resolution of xi\n"
-     << "     *    are not lost */\n";
-  for (int k = 0; k < nxi; ++k) {
-    const std::string x = xi_var(k), c = "st->xi_c[" + std::to_string(k) + "]";
-    os << "    y = d" << k << " - " << c << ";\n"
-       << "    sum = " << x << " + y;\n"
-       << "    " << c << " = (sum - " << x << ") - y;\n"
-       << "    " << x << " = sum;\n";
-  }
+  compensated_add("    ");
   os << "    return st->sigma;\n"
      << "}\n\n";
 

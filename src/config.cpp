@@ -329,6 +329,8 @@ constexpr Names<NoiseSeenBy, 4> kSeenByNames{{{"both", NoiseSeenBy::Both},
                                               {"estimator", NoiseSeenBy::Estimator},
                                               {"controller", NoiseSeenBy::Controller},
                                               {"none", NoiseSeenBy::None}}};
+constexpr Names<HysteresisCalibration, 2> kCalibrationNames{
+    {{"implementation", HysteresisCalibration::Implementation}, {"formula", HysteresisCalibration::Formula}}};
 constexpr Names<Precision, 2> kPrecisionNames{
     {{"float", Precision::Float}, {"double", Precision::Double}}};
 
@@ -502,7 +504,7 @@ LmiSettings read_lmi(const Obj& root) {
 }
 
 HysteresisSettings read_hysteresis(const Obj& root, const Circuit& circuit) {
-  const Obj h = section(root, "hysteresis", {"grid"}, false);
+  const Obj h = section(root, "hysteresis", {"grid", "calibration"}, false);
   const Obj g = section(h, "grid", {"vin", "iload"}, false);
   HysteresisSettings s;
   s.grid_vin =
@@ -511,6 +513,7 @@ HysteresisSettings read_hysteresis(const Obj& root, const Circuit& circuit) {
   const long long iload_min_points = circuit.iload_A.min == circuit.iload_A.max ? 1 : 2;
   s.grid_iload = static_cast<int>(
       read_int(g, "iload", iload_min_points, limits::kMaxGridPoints, defaults::kScheduleGridIload));
+  s.calibration = read_enum(h, "calibration", kCalibrationNames, HysteresisCalibration::Implementation);
   return s;
 }
 
@@ -536,19 +539,43 @@ SimulationSettings read_simulation(const Obj& root, const Config& cfg) {
                           {"Ts", "controller_period", "event_located", "h_scheduled",
                            "initial_state", "decimation", "noise"},
                           false);
+  const Obj fw = section(root, "firmware", {"f_ctrl", "precision"}, false);
   SimulationSettings s;
   const double fs = cfg.controller.fs_Hz;
-  const Number Ts = read_number(sim, "Ts", Unit::Second, kPositive,
-                                1.0 / (defaults::kStepsPerSwitchingPeriod * fs));
+  // One control rate for the firmware and the simulated controller: firmware.f_ctrl, or
+  // 1/simulation.controller_period (both given: they must agree), else 1/Ts.
+  std::optional<Number> f_ctrl, period;
+  if (find(fw, "f_ctrl")) f_ctrl = read_number(fw, "f_ctrl", Unit::Hertz, kPositive);
+  if (find(sim, "controller_period")) period = read_number(sim, "controller_period", Unit::Second, kPositive);
+  if (f_ctrl && period && std::fabs(period->value * f_ctrl->value - 1.0) > 1e-9)
+    fail(period->path, period->text,
+         "must equal 1/" + f_ctrl->path + " = " + readable(1.0 / f_ctrl->value) + " s (one control rate)");
+  const double Tc = f_ctrl ? 1.0 / f_ctrl->value : (period ? period->value : 0.0);
+  // Default Ts: 1/(100 fs) (DESIGN.md §6), shortened to a whole fraction of the control period.
+  const double Ts_base = 1.0 / (defaults::kStepsPerSwitchingPeriod * fs);
+  const double Ts_default = Tc > 0.0 ? Tc / std::max(1.0, std::ceil(Tc / Ts_base - 1e-9)) : Ts_base;
+  const Number Ts = read_number(sim, "Ts", Unit::Second, kPositive, Ts_default);
   // Hysteresis needs at least two steps per switching period to switch at fs.
   const double Ts_max = 1.0 / (2.0 * fs);
   if (Ts.value > Ts_max)
     fail(Ts.path, Ts.text, "must be \u2264 1/(2 controller.fs) = " + readable(Ts_max) + " s");
   s.Ts_s = Ts.value;
-  const Number period = read_number(sim, "controller_period", Unit::Second, kPositive, Ts.value);
-  if (period.value < Ts.value)
-    fail(period.path, period.text, "must be \u2265 " + Ts.path + " = " + Ts.text);
-  s.controller_period_s = period.value;
+  s.controller_period_s = Tc > 0.0 ? Tc : Ts.value;
+  const Number& rate_source = f_ctrl ? *f_ctrl : (period ? *period : Ts);
+  if (s.controller_period_s < Ts.value * (1.0 - 1e-12))
+    fail(rate_source.path, rate_source.text, "the control period must be \u2265 " + Ts.path + " = " + Ts.text);
+  const double ratio = s.controller_period_s / Ts.value;
+  if (std::fabs(ratio - std::round(ratio)) > 1e-9 * ratio)
+    fail(rate_source.path, rate_source.text,
+         "the control period " + readable(s.controller_period_s) + " s must be a whole multiple of " + Ts.path +
+             " = " + Ts.text);
+  const double f_min = min_control_rate_Hz(cfg.circuit, fs);
+  if (1.0 / s.controller_period_s < f_min * (1.0 - 1e-12))
+    fail(f_ctrl ? f_ctrl->path : std::string("firmware.f_ctrl"),
+         f_ctrl ? f_ctrl->text : readable(1.0 / s.controller_period_s) + " Hz (1/" + rate_source.path + ")",
+         "must be at least " + readable(f_min) + " Hz: " + std::to_string(limits::kMinSamplesShortestPhase) +
+             " control samples in the shortest on- or off-time of the box, min(sigma*min, 1 - sigma*max)/fs = " +
+             readable(f_min > 0 ? limits::kMinSamplesShortestPhase / f_min : 0.0) + " s");
   s.event_located = read_bool(sim, "event_located", false);
   s.h_scheduled = read_bool(sim, "h_scheduled", true);
   read_initial_state(sim, cfg.circuit, s);
@@ -586,7 +613,7 @@ ValidationSettings read_validation(const Obj& root) {
 FirmwareSettings read_firmware(const Obj& root, const SimulationSettings& sim) {
   const Obj f = section(root, "firmware", {"f_ctrl", "precision"}, false);
   FirmwareSettings s;
-  s.f_ctrl_Hz = read_number(f, "f_ctrl", Unit::Hertz, kPositive, 1.0 / sim.Ts_s).value;
+  s.f_ctrl_Hz = 1.0 / sim.controller_period_s;  // read and checked with the simulation (one rate)
   s.precision = read_enum(f, "precision", kPrecisionNames, Precision::Float);
   return s;
 }
@@ -611,6 +638,12 @@ std::string parse_error_detail(const std::string& what) {
 }
 
 }  // namespace
+
+double min_control_rate_Hz(const Circuit& c, double fs_Hz) {
+  const DutyBounds d = duty_bounds(c);
+  const double shortest = std::min(d.sigma_star_min, 1.0 - d.sigma_star_max);
+  return shortest > 0.0 ? limits::kMinSamplesShortestPhase * fs_Hz / shortest : HUGE_VAL;
+}
 
 Config parse_config(const json& j) {
   if (!j.is_object())
@@ -694,7 +727,8 @@ json resolved_config(const Config& cfg) {
        {{"objective", name_of(kObjectiveNames, cfg.lmi.objective)},
         {"margin", cfg.lmi.margin_rel}}},
       {"hysteresis",
-       {{"grid", {{"vin", cfg.hysteresis.grid_vin}, {"iload", cfg.hysteresis.grid_iload}}}}},
+       {{"grid", {{"vin", cfg.hysteresis.grid_vin}, {"iload", cfg.hysteresis.grid_iload}}},
+        {"calibration", name_of(kCalibrationNames, cfg.hysteresis.calibration)}}},
       {"simulation",
        {{"Ts", s.Ts_s},
         {"controller_period", s.controller_period_s},

@@ -24,55 +24,39 @@ bool is_uniform(const std::vector<double>& nodes) {
 
 }  // namespace
 
-void affine_expm1(const MatrixXd& A, const MatrixXd& B, double t, MatrixXd& PhiMinusI, MatrixXd& Gam) {
-  const Eigen::Index n = A.rows(), m = B.cols();
-  MatrixXd X = MatrixXd::Zero(n + m, n + m);
-  X.topLeftCorner(n, n) = A * t;
-  X.topRightCorner(n, m) = B * t;
-  // Only the top block row is non-zero in every power of X, so work on it alone: X = [F, H].
-  const double norm = X.cwiseAbs().rowwise().sum().maxCoeff();
-  int squarings = 0;
-  if (norm > 0.125) squarings = static_cast<int>(std::ceil(std::log2(norm / 0.125)));
-  X /= std::ldexp(1.0, squarings);
-  // D = e^X - I = Σ_{k≥1} X^k / k!.
-  MatrixXd term = X, D = X;
-  for (int k = 2; k <= 18; ++k) {
-    term = (term * X) / static_cast<double>(k);
-    D += term;
-  }
-  for (int s = 0; s < squarings; ++s) D = D * D + 2.0 * D;
-  PhiMinusI = D.topLeftCorner(n, n);
-  Gam = D.topRightCorner(n, m);
-}
-
 EstimatorForm SwitchingController::configured_form(const Design& design) {
   return design.config.estimator.r >= 1 ? EstimatorForm::Filtered : EstimatorForm::Basic;
 }
 
 SwitchingController::SwitchingController(const Design& design, EstimatorForm form) : form_(form) {
   const Config& cfg = design.config;
-  const Circuit& c = cfg.circuit;
   T_ = cfg.simulation.controller_period_s;
   if (!(T_ > 0.0)) throw std::invalid_argument("SwitchingController: controller period must be > 0");
+  // The design's own realization when it is the one asked for; else the same function anew.
+  const bool basic = form_ == EstimatorForm::Basic;
+  const bool reuse = !basic && design.realization.period_s == T_;
+  const ControllerRealization fresh = reuse ? ControllerRealization{} : realize_controller(design, T_, basic);
+  const ControllerRealization& rz = reuse ? design.realization : fresh;
 
-  const Matrix2 PD = design.P * switch_difference(c);
-  M_[0] = PD(0, 0);
-  M_[1] = PD(0, 1);
-  M_[2] = PD(1, 0);
-  M_[3] = PD(1, 1);
-  const EquilibriumCoefficients ec = equilibrium_coefficients(c);
-  c0_ = ec.c0;
-  c1_ = ec.c1;
-  vo_ref_ = c.vo_ref_V;
-  p1_floor_ = ec.p1_floor_V;
-  p_nominal_ = nominal_parameters(c);
-  h_scheduled_ = cfg.simulation.h_scheduled;
-  h_nominal_ = design.h_nominal;
+  M_[0] = rz.PD(0, 0);
+  M_[1] = rz.PD(0, 1);
+  M_[2] = rz.PD(1, 0);
+  M_[3] = rz.PD(1, 1);
+  vo_ref_ = rz.vo_ref_V;
+  inv_Ro_ = rz.inv_Ro_per_ohm;
+  p1_floor_ = rz.p1_floor_V;
+  p_known_ = nominal_parameters(cfg.circuit);
+  h_scheduled_ = rz.h_scheduled;
+  h_nominal_ = rz.h_nominal;
+  vo_offset_nominal_ = rz.vo_offset_nominal_V;
+  stall_samples_ = rz.stall_samples;
+  dither_rel_ = rz.dither_rel;
 
-  const HysteresisSchedule& sch = design.schedule;
+  const HysteresisSchedule& sch = rz.schedule;
   if (h_scheduled_) {
     const int nv = static_cast<int>(sch.vin_V.size()), ni = static_cast<int>(sch.iload_A.size());
-    if (nv < 1 || ni < 1 || nv > kMaxGrid || ni > kMaxGrid || sch.h.size() != static_cast<size_t>(nv * ni))
+    if (nv < 1 || ni < 1 || nv > kMaxGrid || ni > kMaxGrid || sch.h.size() != static_cast<size_t>(nv * ni) ||
+        sch.vo_offset.size() != sch.h.size())
       throw std::invalid_argument("SwitchingController: hysteresis schedule of unsupported size");
     if (!is_uniform(sch.vin_V) || !is_uniform(sch.iload_A))
       throw std::invalid_argument("SwitchingController: hysteresis schedule grid is not uniform");
@@ -87,94 +71,67 @@ SwitchingController::SwitchingController(const Design& design, EstimatorForm for
     // A single node: inverse spacing 0, fraction always 0.
     inv_dvin_ = nv > 1 ? (nv - 1) / (sch.vin_V.back() - sch.vin_V.front()) : 0.0;
     inv_diload_ = ni > 1 ? (ni - 1) / (sch.iload_A.back() - sch.iload_A.front()) : 0.0;
-    auto node = [&](int i, int j) {
-      return sch.h[static_cast<size_t>(std::min(i, nv - 1) * ni + std::min(j, ni - 1))];
+    auto bilinear_cells = [&](const std::vector<double>& table, std::array<double, 4 * kMaxGrid * kMaxGrid>& out) {
+      auto node = [&](int i, int j) {
+        return table[static_cast<size_t>(std::min(i, nv - 1) * ni + std::min(j, ni - 1))];
+      };
+      for (int i = 0; i < n_cell_vin_; ++i)
+        for (int j = 0; j < n_cell_iload_; ++j) {
+          const double h00 = node(i, j), h10 = node(i + 1, j), h01 = node(i, j + 1), h11 = node(i + 1, j + 1);
+          double* cc = &out[static_cast<size_t>(4 * (i * n_cell_iload_ + j))];
+          cc[0] = h00;
+          cc[1] = h10 - h00;
+          cc[2] = h01 - h00;
+          cc[3] = h11 - h10 - h01 + h00;
+        }
     };
-    for (int i = 0; i < n_cell_vin_; ++i)
-      for (int j = 0; j < n_cell_iload_; ++j) {
-        const double h00 = node(i, j), h10 = node(i + 1, j), h01 = node(i, j + 1), h11 = node(i + 1, j + 1);
-        double* cc = &cells_[static_cast<size_t>(4 * (i * n_cell_iload_ + j))];
-        cc[0] = h00;
-        cc[1] = h10 - h00;
-        cc[2] = h01 - h00;
-        cc[3] = h11 - h10 - h01 + h00;
-      }
+    bilinear_cells(sch.h, cells_);
+    bilinear_cells(sch.vo_offset, offset_cells_);
   }
 
   if (form_ == EstimatorForm::None) {
-    init(p_nominal_(0), p_nominal_(1));
+    init(p_known_(0), p_known_(1));
     return;
   }
 
-  // Continuous estimator ξ' = F ξ + B_σ x, p̂ = Cξ ξ + Dξ x (DESIGN.md §5).
-  const MatrixXd& Ap = design.exo.A_p;
-  const MatrixXd& Cp = design.exo.C_p;
-  const MatrixXd& K = design.kappa;
-  const Eigen::Index m = Ap.rows();
-  if (Ap.cols() != m || Cp.rows() != 2 || Cp.cols() != m || K.rows() != m || K.cols() != 2)
-    throw std::invalid_argument("SwitchingController: exo-model and κ have inconsistent shapes");
-  const MatrixXd G = input_matrix(c);
-  const MatrixXd A[2] = {mode_matrix(c, 0, c.Ro_ohm.nominal), mode_matrix(c, 1, c.Ro_ohm.nominal)};
-  const MatrixXd H = Ap - K * G * Cp;
-  const int r = cfg.estimator.r;
-  const Eigen::Index n = (form_ == EstimatorForm::Basic) ? m : m + 2 * r;
+  const EstimatorRealization& e = rz.estimator;
+  const SampledEstimator& sd = rz.sampled;
+  const Eigen::Index n = e.F.rows();
   if (n > kMaxStates) throw std::invalid_argument("SwitchingController: estimator too large");
   n_ = static_cast<int>(n);
-
-  MatrixXd F = MatrixXd::Zero(n, n), B[2] = {MatrixXd::Zero(n, 2), MatrixXd::Zero(n, 2)};
-  MatrixXd Cxi = MatrixXd::Zero(2, n), Dxi = MatrixXd::Zero(2, 2), Init = MatrixXd::Zero(n, 2);
-  // ζ̂0 = C_p⁺ p̂0: the minimum-norm exo-state with C_p ζ̂0 = p̂0 (all derivatives 0 for polynomials).
-  const MatrixXd Cp_pinv = Cp.completeOrthogonalDecomposition().pseudoInverse();
-  for (Eigen::Index i = 0; i < Cp_pinv.size(); ++i) zeta_from_p_[static_cast<size_t>(i)] = Cp_pinv.data()[i];
-  if (form_ == EstimatorForm::Basic) {
-    F = H;
-    for (int s = 0; s < 2; ++s) B[s] = H * K - K * A[s];
-    Cxi = Cp;
-    Dxi = Cp * K;
-    Init = -K;  // ẑ = ζ̂ - κ x
-  } else {
-    const EstimatorRealization e = filtered_estimator_realization(c, design.exo, K, design.theta, r);
-    F = e.F;
-    B[0] = e.B0;
-    B[1] = e.B1;
-    Cxi = e.H;
-    Init = e.init_x;  // z_1 = η + θ x = 0 at the first sample
-  }
-
-  MatrixXd Fd, Bd[2];  // Fd holds Fd - I
-  affine_expm1(F, B[0], T_, Fd, Bd[0]);
-  {
-    MatrixXd Fd1;
-    affine_expm1(F, B[1], T_, Fd1, Bd[1]);
-  }
+  m_ = e.m;
   for (Eigen::Index i = 0; i < n; ++i) {
     for (Eigen::Index j = 0; j < n; ++j) {
-      Fd_[static_cast<size_t>(i * n + j)] = Fd(i, j);
-      Fd_cm_[static_cast<size_t>(j * n + i)] = Fd(i, j);
+      Fd_[static_cast<size_t>(i * n + j)] = sd.Phi_minus_I(i, j);
+      Fd_cm_[static_cast<size_t>(j * n + i)] = sd.Phi_minus_I(i, j);
     }
     for (Eigen::Index j = 0; j < 2; ++j) {
-      Bd0_[static_cast<size_t>(2 * i + j)] = Bd[0](i, j);
-      Bd1_[static_cast<size_t>(2 * i + j)] = Bd[1](i, j);
-      dBd_[static_cast<size_t>(2 * i + j)] = Bd[1](i, j) - Bd[0](i, j);
-      Init_[static_cast<size_t>(2 * i + j)] = Init(i, j);
+      const size_t k = static_cast<size_t>(2 * i + j);
+      Ep0_[k] = sd.E_prev[0](i, j);
+      Ep1_[k] = sd.E_prev[1](i, j);
+      dEp_[k] = Ep1_[k] - Ep0_[k];
+      Ec0_[k] = sd.E_curr[0](i, j);
+      Ec1_[k] = sd.E_curr[1](i, j);
+      dEc_[k] = Ec1_[k] - Ec0_[k];
+      Init_[k] = e.init_x(i, j);
+      init_p_[k] = e.init_p(i, j);
     }
-    Cxi_[static_cast<size_t>(i)] = Cxi(0, i);
-    Cxi_[static_cast<size_t>(kMaxStates + i)] = Cxi(1, i);
+    Cxi_[static_cast<size_t>(i)] = e.H(0, i);
+    Cxi_[static_cast<size_t>(kMaxStates + i)] = e.H(1, i);
   }
-  Dxi_ = {Dxi(0, 0), Dxi(0, 1), Dxi(1, 0), Dxi(1, 1)};
-  feedthrough_ = Dxi.cwiseAbs().maxCoeff() > 0.0;
+  Dxi_ = {e.J(0, 0), e.J(0, 1), e.J(1, 0), e.J(1, 1)};
+  feedthrough_ = e.J.cwiseAbs().maxCoeff() > 0.0;
   for (int r2 = 0; r2 < 2; ++r2) {  // a unit row of Cξ selects one state exactly
     int idx = -1, nonzero = 0;
     for (Eigen::Index j = 0; j < n; ++j)
-      if (Cxi(r2, j) != 0.0) {
+      if (e.H(r2, j) != 0.0) {
         ++nonzero;
-        idx = Cxi(r2, j) == 1.0 ? static_cast<int>(j) : -2;
+        idx = e.H(r2, j) == 1.0 ? static_cast<int>(j) : -2;
       }
     select_[r2] = (nonzero == 1 && idx >= 0) ? idx : -1;
   }
   if (select_[0] < 0 || select_[1] < 0) select_[0] = select_[1] = -1;
-  m_ = static_cast<int>(m);
-  init(p_nominal_(0), p_nominal_(1));
+  init(p_known_(0), p_known_(1));
 }
 
 void SwitchingController::select_cell(double vin_V, double iload_A) const {
@@ -186,29 +143,31 @@ void SwitchingController::select_cell(double vin_V, double iload_A) const {
   cell_.vin1 = vin_nodes_[static_cast<size_t>(std::min(ia + 1, nv - 1))];
   cell_.iload0 = iload_nodes_[static_cast<size_t>(ib)];
   cell_.iload1 = iload_nodes_[static_cast<size_t>(std::min(ib + 1, ni - 1))];
-  const double* cc = &cells_[static_cast<size_t>(4 * (ia * n_cell_iload_ + ib))];
-  std::copy(cc, cc + 4, cell_.c);
+  const size_t at = static_cast<size_t>(4 * (ia * n_cell_iload_ + ib));
+  std::copy(&cells_[at], &cells_[at] + 4, cell_.c);
+  std::copy(&offset_cells_[at], &offset_cells_[at] + 4, cell_.o);
 }
 
 void SwitchingController::init(double vin0_V, double iload0_A) {
   if (form_ == EstimatorForm::None) {
-    vin0_V = p_nominal_(0);
-    iload0_A = p_nominal_(1);
+    vin0_V = p_known_(0);
+    iload0_A = p_known_(1);
   }
   p_hat_[0] = vin0_V;
   p_hat_[1] = iload0_A;
   xi0_.fill(0.0);
-  for (int i = 0; i < m_; ++i)
-    xi0_[static_cast<size_t>(i)] = zeta_from_p_[static_cast<size_t>(i)] * vin0_V +
-                                   zeta_from_p_[static_cast<size_t>(m_ + i)] * iload0_A;
+  for (int i = 0; i < n_; ++i)
+    xi0_[static_cast<size_t>(i)] = init_p_[static_cast<size_t>(2 * i)] * vin0_V +
+                                   init_p_[static_cast<size_t>(2 * i + 1)] * iload0_A;
   xi_ = xi0_;
   started_ = false;
   x_prev_[0] = x_prev_[1] = 0.0;
   sigma_ = 0;
   duty_ = 0.0;
   s_scaled_ = 0.0;
+  since_switch_ = stall_samples_;  // full: the first decision has no band
+  dither_ = controller_defaults::kDitherSeed;
   update_equilibrium();
-  h_ = h_scheduled_ ? lookup_h(p_hat_[0], p_hat_[1]) : h_nominal_;
   h_scaled_ = h_ * p1c_;
 }
 

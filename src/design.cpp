@@ -119,12 +119,53 @@ DesignResult synthesize(const Config& cfg) {
 
   // §4: hysteresis width for the target fs, its schedule, and what a fixed h would give.
   d.fs_target_Hz = cfg.controller.fs_Hz;
-  d.h_nominal = hysteresis_width(c, d.P, p_nom, d.fs_target_Hz);
-  d.schedule = hysteresis_schedule(c, d.P, d.fs_target_Hz, cfg.hysteresis.grid_vin, cfg.hysteresis.grid_iload);
-  d.fs_range_fixed_h = fixed_h_frequency_range(c, d.P, d.h_nominal, d.schedule);
+  d.h_formula_nominal = hysteresis_width(c, d.P, p_nom, d.fs_target_Hz);
+  d.schedule_formula =
+      hysteresis_schedule(c, d.P, d.fs_target_Hz, cfg.hysteresis.grid_vin, cfg.hysteresis.grid_iload);
+  d.schedule_formula.vo_offset.assign(d.schedule_formula.h.size(), 0.0);
+  d.fs_range_fixed_h = fixed_h_frequency_range(c, d.P, d.h_formula_nominal, d.schedule_formula);
+  d.schedule = d.schedule_formula;
+  d.h_nominal = d.h_formula_nominal;
+  d.vo_offset_nominal_V = 0.0;
+  // The controller's tables at the implementation's rate (the calibration runs this controller).
+  d.realization = realize_controller(d, cfg.simulation.controller_period_s, false);
+  if (cfg.hysteresis.calibration == HysteresisCalibration::Implementation) {
+    d.calibration = calibrate_hysteresis(d);
+    if (d.calibration.status != CalibrationStatus::Ok) {
+      result.status = DesignStatus::Infeasible;
+      result.message = d.calibration.message;
+      return result;
+    }
+    for (size_t k = 0; k < d.calibration.nodes.size(); ++k) {
+      d.schedule.h[k] = d.calibration.nodes[k].h;
+      d.schedule.vo_offset[k] = d.calibration.nodes[k].vo_offset_V;
+    }
+    d.h_nominal = d.schedule.lookup(p_nom(0), p_nom(1));
+    d.vo_offset_nominal_V = d.schedule.offset(p_nom(0), p_nom(1));
+    d.realization = realize_controller(d, cfg.simulation.controller_period_s, false);
+  }
+  d.rest_points_in_band = rest_points_in_band(d);
 
   result.status = DesignStatus::Done;
   return result;
+}
+
+std::vector<Design::RestPoint> rest_points_in_band(const Design& d) {
+  const Circuit& c = d.config.circuit;
+  const Matrix2 PD = d.P * switch_difference(c);
+  std::vector<Design::RestPoint> out;
+  for (size_t iv = 0; iv < d.schedule.vin_V.size(); ++iv)
+    for (size_t ii = 0; ii < d.schedule.iload_A.size(); ++ii) {
+      const size_t k = iv * d.schedule.iload_A.size() + ii;
+      const Vector2 p(d.schedule.vin_V[iv], d.schedule.iload_A[ii]);
+      const double v_r = c.vo_ref_V + d.schedule.vo_offset[k];
+      const Vector2 x_star(v_r * (v_r / c.Ro_ohm.nominal + p(1)) / p(0), v_r);
+      // Mode 0 rests where A_0 x + G p = 0: iL = vin/Ro + iLoad, vo = vin (mode 1 has no rest point).
+      const Vector2 x_rest(p(0) / c.Ro_ohm.nominal + p(1), p(0));
+      const double s = (x_rest - x_star).dot(PD * x_rest);
+      if (std::fabs(s) < d.schedule.h[k]) out.push_back({p(0), p(1), s, d.schedule.h[k]});
+    }
+  return out;
 }
 
 }  // namespace boostdesign

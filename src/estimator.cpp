@@ -236,6 +236,56 @@ EstimatorRealization filtered_estimator_realization(const Circuit& c, const ExoM
   return e;
 }
 
+EstimatorRealization basic_estimator_realization(const Circuit& c, const ExoModel& exo,
+                                                 const Eigen::MatrixXd& kappa) {
+  const Eigen::Index m = exo.A_p.rows();
+  if (m < 1 || exo.A_p.cols() != m || exo.C_p.rows() != 2 || exo.C_p.cols() != m || kappa.rows() != m ||
+      kappa.cols() != 2)
+    throw std::invalid_argument("estimator: dimensions are inconsistent (A_p, C_p, kappa)");
+  const Eigen::MatrixXd H = exo.A_p - kappa * input_matrix(c) * exo.C_p;
+  EstimatorRealization e;
+  e.m = static_cast<int>(m);
+  e.r = 0;
+  e.F = H;
+  e.B0 = H * kappa - kappa * mode_matrix(c, 0, c.Ro_ohm.nominal);
+  e.B1 = H * kappa - kappa * mode_matrix(c, 1, c.Ro_ohm.nominal);
+  e.H = exo.C_p;
+  e.J = exo.C_p * kappa;
+  e.init_p = exo.C_p.completeOrthogonalDecomposition().pseudoInverse();
+  e.init_x = -kappa;
+  return e;
+}
+
+SampledEstimator sample_estimator(const Circuit& c, const EstimatorRealization& est, double period_s) {
+  if (!(period_s > 0.0) || !std::isfinite(period_s))
+    throw std::invalid_argument("estimator: the control period must be positive and finite");
+  const Eigen::Index n = est.F.rows();
+  SampledEstimator out;
+  out.period_s = period_s;
+  for (int sigma = 0; sigma <= 1; ++sigma) {
+    // Plant and estimator as one linear system with p as a held input (Van Loan): the first two
+    // rows are the plant [Φ_σ - I | Γ_σ], the others the estimator [Ψ_σ, Fd - I | Λ_σ].
+    MatrixXd M = MatrixXd::Zero(2 + n, 2 + n);
+    M.topLeftCorner(2, 2) = mode_matrix(c, sigma, c.Ro_ohm.nominal);
+    M.block(2, 0, n, 2) = sigma ? est.B1 : est.B0;
+    M.bottomRightCorner(n, n) = est.F;
+    MatrixXd Bp = MatrixXd::Zero(2 + n, 2);
+    Bp.topRows(2) = input_matrix(c);
+    MatrixXd D, Gam;
+    affine_expm1(M, Bp, period_s, D, Gam);
+    const Eigen::Matrix2d Phi = Eigen::Matrix2d::Identity() + D.topLeftCorner(2, 2);
+    const Eigen::Matrix2d Gamma = Gam.topRows(2);
+    const double det = Gamma.determinant();
+    if (!(std::fabs(det) > 1e-300) || !std::isfinite(det))
+      throw std::invalid_argument("estimator: the plant's input map is singular over one period");
+    const MatrixXd E_curr = Gam.bottomRows(n) * Gamma.inverse();
+    out.E_curr[sigma] = E_curr;
+    out.E_prev[sigma] = D.block(2, 0, n, 2) - E_curr * Phi;
+    if (sigma == 0) out.Phi_minus_I = D.bottomRightCorner(n, n);  // F does not depend on σ
+  }
+  return out;
+}
+
 Eigen::Matrix2d filter_gain(double lambda_per_s, double gamma) {
   return gamma * lambda_per_s * Eigen::Matrix2d::Identity();
 }

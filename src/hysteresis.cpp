@@ -43,16 +43,24 @@ std::pair<size_t, double> locate(const std::vector<double>& nodes, double v) {
   return {i, (v - nodes[i]) / (nodes[i + 1] - nodes[i])};
 }
 
-}  // namespace
-
-double HysteresisSchedule::lookup(double vin, double iload) const {
-  const size_t n_i = iload_A.size();
+// A table on the schedule grid, bilinear, clamped to the box.
+double bilinear(const HysteresisSchedule& s, const std::vector<double>& table, double vin, double iload) {
+  const std::vector<double>& vin_V = s.vin_V;
+  const size_t n_i = s.iload_A.size();
   const auto [a, fa] = locate(vin_V, vin);
-  const auto [b, fb] = locate(iload_A, iload);
-  auto at = [&](size_t i, size_t j) { return h[i * n_i + j]; };
+  const auto [b, fb] = locate(s.iload_A, iload);
+  auto at = [&](size_t i, size_t j) { return table[i * n_i + j]; };
   const size_t a1 = vin_V.size() > 1 ? a + 1 : a;
   const size_t b1 = n_i > 1 ? b + 1 : b;
   return (1 - fa) * ((1 - fb) * at(a, b) + fb * at(a, b1)) + fa * ((1 - fb) * at(a1, b) + fb * at(a1, b1));
+}
+
+}  // namespace
+
+double HysteresisSchedule::lookup(double vin, double iload) const { return bilinear(*this, h, vin, iload); }
+
+double HysteresisSchedule::offset(double vin, double iload) const {
+  return vo_offset.empty() ? 0.0 : bilinear(*this, vo_offset, vin, iload);
 }
 
 HysteresisSchedule hysteresis_schedule(const Circuit& c, const Matrix2& P, double fs_Hz, int n_vin,

@@ -78,19 +78,6 @@ Synthesized load_and_synthesize(const std::string& path, const std::string& prec
     s.exit_code = exit_code_for(s.result.status);
     return s;
   }
-  // Hysteresis control needs the band sampled often enough (issue 4): refuse, naming the minimum.
-  const bd::Design& d = s.result.design;
-  const double f_min = bd::min_control_rate_Hz(d);
-  if (d.config.firmware.f_ctrl_Hz < f_min) {
-    char msg[256];
-    std::snprintf(msg, sizeof msg,
-                  "firmware.f_ctrl = %.6g Hz: must be at least %.6g Hz (%d samples per switching period "
-                  "at fs = %.6g Hz) for hysteresis control",
-                  d.config.firmware.f_ctrl_Hz, f_min, bd::codegen_defaults::kMinSamplesPerSwitchingPeriod,
-                  d.fs_target_Hz);
-    std::cerr << "boostdesign: invalid config " << path << ": " << msg << '\n';
-    s.exit_code = kInvalidInput;
-  }
   return s;
 }
 

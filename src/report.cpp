@@ -43,6 +43,40 @@ double slowest(const std::vector<SlidingPoint>& points) {
   return s;
 }
 
+json steady_json(const SteadyState& s) {
+  return {{"fs", s.fs_Hz},
+          {"vo_mean", s.vo_mean_V},
+          {"iL_mean", s.iL_mean_A},
+          {"iL_ripple_pp", s.iL_ripple_pp_A},
+          {"vo_ripple_pp", s.vo_ripple_pp_V}};
+}
+
+json calibration_json(const Design& d) {
+  const bool formula = d.config.hysteresis.calibration == HysteresisCalibration::Formula;
+  json nodes = json::array();
+  for (const CalibrationNode& n : d.calibration.nodes)
+    nodes.push_back({{"vin", n.vin_V},
+                     {"iload", n.iload_A},
+                     {"h_formula", n.h_formula},
+                     {"h", n.h},
+                     {"vo_offset", n.vo_offset_V},
+                     {"fs", n.calibrated.fs_Hz},
+                     {"vo_mean", n.calibrated.vo_mean_V},
+                     {"iL_ripple_pp", n.calibrated.iL_ripple_pp_A},
+                     {"vo_ripple_pp", n.calibrated.vo_ripple_pp_V},
+                     {"formula", steady_json(n.formula)},
+                     {"evaluations", n.evaluations}});
+  const CalibrationResult& c = d.calibration;
+  return {{"mode", formula ? "formula" : "implementation"},
+          {"method", formula ? json(nullptr) : json(to_string(c.method))},
+          {"control_period", d.realization.period_s},
+          {"comparator", d.realization.continuous_comparator ? "continuous" : "sampled"},
+          {"nodes", nodes},
+          {"worst_fs_deviation", {{"formula", c.worst_fs_dev_formula}, {"calibrated", c.worst_fs_dev}}},
+          {"worst_vo_deviation", {{"formula", c.worst_vo_dev_formula}, {"calibrated", c.worst_vo_dev}}},
+          {"evaluations", c.evaluations}};
+}
+
 }  // namespace
 
 const char* to_string(DesignStatus s) {
@@ -104,17 +138,32 @@ json design_report(const DesignResult& result, const ReportOptions& o) {
                       {"C_p", matrix_json(d.exo.C_p)},
                       {"poles", poles},
                       {"filtered_max_real_part", d.estimator_max_real_part}};
-    json h_rows = json::array();
     const size_t n_i = d.schedule.iload_A.size();
-    for (size_t i = 0; i < d.schedule.vin_V.size(); ++i)
-      h_rows.push_back(std::vector<double>(d.schedule.h.begin() + static_cast<long>(i * n_i),
-                                           d.schedule.h.begin() + static_cast<long>((i + 1) * n_i)));
+    auto rows = [&](const std::vector<double>& table) {
+      json out = json::array();
+      for (size_t i = 0; i < d.schedule.vin_V.size(); ++i)
+        out.push_back(std::vector<double>(table.begin() + static_cast<long>(i * n_i),
+                                          table.begin() + static_cast<long>((i + 1) * n_i)));
+      return out;
+    };
     r["hysteresis"] = {{"fs_target", d.fs_target_Hz},
                        {"h_nominal", d.h_nominal},
-                       {"schedule", {{"vin", d.schedule.vin_V}, {"iload", d.schedule.iload_A}, {"h", h_rows},
+                       {"h_formula_nominal", d.h_formula_nominal},
+                       {"vo_offset_nominal", d.vo_offset_nominal_V},
+                       {"schedule", {{"vin", d.schedule.vin_V}, {"iload", d.schedule.iload_A}, {"h", rows(d.schedule.h)},
+                                     {"vo_offset", rows(d.schedule.vo_offset)},
                                      {"interpolation", "bilinear in (vin, iload), clamped to the box"}}},
                        {"fs_range_fixed_h", {{"min", d.fs_range_fixed_h.min_Hz},
-                                             {"max", d.fs_range_fixed_h.max_Hz}}}};
+                                             {"max", d.fs_range_fixed_h.max_Hz}}},
+                       {"calibration", calibration_json(d)}};
+    json rest = json::array();
+    for (const Design::RestPoint& q : d.rest_points_in_band)
+      rest.push_back({{"vin", q.vin_V}, {"iload", q.iload_A}, {"s", q.s}, {"h", q.h}});
+    r["startup"] = {{"rule", "the band is dropped (sigma = [s <= 0]) after stall_samples control periods "
+                             "without a command change; the count starts full"},
+                    {"stall_samples", d.realization.stall_samples},
+                    {"control_period", d.realization.period_s},
+                    {"rest_points_in_band", rest}};
   }
   return r;
 }
@@ -153,7 +202,21 @@ std::string design_summary(const DesignResult& result) {
   kappa << d.kappa.transpose().format(Eigen::IOFormat(6, 0, ", ", "; ", "", "", "[", "]"));
   line("  kappa'        %s", kappa.str().c_str());
   line("  theta         %.6g 1/s, r = %d", d.theta(0, 0), d.config.estimator.r);
-  line("  h nominal     %.6e for fs = %.6g Hz", d.h_nominal, d.fs_target_Hz);
+  line("  h nominal     %.6e for fs = %.6g Hz (formula %.6e)", d.h_nominal, d.fs_target_Hz, d.h_formula_nominal);
+  if (d.config.hysteresis.calibration == HysteresisCalibration::Implementation) {
+    const CalibrationResult& c = d.calibration;
+    line("  calibration   %s, T = %.4g s, %s comparator, %zu nodes: worst |fs/fs* - 1| %.3g %% -> %.3g %%, "
+         "|vo/vo* - 1| %.3g %% -> %.3g %%",
+         to_string(c.method), d.realization.period_s, d.realization.continuous_comparator ? "continuous" : "sampled",
+         c.nodes.size(), 100 * c.worst_fs_dev_formula, 100 * c.worst_fs_dev, 100 * c.worst_vo_dev_formula,
+         100 * c.worst_vo_dev);
+  } else {
+    line("  calibration   formula (DESIGN.md section 4), no reference correction");
+  }
+  if (!d.rest_points_in_band.empty())
+    line("  start-up      %zu schedule nodes have the mode-0 rest point inside the band: the start-up rule "
+         "drops the band after %ld periods without a switch",
+         d.rest_points_in_band.size(), d.realization.stall_samples);
   line("  fixed h gives fs in [%.6g, %.6g] Hz over the operating box", d.fs_range_fixed_h.min_Hz,
        d.fs_range_fixed_h.max_Hz);
   return out.str();

@@ -157,10 +157,10 @@ TEST(CodegenRate, ControlRateRule) {
   const Design& d = design_from_config("paper.json");
   // Default f_ctrl = the simulation rate 1/Ts = 100 fs (DESIGN.md §6).
   EXPECT_DOUBLE_EQ(control_rate_Hz(d), 100 * 200e3);
-  EXPECT_DOUBLE_EQ(min_control_rate_Hz(d), codegen_defaults::kMinSamplesPerSwitchingPeriod * 200e3);
-  EXPECT_DOUBLE_EQ(min_control_rate_Hz(d), 2e6);  // the 2 MHz example is the limit
+  // 4 samples in the shortest phase of the box: σ*min = 1 - 400/450 = 1/9 of a 5 µs period.
+  EXPECT_NEAR(min_control_rate_Hz(d.config.circuit, 200e3), 4.0 * 200e3 * 9.0, 1e-6);
   const Design& v = design_from_json(variant_configs()[3]);
-  EXPECT_DOUBLE_EQ(control_rate_Hz(v), 4e6);
+  EXPECT_DOUBLE_EQ(control_rate_Hz(v), 8e6);
   // The floor of p̂1 in x*(p̂) is the reference controller's.
   EXPECT_DOUBLE_EQ(p1_floor_V(d), SwitchingController(d, EstimatorForm::Filtered).p1_floor_V());
 }
@@ -172,7 +172,7 @@ TEST(CodegenEstimator, RealizationIsTheFilteredEstimatorOfDesignSection5) {
   for (const std::string& json : variant_configs()) {
     const Design& d = design_from_json(json);
     const Circuit& c = d.config.circuit;
-    const EstimatorRealization e = estimator_realization(d);
+    const EstimatorRealization& e = d.realization.estimator;
     const int m = e.m, r = e.r, n = m + 2 * r;
     ASSERT_EQ(e.F.rows(), n);
     std::mt19937 rng(7);
@@ -212,37 +212,38 @@ TEST(CodegenEstimator, RealizationIsTheFilteredEstimatorOfDesignSection5) {
 TEST(CodegenEstimator, ExactDiscretisationAgreesWithIndependentComputations) {
   for (const std::string& json : variant_configs()) {
     const Design& d = design_from_json(json);
-    const EstimatorRealization e = estimator_realization(d);
+    const Circuit& c = d.config.circuit;
+    const EstimatorRealization& e = d.realization.estimator;
     const Eigen::Index n = e.F.rows();
     // The firmware period and the longest one the rate rule allows.
-    for (const double T : {1.0 / control_rate_Hz(d), 1.0 / min_control_rate_Hz(d)}) {
-      const DiscreteEstimator z = discretize_estimator(e, T);
+    for (const double T : {1.0 / control_rate_Hz(d), 1.0 / min_control_rate_Hz(c, d.fs_target_Hz)}) {
+      const SampledEstimator z = sample_estimator(c, e, T);
       MatrixLd E, Psi;
       long_double_zoh(e.F, T, E, Psi);
-      const MatrixLd G0 = Psi * e.B0.cast<long double>(), G1 = Psi * e.B1.cast<long double>();
-      // (1) entry by entry against the long-double series: relative, with a floor far below
+      // (1) Fd - I entry by entry against the long-double series: relative, with a floor far below
       // anything a double entry of that matrix can resolve.
-      auto check = [&](const Eigen::MatrixXd& got, const MatrixLd& want, const char* what) {
-        const long double floor = 1e-16L * want.cwiseAbs().maxCoeff();
-        for (Eigen::Index i = 0; i < want.rows(); ++i)
-          for (Eigen::Index j = 0; j < want.cols(); ++j)
-            EXPECT_LE(fabsl(got(i, j) - want(i, j)), tol::kDiscretisationRel * fabsl(want(i, j)) + floor)
-                << d.config.name << " " << what << "(" << i << "," << j << ") T = " << T;
-      };
-      check(z.Phi_minus_I, E, "Phi - I");
-      check(z.Gamma0, G0, "Gamma0");
-      check(z.Gamma1, G1, "Gamma1");
-      // (2) Eigen's Padé on the Van Loan matrix, relative to the largest entry.
+      const long double floor = 1e-16L * E.cwiseAbs().maxCoeff();
+      for (Eigen::Index i = 0; i < n; ++i)
+        for (Eigen::Index j = 0; j < n; ++j)
+          EXPECT_LE(fabsl(z.Phi_minus_I(i, j) - E(i, j)), tol::kDiscretisationRel * fabsl(E(i, j)) + floor)
+              << d.config.name << " Phi - I(" << i << "," << j << ") T = " << T;
+      // (2) the intersample weights against Eigen's Padé exponential of the joint plant-estimator
+      // system with p as a held input, M = [[A_σ, 0, G], [B_σ, F, 0], [0, 0, 0]] T: a different
+      // algorithm. For a plant step x1 = Φ x0 + Γ p, ξ1 = Fd ξ0 + Ψ x0 + Λ p must equal
+      // ξ0 + (Fd - I) ξ0 + E_prev x0 + E_curr x1 for every x0, p, i.e. E_curr Γ = Λ and
+      // E_prev + E_curr Φ = Ψ.
       for (const int sigma : {0, 1}) {
-        Eigen::MatrixXd M = Eigen::MatrixXd::Zero(n + 2, n + 2);
-        M.topLeftCorner(n, n) = e.F * T;
-        M.topRightCorner(n, 2) = (sigma ? e.B1 : e.B0) * T;
+        Eigen::MatrixXd M = Eigen::MatrixXd::Zero(n + 4, n + 4);
+        M.topLeftCorner(2, 2) = mode_matrix(c, sigma, c.Ro_ohm.nominal) * T;
+        M.block(0, n + 2, 2, 2) = input_matrix(c) * T;
+        M.block(2, 0, n, 2) = (sigma ? e.B1 : e.B0) * T;
+        M.block(2, 2, n, n) = e.F * T;
         const Eigen::MatrixXd X = M.exp();
-        const Eigen::MatrixXd& Gam = sigma ? z.Gamma1 : z.Gamma0;
-        const Eigen::MatrixXd Phi = Eigen::MatrixXd::Identity(n, n) + z.Phi_minus_I;
-        EXPECT_LE((X.topLeftCorner(n, n) - Phi).cwiseAbs().maxCoeff(), tol::kPadeAgreement * Phi.cwiseAbs().maxCoeff())
-            << d.config.name;
-        EXPECT_LE((X.topRightCorner(n, 2) - Gam).cwiseAbs().maxCoeff(), tol::kPadeAgreement * Gam.cwiseAbs().maxCoeff())
+        const Eigen::MatrixXd Phi = X.topLeftCorner(2, 2), Gam = X.block(0, n + 2, 2, 2);
+        const Eigen::MatrixXd Psi_x = X.block(2, 0, n, 2), Lam = X.block(2, n + 2, n, 2);
+        const Eigen::MatrixXd lam = z.E_curr[sigma] * Gam, psi = z.E_prev[sigma] + z.E_curr[sigma] * Phi;
+        EXPECT_LE((lam - Lam).cwiseAbs().maxCoeff(), tol::kPadeAgreement * Lam.cwiseAbs().maxCoeff()) << d.config.name;
+        EXPECT_LE((psi - Psi_x).cwiseAbs().maxCoeff(), tol::kPadeAgreement * Psi_x.cwiseAbs().maxCoeff())
             << d.config.name;
       }
     }
@@ -253,9 +254,9 @@ TEST(CodegenHeader, EveryLiteralReadsBackBitExactly) {
   for (const std::string& json : variant_configs()) {
     const Design& d = design_from_json(json);
     const Circuit& c = d.config.circuit;
-    const EstimatorRealization e = estimator_realization(d);
-    const DiscreteEstimator z = discretize_estimator(e, 1.0 / control_rate_Hz(d));
-    const EquilibriumCoefficients eq = equilibrium_coefficients(c);
+    const ControllerRealization& rz = d.realization;
+    const EstimatorRealization& e = rz.estimator;
+    const SampledEstimator& z = rz.sampled;
     const size_t nv = d.schedule.vin_V.size(), ni = d.schedule.iload_A.size();
     const std::map<std::string, std::vector<double>> expected = {
         {"f_ctrl_Hz", {control_rate_Hz(d)}},
@@ -270,11 +271,12 @@ TEST(CodegenHeader, EveryLiteralReadsBackBitExactly) {
         {"iload_max_A", {c.iload_A.max}},
         {"P", row_major(d.P)},
         {"PD", row_major(d.P * switch_difference(c))},
-        {"eq_c0", {eq.c0}},
-        {"eq_c1", {eq.c1}},
+        {"inv_Ro", {1.0 / c.Ro_ohm.nominal}},
         {"p1_floor_V", {0.01 * c.vin_V.min}},
         {"h_nominal", {d.h_nominal}},
+        {"vo_offset_nominal_V", {d.vo_offset_nominal_V}},
         {"h_table", d.schedule.h},
+        {"vo_offset_table", d.schedule.vo_offset},
         {"h_vin0_V", {d.schedule.vin_V.front()}},
         {"h_inv_dvin_per_V", {nv > 1 ? (nv - 1) / (d.schedule.vin_V.back() - d.schedule.vin_V.front()) : 0.0}},
         {"h_iload0_A", {d.schedule.iload_A.front()}},
@@ -285,8 +287,10 @@ TEST(CodegenHeader, EveryLiteralReadsBackBitExactly) {
         {"kappa", row_major(d.kappa)},
         {"theta", row_major(d.theta)},
         {"est_Phi_minus_I", row_major(z.Phi_minus_I)},
-        {"est_Gamma0", row_major(z.Gamma0)},
-        {"est_Gamma1", row_major(z.Gamma1)},
+        {"est_E_prev0", row_major(z.E_prev[0])},
+        {"est_E_curr0", row_major(z.E_curr[0])},
+        {"est_E_prev1", row_major(z.E_prev[1])},
+        {"est_E_curr1", row_major(z.E_curr[1])},
         {"est_H", row_major(e.H)},
         {"est_init_p", row_major(e.init_p)},
         {"est_init_x", row_major(e.init_x)},
@@ -353,15 +357,15 @@ TEST(CodegenHeader, KernelHasNoDivisionAndNoLibraryCalls) {
 TEST(CodegenHeader, RejectsWhatItCannotRepresent) {
   Design d = design_from_config("paper.json");
   Design bad_grid = d;
-  bad_grid.schedule.vin_V[3] += 1.0;  // not uniform
+  bad_grid.realization.schedule.vin_V[3] += 1.0;  // not uniform
   EXPECT_THROW(params_header(bad_grid, Precision::Float), std::invalid_argument);
   Design bad_size = d;
-  bad_size.schedule.h.pop_back();
+  bad_size.realization.schedule.h.pop_back();
   EXPECT_THROW(controller_header(bad_size, Precision::Float), std::invalid_argument);
   Design bad_P = d;
   bad_P.P(0, 1) = std::nan("");
   EXPECT_THROW(params_header(bad_P, Precision::Float), std::invalid_argument);
-  EXPECT_THROW(discretize_estimator(estimator_realization(d), 0.0), std::invalid_argument);
+  EXPECT_THROW(sample_estimator(d.config.circuit, d.realization.estimator, 0.0), std::invalid_argument);
 }
 
 // Golden files: the paper and polynomial designs' headers (float, the default) are checked in;

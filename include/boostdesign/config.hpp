@@ -25,9 +25,15 @@ inline constexpr double kNoisePower = 1e-10;         // band-limited white noise
 inline constexpr double kNoiseHighpass_Hz = 100e3;   // first-order high-pass cut-off
 inline constexpr unsigned kNoiseSeed = 1;
 inline constexpr int kStepsPerSwitchingPeriod = 100; // Ts = 1/(100 fs), DESIGN.md §6
-inline constexpr double kValidationVoTolRel = 0.005; // |vo - vo*| / vo*
-inline constexpr double kValidationFsTolRel = 0.10;  // |fs - fs_target| / fs_target
-inline constexpr double kValidationPTolRel = 0.02;   // |p̂ - p| relative
+// Validation criteria (docs/simulator.md "Validation"). Noise-free runs: the calibrated loop
+// holds vo* and fs exactly up to the simulator's resolution, so the bounds are tight. Noisy runs:
+// noise moves the window mean of vo by its own average over the window and fs by the
+// comparator's statistics (calibrated for, with the statistical error of a finite window).
+inline constexpr double kValidationVoTolRel = 0.0005;       // |vo - vo*| / vo*, noise-free
+inline constexpr double kValidationFsTolRel = 0.02;         // |fs - fs_target| / fs_target, noise-free
+inline constexpr double kValidationVoTolRelNoisy = 0.001;   // with noise
+inline constexpr double kValidationFsTolRelNoisy = 0.05;    // with noise
+inline constexpr double kValidationPTolRel = 0.02;          // |p̂ - p| relative
 }  // namespace defaults
 
 // Bounds the validator enforces beyond signs (docs/config-reference.md).
@@ -37,6 +43,12 @@ inline constexpr int kMaxExoStates = 12;       // m of a general A_p
 inline constexpr int kMaxFilterOrder = 8;      // estimator.r
 inline constexpr int kMaxGridPoints = 101;     // hysteresis.grid.vin / .iload
 inline constexpr int kNameMaxLength = 32;      // name: a C identifier of at most 32 characters
+// Control rate (docs/config-reference.md "firmware"): at least this many control samples in the
+// shortest on- or off-time of the box, min(σ*min, 1 - σ*max)/fs. A sampled comparator decides up
+// to one sample late; the calibration corrects the mean lateness (half a sample), which is a
+// first-order correction only while one sample is a small part of the phase: with 4 samples the
+// shortest phase dithers by at most a quarter of itself from cycle to cycle.
+inline constexpr int kMinSamplesShortestPhase = 4;
 }  // namespace limits
 
 enum class LmiObjective {
@@ -72,9 +84,16 @@ struct LmiSettings {
   double margin_rel = defaults::kLmiMarginRel;  // strict-feasibility margin kept by fast-sliding
 };
 
+// How h (and the reference correction) are set at the schedule nodes (docs/calibration.md).
+enum class HysteresisCalibration {
+  Implementation,  // exact steady state of the loop as implemented: fs = target, mean vo = vo*
+  Formula,         // DESIGN.md §4 formula, no correction (reproduces the paper's numbers)
+};
+
 struct HysteresisSettings {
   int grid_vin = defaults::kScheduleGridVin;
   int grid_iload = defaults::kScheduleGridIload;
+  HysteresisCalibration calibration = HysteresisCalibration::Implementation;
 };
 
 struct NoiseSettings {
@@ -85,8 +104,8 @@ struct NoiseSettings {
 };
 
 struct SimulationSettings {
-  double Ts_s = 0.0;            // simulation step (default 1/(100 fs))
-  double controller_period_s = 0.0;  // controller sample period (default Ts)
+  double Ts_s = 0.0;            // simulation step (default: the largest divisor of the control period ≤ 1/(100 fs))
+  double controller_period_s = 0.0;  // controller sample period = 1 / firmware.f_ctrl (default Ts)
   bool event_located = false;   // locate switching instants inside the step
   bool h_scheduled = true;      // controller updates h from p̂ via the schedule
   bool has_initial_state = false;  // false: "power-up" (iL = 0, vo = vin at the start)
@@ -105,7 +124,7 @@ struct ValidationSettings {
 enum class Precision { Float, Double };
 
 struct FirmwareSettings {
-  double f_ctrl_Hz = 0.0;  // firmware control rate (default: the simulation rate 1/Ts)
+  double f_ctrl_Hz = 0.0;  // control rate, Hz: one rate for firmware and simulation (default 1/Ts)
   Precision precision = Precision::Float;
 };
 
@@ -149,6 +168,10 @@ std::string json_excerpt(const Json& j) {
   while (cut > 0 && (static_cast<unsigned char>(s[cut]) & 0xC0) == 0x80) --cut;
   return s.substr(0, cut) + "...";
 }
+
+// The lowest control rate the config's box allows (Hz): kMinSamplesShortestPhase samples in
+// the shortest on- or off-time min(σ*min, 1 - σ*max)/fs.
+double min_control_rate_Hz(const Circuit& c, double fs_Hz);
 
 // Parse + validate (every key and rule: docs/config-reference.md). Fills every default.
 // Throws ConfigError; what() is one line "path = value: rule".

@@ -8,21 +8,15 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 
 #include "boostdesign/config.hpp"
 #include "boostdesign/design.hpp"
 #include "boostdesign/model.hpp"
+#include "boostdesign/realization.hpp"
 
 namespace boostdesign {
 
-// exp([[A, B], [0, 0]] t) - I, top block row: Φ - I = e^{At} - I and Γ = ∫0^t e^{As} ds B, the
-// exact zero-order-hold discretisation of x' = A x + B u (Van Loan). Computed as a Taylor series
-// of e^X - I on X = [[A, B], [0, 0]] t / 2^s (‖X‖∞ ≤ 1/8, 18 terms) followed by s squarings in
-// the form (e^{2X} - I) = (e^X - I)² + 2 (e^X - I): unlike Padé on e^X itself, this keeps the
-// small entries of Φ - I relatively accurate, which matters when they multiply large states
-// (η ~ θ x ~ 5e6 in the filtered estimator).
-void affine_expm1(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, double t, Eigen::MatrixXd& PhiMinusI,
-                  Eigen::MatrixXd& Gam);
 
 // Estimator structure (DESIGN.md §5).
 enum class EstimatorForm {
@@ -31,15 +25,19 @@ enum class EstimatorForm {
   Filtered,  // r first-order filters, θ = γλ I2 (Astolfi–Zaccarian–Jungers), η uses ζ̂ (erratum 2)
 };
 
-// One controller period T (s), at sample k with measurement x_k:
-//   1. estimator: ξ_k = ξ_{k-1} + (Fd - I) ξ_{k-1} + Bd(σ̄_{k-1}) x_{k-1}, the exact solution of the
-//      continuous estimator ξ' = F ξ + B_σ x over [t_{k-1}, t_k] with x and σ held
-//      (zero-order hold), Fd = e^{FT}, Bd_σ = ∫0^T e^{Fs} ds B_σ, both precomputed per mode
-//      from one augmented matrix exponential. B_σ is affine in σ, so a period spent partly in
-//      each mode (event-located switching) uses Bd(σ̄) = Bd_0 + σ̄ (Bd_1 - Bd_0), σ̄ = duty;
+// One controller period T (s), at sample k with measurement x_k (every table from the design's
+// ControllerRealization, realization.hpp):
+//   1. estimator: ξ_k = ξ_{k-1} + (Fd - I) ξ_{k-1} + E_prev(σ̄) x_{k-1} + E_curr(σ̄) x_k, the
+//      continuous estimator ξ' = F ξ + B_σ x integrated exactly along the plant's own motion
+//      between the two samples (SampledEstimator, estimator.hpp); σ̄ is the fraction of the
+//      period spent in σ = 1 (0 or 1 with a sampled comparator; event-located switching blends
+//      the two modes' tables by it);
 //   2. p̂_k = Cξ ξ_k + Dξ x_k (Dξ = C_p κ for the basic form, 0 for the filtered one);
-//   3. x*(p̂) = [ (c0 + c1 p̂2) / max(p̂1, p1_floor), vo* ] (DESIGN.md §2 expanded);
-//   4. h = schedule(p̂) (bilinear, clamped) or h_nominal;
+//   3. x*(p̂) = [v_r (v_r/Ro + p̂2) / max(p̂1, p1_floor), v_r], v_r = vo* + vo_offset(p̂)
+//      (DESIGN.md §2 with the calibrated reference correction);
+//   4. h = schedule(p̂) (bilinear, clamped) or h_nominal, dithered by h a (u_k - 1/2) for a
+//      sampled comparator (realization.hpp); the band is dropped (h = 0) while the command has
+//      not changed for stall_samples samples (start-up/stall rule, realization.hpp);
 //   5. s = (x_k - x*)' P D x_k; σ = 1 if s ≤ -h, σ = 0 if s ≥ +h, else held. Steps 3 and 5 are
 //      evaluated multiplied by max(p̂1, p1_floor) > 0, which leaves out the division.
 class SwitchingController {
@@ -47,16 +45,27 @@ class SwitchingController {
   static constexpr int kMaxStates = limits::kMaxExoStates + 2 * limits::kMaxFilterOrder;  // m + 2r
   static constexpr int kMaxGrid = 64;     // schedule nodes per axis
 
-  // form None ignores the design's estimator; otherwise Filtered when the config says so
-  // (estimator.r ≥ 1 is always filtered in Config), Basic when asked for explicitly.
+  // form None ignores the design's estimator; Filtered reads the design's realization (r ≥ 1);
+  // Basic realizes the unfiltered estimator. A controller period other than the realization's
+  // (config.simulation.controller_period changed after synthesis) is realized anew by the same
+  // function, realize_controller.
   SwitchingController(const Design& design, EstimatorForm form);
   // The estimator form the design's config asks for (Filtered: r ≥ 1 filters).
   static EstimatorForm configured_form(const Design& design);
 
-  // Resets: p̂ = (vin0, iload0) (the estimator's initial guess; for form None the nominal
-  // p is used whatever is passed), mode σ = 0. The estimator's internal states are set at
-  // the first step from the first measurement (ẑ = ζ̂0 - κ x; η = -θ x, z_i = 0).
+  // Resets: p̂ = (vin0, iload0) (the estimator's initial guess; for form None the known p is
+  // used whatever is passed), mode σ = 0, the stall count full (the first decision has no band).
+  // The estimator's internal states are set at the first step from the first measurement.
   void init(double vin0_V, double iload0_A);
+
+  // Form None only: the p the controller assumes (default: the nominal p).
+  void set_known_parameters(double vin_V, double iload_A) { p_known_ << vin_V, iload_A; }
+  // Fixed h (1/s) and reference correction (V) instead of the schedule (hysteresis calibration).
+  void set_fixed_width(double h, double vo_offset_V) {
+    h_scheduled_ = false;
+    h_nominal_ = h;
+    vo_offset_nominal_ = vo_offset_V;
+  }
 
   // One controller period with the same measurement for comparator and estimator. Returns σ.
   int step(double iL_meas_A, double vo_meas_V) { return step(iL_meas_A, vo_meas_V, iL_meas_A, vo_meas_V); }
@@ -65,11 +74,17 @@ class SwitchingController {
   int step(double iLc_A, double voc_V, double iLe_A, double voe_V) {
     if (form_ != EstimatorForm::None) estimate_from(iLe_A, voe_V);
     update_equilibrium();
-    h_ = h_scheduled_ ? lookup_h(p_hat_[0], p_hat_[1]) : h_nominal_;
-    h_scaled_ = h_ * p1c_;
+    since_switch_ += since_switch_ <= stall_samples_ ? 1 : 0;
+    dither_ ^= dither_ << 13;  // xorshift32 (Marsaglia 2003): the same words in C and C++
+    dither_ ^= dither_ >> 17;
+    dither_ ^= dither_ << 5;
+    const double h_dithered = h_ * (1.0 + dither_rel_ * (static_cast<double>(dither_) * 0x1p-32 - 0.5));
+    h_scaled_ = since_switch_ > stall_samples_ ? 0.0 : h_dithered * p1c_;
     s_scaled_ = surface_scaled_at(iLc_A, voc_V);
+    const int before = sigma_;
     if (s_scaled_ <= -h_scaled_) sigma_ = 1;
     else if (s_scaled_ >= h_scaled_) sigma_ = 0;
+    if (sigma_ != before) since_switch_ = 0;
     duty_ = sigma_;
     return sigma_;
   }
@@ -78,7 +93,7 @@ class SwitchingController {
   double surface() const { return s_scaled_ / p1c_; }           // s at the last sample
   double width() const { return h_; }                          // h in use
   int mode() const { return sigma_; }
-  Vector2 equilibrium_estimate() const { return {iL_num_ / p1c_, vo_ref_}; }  // x*(p̂)
+  Vector2 equilibrium_estimate() const { return {iL_num_ / p1c_, vo_r_}; }  // x*(p̂)
 
   // s(x) with the current x*(p̂) (no state change).
   double surface_at(double iL_A, double vo_V) const { return surface_scaled_at(iL_A, vo_V) / p1c_; }
@@ -89,31 +104,36 @@ class SwitchingController {
     return sigma ? s - h_scaled_ : -s - h_scaled_;
   }
   // Event-located switching: the comparator fired between samples.
-  void set_mode(int sigma) { sigma_ = sigma; }
+  void set_mode(int sigma) {
+    sigma_ = sigma;
+    since_switch_ = 0;
+  }
   // Fraction of the last period spent in σ = 1 (used by the next estimator update).
   void set_applied_duty(double duty) { duty_ = duty; }
 
-  // Schedule lookup as the controller evaluates it (uniform grid, bilinear, clamped to the
-  // box edges): the same values as HysteresisSchedule::lookup up to rounding. p̂ moves slowly, so
-  // the cell of the last lookup is kept and only searched again when p̂ leaves it.
-  double lookup_h(double vin_V, double iload_A) const {
+  // Schedule lookup as the controller evaluates it (uniform grid, bilinear, clamped to the box
+  // edges): h, and the reference correction into vo_offset. The same values as
+  // HysteresisSchedule::lookup/offset up to rounding. p̂ moves slowly, so the cell of the last
+  // lookup is kept and only searched again when p̂ leaves it.
+  double lookup_h(double vin_V, double iload_A, double& vo_offset_V) const {
     const double v = std::min(std::max(vin_V, vin_lo_), vin_hi_);
     const double i = std::min(std::max(iload_A, iload_lo_), iload_hi_);
     if (v < cell_.vin0 || v > cell_.vin1 || i < cell_.iload0 || i > cell_.iload1) select_cell(v, i);
     // Bilinear form per cell in the fractions (fa, fb) ∈ [0, 1]: h = c0 + c1 fa + c2 fb + c3 fa fb.
     const double fa = (v - cell_.vin0) * inv_dvin_, fb = (i - cell_.iload0) * inv_diload_;
+    vo_offset_V = cell_.o[0] + fa * (cell_.o[1] + fb * cell_.o[3]) + fb * cell_.o[2];
     return cell_.c[0] + fa * (cell_.c[1] + fb * cell_.c[3]) + fb * cell_.c[2];
+  }
+  double lookup_h(double vin_V, double iload_A) const {
+    double unused = 0.0;
+    return lookup_h(vin_V, iload_A, unused);
   }
 
   EstimatorForm form() const { return form_; }
   int estimator_states() const { return n_; }
   double period_s() const { return T_; }
   double p1_floor_V() const { return p1_floor_; }
-  // The discrete estimator matrices (row-major n×n, n×2) for tests and code generation. The
-  // update is done in delta form ξ += (Fd - I) ξ + Bd x (see affine_expm1); Fd_minus_I is
-  // what a float implementation should store too.
-  const double* Fd_minus_I() const { return Fd_.data(); }
-  const double* Bd(int sigma) const { return sigma ? Bd1_.data() : Bd0_.data(); }
+  long stall_samples() const { return stall_samples_; }
 
  private:
   void estimate_from(double iL_A, double vo_V);
@@ -123,44 +143,56 @@ class SwitchingController {
     for (int i = 0; i < n_; ++i) xi_[i] = xi0_[i] + Init_[2 * i] * iL_A + Init_[2 * i + 1] * vo_V;
     started_ = true;
   }
-  [[gnu::noinline]] void propagate_other(int n) {
+  [[gnu::noinline]] void propagate_other(int n, double iL_A, double vo_V) {
     switch (n) {
-      case 2: propagate<2>(n); break;
-      case 6: propagate<6>(n); break;
-      default: propagate<0>(n); break;
+      case 2: propagate<2>(n, iL_A, vo_V); break;
+      case 6: propagate<6>(n, iL_A, vo_V); break;
+      default: propagate<0>(n, iL_A, vo_V); break;
     }
   }
   void select_cell(double vin_V, double iload_A) const;  // the schedule cell holding (vin, iLoad)
-  // x*(p̂) = [iL_num / p1c, vo*] with p1c = max(p̂1, p1_floor) (DESIGN.md §2). The division is
-  // left out of the per-step path: the comparator works on s·p1c (p1c > 0), as the firmware does.
+  // x*(p̂) = [iL_num / p1c, v_r] with p1c = max(p̂1, p1_floor) and iL_num = v_r (v_r/Ro + p̂2)
+  // (DESIGN.md §2). The division is left out of the per-step path: the comparator works on
+  // s·p1c (p1c > 0), as the firmware does.
   void update_equilibrium() {
+    double offset = vo_offset_nominal_;
+    h_ = h_scheduled_ ? lookup_h(p_hat_[0], p_hat_[1], offset) : h_nominal_;
+    vo_r_ = vo_ref_ + offset;
     p1c_ = p_hat_[0] > p1_floor_ ? p_hat_[0] : p1_floor_;
-    iL_num_ = c0_ + c1_ * p_hat_[1];
+    iL_num_ = vo_r_ * (vo_r_ * inv_Ro_ + p_hat_[1]);
   }
-  // s·p1c = (iL·p1c - iL_num)·(PD x)_0 + (vo - vo*)·p1c·(PD x)_1.
+  // s·p1c = (iL·p1c - iL_num)·(PD x)_0 + (vo - v_r)·p1c·(PD x)_1.
   double surface_scaled_at(double iL_A, double vo_V) const {
     return (iL_A * p1c_ - iL_num_) * (M_[0] * iL_A + M_[1] * vo_V) +
-           (vo_V - vo_ref_) * p1c_ * (M_[2] * iL_A + M_[3] * vo_V);
+           (vo_V - vo_r_) * p1c_ * (M_[2] * iL_A + M_[3] * vo_V);
   }
-  // ξ ← ξ + (Fd - I) ξ + Bd(σ̄) x_prev; NF > 0 fixes the dimension at compile time, 0 uses n.
+  // ξ ← ξ + (Fd - I) ξ + E_prev(σ̄) x_prev + E_curr(σ̄) x; NF > 0 fixes the dimension at compile
+  // time, 0 uses n.
   template <int NF>
-  void propagate(int n) {
+  void propagate(int n, double iL_A, double vo_V) {
     const int nn = NF > 0 ? NF : n;
     const double u0 = x_prev_[0], u1 = x_prev_[1], d = duty_;
-    // Bd(σ̄): a whole period in one mode (always, without event location) needs no blend.
-    const double* bd = Bd0_.data();
-    double bdm[2 * kMaxStates];
+    // E(σ̄): a whole period in one mode (always, without event location) needs no blend.
+    const double* ep = Ep0_.data();
+    const double* ec = Ec0_.data();
+    double epm[2 * kMaxStates], ecm[2 * kMaxStates];
     if (d == 1.0) {
-      bd = Bd1_.data();
+      ep = Ep1_.data();
+      ec = Ec1_.data();
     } else if (d != 0.0) {
-      for (int i = 0; i < 2 * nn; ++i) bdm[i] = Bd0_[static_cast<size_t>(i)] + d * dBd_[static_cast<size_t>(i)];
-      bd = bdm;
+      for (int i = 0; i < 2 * nn; ++i) {
+        epm[i] = Ep0_[static_cast<size_t>(i)] + d * dEp_[static_cast<size_t>(i)];
+        ecm[i] = Ec0_[static_cast<size_t>(i)] + d * dEc_[static_cast<size_t>(i)];
+      }
+      ep = epm;
+      ec = ecm;
     }
     if constexpr (NF > 0) {
-      // Fixed size, column form next = ξ + Σ_j col_j(Fd - I) ξ_j + Bd x: whole-vector operations
+      // Fixed size, column form next = ξ + Σ_j col_j(Fd - I) ξ_j + E x: whole-vector operations
       // the compiler vectorises, and no scalar stores read back as vectors (store forwarding).
       double next[NF];
-      for (int i = 0; i < NF; ++i) next[i] = xi_[i] + bd[2 * i] * u0 + bd[2 * i + 1] * u1;
+      for (int i = 0; i < NF; ++i)
+        next[i] = xi_[i] + ep[2 * i] * u0 + ep[2 * i + 1] * u1 + ec[2 * i] * iL_A + ec[2 * i + 1] * vo_V;
       for (int j = 0; j < NF; ++j) {
         const double xj = xi_[j];
         const double* col = &Fd_cm_[static_cast<size_t>(j * NF)];
@@ -171,7 +203,7 @@ class SwitchingController {
       double next[kMaxStates];
       for (int i = 0; i < nn; ++i) {
         const double* row = &Fd_[static_cast<size_t>(i * nn)];
-        double acc = bd[2 * i] * u0 + bd[2 * i + 1] * u1;
+        double acc = ep[2 * i] * u0 + ep[2 * i + 1] * u1 + ec[2 * i] * iL_A + ec[2 * i + 1] * vo_V;
         for (int j = 0; j < nn; ++j) acc += row[j] * xi_[j];
         next[i] = xi_[i] + acc;
       }
@@ -183,37 +215,42 @@ class SwitchingController {
   double T_ = 0;  // controller period, s
   std::array<double, kMaxStates * kMaxStates> Fd_{};     // Fd - I, row-major n×n
   std::array<double, kMaxStates * kMaxStates> Fd_cm_{};  // Fd - I, column-major n×n
-  std::array<double, kMaxStates * 2> Bd0_{}, dBd_{}, Bd1_{};
+  // E_prev, E_curr of σ = 0 and σ = 1 and their differences, row-major n×2.
+  std::array<double, kMaxStates * 2> Ep0_{}, Ep1_{}, dEp_{}, Ec0_{}, Ec1_{}, dEc_{};
   std::array<double, 2 * kMaxStates> Cxi_{};
   std::array<double, 4> Dxi_{};
   std::array<double, kMaxStates> xi_{}, xi0_{};  // state, initial ξ (padded)
   std::array<double, kMaxStates * 2> Init_{};  // ξ at first sample = xi0 + Init · x
-  std::array<double, 2 * kMaxStates> zeta_from_p_{};  // C_p⁺, column-major m×2
+  std::array<double, kMaxStates * 2> init_p_{};  // xi0 = init_p · p̂0, row-major n×2
   int m_ = 0;  // exo-states
-  int select_[2] = {-1, -1};  // p̂_i = ξ[select_i] when row i of C_p is a unit vector
+  int select_[2] = {-1, -1};  // p̂_i = ξ[select_i] when row i of Cξ is a unit vector
   bool feedthrough_ = false;  // Dξ ≠ 0
   bool started_ = false;
   double x_prev_[2] = {0.0, 0.0};
 
   double M_[4] = {0, 0, 0, 0};  // P D, row-major
-  double c0_ = 0, c1_ = 0, vo_ref_ = 0, p1_floor_ = 0;
-  Vector2 p_nominal_ = Vector2::Zero();
+  double vo_ref_ = 0, inv_Ro_ = 0, p1_floor_ = 0;
+  Vector2 p_known_ = Vector2::Zero();
   bool h_scheduled_ = false;
-  double h_nominal_ = 0;
+  double h_nominal_ = 0, vo_offset_nominal_ = 0;
+  long stall_samples_ = 1, since_switch_ = 0;
+  double dither_rel_ = 0;
+  std::uint32_t dither_ = 0;  // u_k = dither_ 2^-32
   // Uniform schedule grid as bilinear cells (an axis with one node counts as one cell).
   int n_cell_vin_ = 1, n_cell_iload_ = 1;
   double vin_lo_ = 0, vin_hi_ = 0, iload_lo_ = 0, iload_hi_ = 0;  // the box
   double inv_dvin_ = 0, inv_diload_ = 0;
   std::array<double, kMaxGrid> vin_nodes_{}, iload_nodes_{};
-  std::array<double, 4 * kMaxGrid * kMaxGrid> cells_{};
+  std::array<double, 4 * kMaxGrid * kMaxGrid> cells_{}, offset_cells_{};
   struct Cell {  // the cell of the last lookup (empty at first)
     double vin0 = HUGE_VAL, vin1 = -HUGE_VAL, iload0 = HUGE_VAL, iload1 = -HUGE_VAL;
-    double c[4] = {0, 0, 0, 0};
+    double c[4] = {0, 0, 0, 0};  // h
+    double o[4] = {0, 0, 0, 0};  // vo_offset
   };
   mutable Cell cell_;
 
   double p_hat_[2] = {0.0, 0.0};
-  double p1c_ = 1, iL_num_ = 0, h_ = 0, h_scaled_ = 0, s_scaled_ = 0, duty_ = 0;
+  double p1c_ = 1, iL_num_ = 0, vo_r_ = 0, h_ = 0, h_scaled_ = 0, s_scaled_ = 0, duty_ = 0;
   int sigma_ = 0;
 };
 
@@ -222,12 +259,12 @@ inline void SwitchingController::estimate_from(double iL_A, double vo_V) {
   if (!started_) {
     start(iL_A, vo_V);
   } else if (n == 4) {  // the constant model with r = 1 (m = 2 exo-states + 2 filter states)
-    propagate<4>(n);
+    propagate<4>(n, iL_A, vo_V);
   } else {
-    propagate_other(n);
+    propagate_other(n, iL_A, vo_V);
   }
   double p0 = 0.0, p1 = 0.0;
-  if (select_[0] >= 0) {  // C_p picks two exo-states (constant and polynomial models)
+  if (select_[0] >= 0) {  // Cξ picks two states (constant and polynomial models)
     p0 = xi_[static_cast<size_t>(select_[0])];
     p1 = xi_[static_cast<size_t>(select_[1])];
   } else {

@@ -9,14 +9,16 @@
 #include "boostdesign/estimator.hpp"
 #include "boostdesign/hysteresis.hpp"
 #include "boostdesign/boost_lmi.hpp"
+#include "boostdesign/calibration.hpp"
 #include "boostdesign/lmi.hpp"
 #include "boostdesign/model.hpp"
+#include "boostdesign/realization.hpp"
 
 namespace boostdesign {
 
 enum class DesignStatus {
   Done,           // certified design
-  Infeasible,     // α above ᾱ (or no common P at all)
+  Infeasible,     // α above ᾱ (or no common P at all), or no h reaches fs at a schedule node
   SolverFailure,  // both solvers failed
 };
 
@@ -54,9 +56,22 @@ struct Design {
   double estimator_max_real_part = 0.0;  // of the whole (filtered) estimator, 1/s (< 0 required)
 
   double fs_target_Hz = 0.0;
-  double h_nominal = 0.0;
-  HysteresisSchedule schedule;
+  double h_nominal = 0.0;          // h at the nominal p as the controller uses it, 1/s
+  double h_formula_nominal = 0.0;  // DESIGN.md §4 formula at the nominal p, 1/s
+  double vo_offset_nominal_V = 0.0;  // reference correction at the nominal p, V
+  HysteresisSchedule schedule;     // the controller's h and vo_offset tables
+  HysteresisSchedule schedule_formula;  // h by the formula on the same grid
   FrequencyRange fs_range_fixed_h;
+  CalibrationResult calibration;   // hysteresis.calibration = implementation (empty for formula)
+
+  // Start-up: mode-0 rest points [vin/Ro + iLoad, vin] inside the band |s| < h at a schedule node
+  // (the loop would stall there without the start-up rule, realization.hpp).
+  struct RestPoint {
+    double vin_V = 0.0, iload_A = 0.0, s = 0.0, h = 0.0;
+  };
+  std::vector<RestPoint> rest_points_in_band;
+
+  ControllerRealization realization;  // every table the controller uses (simulator and C)
 };
 
 struct DesignResult {
@@ -79,5 +94,8 @@ struct EquilibriumCoefficients {
   double p1_floor_V = 0.0;
 };
 EquilibriumCoefficients equilibrium_coefficients(const Circuit& c);
+
+// Mode-0 rest points inside the hysteresis band at the schedule nodes (Design::rest_points_in_band).
+std::vector<Design::RestPoint> rest_points_in_band(const Design& d);
 
 }  // namespace boostdesign

@@ -64,6 +64,32 @@ EstimatorRealization filtered_estimator_realization(const Circuit& c, const ExoM
                                                     const Eigen::MatrixXd& kappa, const Eigen::Matrix2d& theta,
                                                     int r);
 
+// The basic (unfiltered) estimator of DESIGN.md §5 in the same form: ξ = ẑ (m),
+//   ξ' = H ξ + (Hκ - κA_σ) x,  p̂ = C_p ξ + C_p κ x,  H = A_p - κ G C_p,
+// ξ_0 = C_p⁺ p̂_0 - κ x_0 (ẑ = ζ̂ - κx).
+EstimatorRealization basic_estimator_realization(const Circuit& c, const ExoModel& exo,
+                                                 const Eigen::MatrixXd& kappa);
+
+// The estimator sampled every T with the plant's own intersample motion (docs/estimator.md):
+// over a period in which σ is held and p is constant the plant is x' = A_σ x + G p, so x(t) on
+// the period is fixed by its two end samples: p = Γ_σ⁻¹ (x_k - Φ_σ x_{k-1}). The continuous
+// estimator ξ' = F ξ + B_σ x(t) integrated along that x(t) is then exactly
+//   ξ_k = ξ_{k-1} + (Fd - I) ξ_{k-1} + E_prev,σ x_{k-1} + E_curr,σ x_k,
+// with [Φ_σ, 0, Γ_σ; Ψ_σ, Fd, Λ_σ] = e^{M_σ T}, M_σ = [[A_σ, 0, G], [B_σ, F, 0], [0, 0, 0]],
+// E_curr,σ = Λ_σ Γ_σ⁻¹ and E_prev,σ = Ψ_σ - E_curr,σ Φ_σ. Unlike holding x over the period
+// (zero-order hold, whose p̂ bias is G⁻¹(T/2) Σ d_σ A_σ b_σ, first order in T), the sampled
+// estimator then equals the continuous one at every sample: no bias beyond rounding when σ is
+// constant over each period, O(T²) when a period holds a switch (blended by its duty).
+struct SampledEstimator {
+  double period_s = 0.0;
+  Eigen::MatrixXd Phi_minus_I;  // n×n, Fd - I = e^{FT} - I
+  Eigen::MatrixXd E_prev[2];    // n×2 per mode σ held over the period: weight of x_{k-1}
+  Eigen::MatrixXd E_curr[2];    // n×2: weight of x_k
+};
+// A_σ and B_σ at the nominal Ro (as the estimator itself). Throws std::invalid_argument when
+// Γ_σ is singular (T beyond any practical control period).
+SampledEstimator sample_estimator(const Circuit& c, const EstimatorRealization& est, double period_s);
+
 // θ = γ λ I2 for the filtered estimator.
 Eigen::Matrix2d filter_gain(double lambda_per_s, double gamma);
 

@@ -23,7 +23,10 @@ struct HysteresisSchedule {
   std::vector<double> vin_V;     // n_vin nodes, ascending
   std::vector<double> iload_A;   // n_iload nodes, ascending (one node when min == max)
   std::vector<double> h;         // n_vin × n_iload
-  double lookup(double vin, double iload) const;  // bilinear, clamped
+  // Reference correction v_r - vo* (V) on the same grid (hysteresis calibration; empty = 0).
+  std::vector<double> vo_offset;
+  double lookup(double vin, double iload) const;  // h, bilinear, clamped
+  double offset(double vin, double iload) const;  // vo_offset, bilinear, clamped (0 if empty)
 };
 HysteresisSchedule hysteresis_schedule(const Circuit& c, const Matrix2& P, double fs_Hz, int n_vin,
                                        int n_iload);

@@ -64,6 +64,15 @@ struct OperatingPoint {
   double iload_A = 0.0;
 };
 
+// exp([[A, B], [0, 0]] t) - I, top block row: Φ - I = e^{At} - I and Γ = ∫0^t e^{As} ds B, the
+// exact zero-order-hold discretisation of x' = A x + B u (Van Loan). Computed as a Taylor series
+// of e^X - I on X = [[A, B], [0, 0]] t / 2^s (‖X‖∞ ≤ 1/8, 18 terms) followed by s squarings in
+// the form (e^{2X} - I) = (e^X - I)² + 2 (e^X - I): unlike Padé on e^X itself, this keeps the
+// small entries of Φ - I relatively accurate, which matters when they multiply large states
+// (η ~ θ x ~ 5e6 in the filtered estimator).
+void affine_expm1(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, double t, Eigen::MatrixXd& PhiMinusI,
+                  Eigen::MatrixXd& Gam);
+
 // Affine drift of mode σ at x*: b_σ = A_σ x* + G p (DESIGN.md §4).
 Vector2 mode_drift(const Circuit& c, int sigma, const Vector2& x_star, const Vector2& p);
 

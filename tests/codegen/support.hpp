@@ -155,7 +155,7 @@ inline std::vector<std::string> variant_configs() {
                          R"({"nominal": 0, "min": 0, "max": 20})", ""),
       paper_json_variant("fixed_load2", R"({"model": "polynomial", "order": 2, "lambda": 4000, "gamma": 2.5, "r": 1})",
                          R"({"nominal": 5, "min": 5, "max": 5})",
-                         R"(, "simulation": {"h_scheduled": false}, "firmware": {"f_ctrl": "4 MHz"})"),
+                         R"(, "simulation": {"h_scheduled": false}, "firmware": {"f_ctrl": "8 MHz"})"),
   };
 }
 
