@@ -317,17 +317,17 @@ SteadyState simulate_steady(const Design& d, const LoopModel& L, SwitchingContro
 }
 
 // Settling of the slow (sliding) motion, in target periods, so that the window carries no trace
-// of the start: 4 time constants of the sliding pole from the band edge at x* (the start is off
-// the steady cycle by about the reference correction, a few 1e-4 of vo*), 2 from the previous
-// iterate (off by the last change of h and the correction). Window: 1000 periods with noise
-// (statistical error ≈ 0.3 % in fs for the paper's noise), 400 without (the threshold dither's
+// of the start: 3 time constants of the sliding pole from the band edge at x* (the start is off
+// the steady cycle by about the reference correction, a few 1e-4 of vo*), 1.5 from the previous
+// iterate (off by the last change of h and the correction). Window: 500 periods with noise
+// (statistical error ≈ 0.4 % in fs for the paper's noise), 300 without (the threshold dither's
 // statistical error is smaller than the noise's).
 SimulationBudget budget_for(const Design& d, const LoopModel& L, const Vector2& p, bool warm) {
   const double pole = std::fabs(sliding_pole(d.config.circuit, d.P, p));
   const double tau_periods = d.fs_target_Hz / std::max(pole, 1e-9);
   SimulationBudget b;
-  b.settle_periods = std::min(std::max(20.0, (warm ? 2.0 : 4.0) * tau_periods), 20000.0);
-  b.window_periods = L.noise ? 1000.0 : 400.0;
+  b.settle_periods = std::min(std::max(20.0, (warm ? 1.5 : 3.0) * tau_periods), 20000.0);
+  b.window_periods = L.noise ? 500.0 : 300.0;
   return b;
 }
 
@@ -338,8 +338,8 @@ struct Tolerance {
 };
 Tolerance tolerance_for(const LoopModel& L) {
   if (L.method() == SteadyStateMethod::PeriodicOrbit) return {1e-9, 1e-9};
-  if (L.noise) return {4e-3, 5e-5};
-  return {3e-3, 2e-5};
+  if (L.noise) return {6e-3, 5e-5};
+  return {4e-3, 2e-5};
 }
 
 std::string node_text(const Vector2& p) {

@@ -600,12 +600,16 @@ SimulationSettings read_simulation(const Obj& root, const Config& cfg) {
 }
 
 ValidationSettings read_validation(const Obj& root) {
-  const Obj v = section(root, "validation", {"vo_tol", "fs_tol", "p_tol"}, false);
+  const Obj v = section(root, "validation", {"vo_tol", "fs_tol", "vo_tol_noisy", "fs_tol_noisy", "p_tol"}, false);
   ValidationSettings s;
   s.vo_tol_rel =
       read_number(v, "vo_tol", Unit::None, kOpenUnit, defaults::kValidationVoTolRel).value;
   s.fs_tol_rel =
       read_number(v, "fs_tol", Unit::None, kOpenUnit, defaults::kValidationFsTolRel).value;
+  s.vo_tol_noisy_rel =
+      read_number(v, "vo_tol_noisy", Unit::None, kOpenUnit, defaults::kValidationVoTolRelNoisy).value;
+  s.fs_tol_noisy_rel =
+      read_number(v, "fs_tol_noisy", Unit::None, kOpenUnit, defaults::kValidationFsTolRelNoisy).value;
   s.p_tol_rel = read_number(v, "p_tol", Unit::None, kOpenUnit, defaults::kValidationPTolRel).value;
   return s;
 }
@@ -744,6 +748,8 @@ json resolved_config(const Config& cfg) {
       {"validation",
        {{"vo_tol", cfg.validation.vo_tol_rel},
         {"fs_tol", cfg.validation.fs_tol_rel},
+        {"vo_tol_noisy", cfg.validation.vo_tol_noisy_rel},
+        {"fs_tol_noisy", cfg.validation.fs_tol_noisy_rel},
         {"p_tol", cfg.validation.p_tol_rel}}},
       {"firmware",
        {{"f_ctrl", cfg.firmware.f_ctrl_Hz},

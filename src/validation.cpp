@@ -30,11 +30,12 @@ double p_scale(const Range& r, double p) {
   return std::max({std::fabs(p), std::fabs(r.min), std::fabs(r.max), 1e-12});
 }
 
-// fs_run: the run whose fs is judged (the same run, or its noise-free twin).
-void judge(const Design& d, const std::string& run, const SimResult& r, const SimResult& fs_run,
-           ValidationResult& out) {
+// Every check of one run; noisy runs are judged by the noisy criteria (config.validation).
+void judge(const Design& d, const std::string& run, const SimResult& r, bool noisy, ValidationResult& out) {
   const Config& cfg = d.config;
   const ValidationSettings& vs = cfg.validation;
+  const double vo_tol = noisy ? vs.vo_tol_noisy_rel : vs.vo_tol_rel;
+  const double fs_tol = noisy ? vs.fs_tol_noisy_rel : vs.fs_tol_rel;
   auto add = [&](int seg, const std::string& q, double value, double limit, const std::string& unit) {
     out.checks.push_back({run, seg, q, value, limit, unit, std::isfinite(value) && std::fabs(value) <= limit});
   };
@@ -48,9 +49,8 @@ void judge(const Design& d, const std::string& run, const SimResult& r, const Si
     const int seg = static_cast<int>(i);
     // Settled before its steady-state window (value: settling time beyond the window start).
     out.checks.push_back({run, seg, "settled", s.settling_time, s.t_window_start - s.t_start, "s", s.settled});
-    add(seg, "vo_error", s.vo_error, vs.vo_tol_rel * cfg.circuit.vo_ref_V, "V");
-    const double fs = i < fs_run.segments.size() ? fs_run.segments[i].fs_avg : NAN;
-    add(seg, "fs_error", fs - d.fs_target_Hz, vs.fs_tol_rel * d.fs_target_Hz, "Hz");
+    add(seg, "vo_error", s.vo_error, vo_tol * cfg.circuit.vo_ref_V, "V");
+    add(seg, "fs_error", s.fs_avg - d.fs_target_Hz, fs_tol * d.fs_target_Hz, "Hz");
     add(seg, "p1_hat_error", s.p1_hat_error, vs.p_tol_rel * p_scale(cfg.circuit.vin_V, s.vin_mean), "V");
     add(seg, "p2_hat_error", s.p2_hat_error, vs.p_tol_rel * p_scale(cfg.circuit.iload_A, s.iload_mean), "A");
   }
@@ -61,11 +61,15 @@ void judge(const Design& d, const std::string& run, const SimResult& r, const Si
 ValidationResult validate_design(const Design& d, const ValidationOptions& opt) {
   ValidationResult out;
   out.criteria = d.config.validation;
+  out.control_period_s = d.config.simulation.controller_period_s;
   const Circuit& c = d.config.circuit;
   const double settle = slowest_settling(d);
   const double non_steady = 0.8;  // SimOptions::steady_fraction = 0.2
   SimOptions so;
   so.noise = opt.noise;
+  const NoiseSettings& nz = d.config.simulation.noise;
+  const bool noisy = so.noise.value_or(true) && nz.power > 0.0 && nz.seen_by != NoiseSeenBy::None;
+  out.noisy = noisy;
 
   // S2 step test, time-scaled so that its shortest segment (0.05 s) can settle.
   out.s2_time_scale = std::max(0.1, 2.5 * settle / non_steady / 0.05) * opt.time_scale;
@@ -75,16 +79,7 @@ ValidationResult validate_design(const Design& d, const ValidationOptions& opt) 
     out.simulated_s += r.t_stop_s;
     out.steps += r.steps;
     out.runs.push_back({name, r.t_end_s, r.status, r.message, r.segments});
-    if (opt.fs_without_noise && so.noise.value_or(true)) {
-      SimOptions quiet = so;
-      quiet.noise = false;
-      const SimResult q = simulate(d, sc, quiet);
-      out.simulated_s += q.t_stop_s;
-      out.steps += q.steps;
-      judge(d, name, r, q, out);
-    } else {
-      judge(d, name, r, r, out);
-    }
+    judge(d, name, r, noisy, out);
   };
   run("S2", s2);
 
@@ -154,8 +149,12 @@ nlohmann::json validation_json(const ValidationResult& r) {
   }
   return {{"pass", r.pass},
           {"reason", r.reason},
+          {"noise", r.noisy},
+          {"control_period", r.control_period_s},
           {"criteria",
-           {{"vo_tol_rel", r.criteria.vo_tol_rel}, {"fs_tol_rel", r.criteria.fs_tol_rel}, {"p_tol_rel", r.criteria.p_tol_rel}}},
+           {{"vo_tol_rel", r.noisy ? r.criteria.vo_tol_noisy_rel : r.criteria.vo_tol_rel},
+            {"fs_tol_rel", r.noisy ? r.criteria.fs_tol_noisy_rel : r.criteria.fs_tol_rel},
+            {"p_tol_rel", r.criteria.p_tol_rel}}},
           {"simulated_s", r.simulated_s},
           {"steps", r.steps},
           {"s2_time_scale", r.s2_time_scale},

@@ -19,4 +19,17 @@ inline const Design& paper_design() {
   return d;
 }
 
+// The paper's config without measurement noise (simulation.noise.power = 0): its hysteresis is
+// calibrated for the noise-free sampled loop, which the noise-free criteria then judge.
+inline const Design& paper_design_noise_free() {
+  static const Design d = [] {
+    Config cfg = load_config(std::string(BOOSTDESIGN_SOURCE_DIR) + "/configs/paper.json");
+    cfg.simulation.noise.power = 0.0;
+    const DesignResult r = synthesize(cfg);
+    EXPECT_EQ(r.status, DesignStatus::Done) << r.message;
+    return r.design;
+  }();
+  return d;
+}
+
 }  // namespace boostdesign::testing

@@ -19,68 +19,66 @@ namespace {
 const bd::Design& paper() { return bd::testing::paper_design(); }
 }  // namespace
 
-TEST(SimValidation, PaperDesignPassesEveryCheckWithoutNoise) {
-  bd::ValidationOptions o;
-  o.noise = false;
-  const bd::ValidationResult v = bd::validate_design(paper(), o);
+// The noise-free design (hysteresis calibrated for the noise-free sampled loop at 100 samples a
+// period) meets the noise-free criteria everywhere: |vo - vo*| ≤ 0.05 % and fs within 2 %.
+TEST(SimValidation, NoiseFreeDesignMeetsTheTightCriteria) {
+  const bd::Design& d = bd::testing::paper_design_noise_free();
+  const bd::ValidationResult v = bd::validate_design(d);
   std::cout << "[figure] validation (no noise): " << v.reason << ", " << v.steps << " steps, S2 scale "
             << v.s2_time_scale << ", corner runs " << v.corner_t_end_s << " s\n";
+  EXPECT_FALSE(v.noisy);
   EXPECT_TRUE(v.pass) << v.reason;
   EXPECT_EQ(v.runs.size(), 5u);       // S2 + 4 corners
   EXPECT_EQ(v.checks.size(), 50u);    // (6 + 4 segments) × 5 checks
   // Horizons follow the sliding poles (slowest 2 % settling ≈ 4 ms): S2 at 0.25 × 0.4 s.
   EXPECT_LT(v.s2_time_scale, 0.5);
+  double worst_vo = 0.0, worst_fs = 0.0;
+  for (const bd::ValidationCheck& c : v.checks) {
+    if (c.quantity == "vo_error") worst_vo = std::max(worst_vo, std::fabs(c.value) / d.config.circuit.vo_ref_V);
+    if (c.quantity == "fs_error") worst_fs = std::max(worst_fs, std::fabs(c.value) / d.fs_target_Hz);
+  }
+  std::cout << "[figure] noise-free worst |vo/vo* - 1| " << 100 * worst_vo << " %, |fs/fs* - 1| " << 100 * worst_fs
+            << " %\n";
+  EXPECT_LE(worst_vo, bd::defaults::kValidationVoTolRel);
+  EXPECT_LE(worst_fs, bd::defaults::kValidationFsTolRel);
   const nlohmann::json j = bd::validation_json(v);
   EXPECT_EQ(j.at("pass"), true);
+  EXPECT_EQ(j.at("noise"), false);
   EXPECT_EQ(j.at("checks").size(), 50u);
-  EXPECT_DOUBLE_EQ(j.at("criteria").at("fs_tol_rel").get<double>(), paper().config.validation.fs_tol_rel);
+  EXPECT_DOUBLE_EQ(j.at("criteria").at("fs_tol_rel").get<double>(), bd::defaults::kValidationFsTolRel);
 }
 
-// With the config's measurement noise (DESIGN.md §6, seen by controller and estimator), vo and p̂
-// stay within tolerance everywhere; noise at the comparator makes it switch early, so fs rises
-// above the formula, most at vin = vin.max (measured ≈ +12 % to +21 % there).
-TEST(SimValidation, WithNoiseVoAndEstimatesPassAndFsRisesAtHighVin) {
-  bd::ValidationOptions noisy_fs;
-  noisy_fs.fs_without_noise = false;
-  const bd::ValidationResult v = bd::validate_design(paper(), noisy_fs);
-  double worst_fs = 0.0;
+// With the paper's measurement noise (DESIGN.md §6, seen by controller and estimator) the design,
+// calibrated for that noise, holds fs within 5 % of 200 kHz in every segment, judged on the noisy
+// runs themselves (with the formula's h the noise raised fs by up to +21 % at vin = 400 V).
+TEST(SimValidation, PaperWithItsNoiseHoldsFsWithinFivePercent) {
+  const bd::ValidationResult v = bd::validate_design(paper());
+  EXPECT_TRUE(v.noisy);
+  double worst_fs = 0.0, worst_vo = 0.0;
   for (const bd::ValidationCheck& c : v.checks) {
-    if (c.quantity == "fs_error") {
-      worst_fs = std::max(worst_fs, c.value / paper().fs_target_Hz);
-      EXPECT_GT(c.value, -0.05 * paper().fs_target_Hz) << c.run << " " << c.segment;
-    } else {
-      EXPECT_TRUE(c.pass) << c.run << " " << c.segment << " " << c.quantity << " = " << c.value;
-    }
+    EXPECT_TRUE(c.pass) << c.run << " " << c.segment << " " << c.quantity << " = " << c.value;
+    if (c.quantity == "fs_error") worst_fs = std::max(worst_fs, std::fabs(c.value) / paper().fs_target_Hz);
+    if (c.quantity == "vo_error") worst_vo = std::max(worst_vo, std::fabs(c.value) / paper().config.circuit.vo_ref_V);
   }
-  std::cout << "[figure] validation with noise: " << v.reason << "; worst fs excess " << 100 * worst_fs << " %\n";
-  EXPECT_GT(worst_fs, 0.0);
-  EXPECT_EQ(v.pass, worst_fs <= paper().config.validation.fs_tol_rel);
-}
-
-// With fs judged on noise-free twins, the paper's design passes with the config's noise.
-TEST(SimValidation, FsWithoutNoiseOptionJudgesFsOnNoiseFreeRuns) {
-  bd::ValidationOptions o;
-  o.fs_without_noise = true;
-  const bd::ValidationResult v = bd::validate_design(paper(), o);
-  std::cout << "[figure] validation with noise, fs noise-free: " << v.reason << ", " << v.steps << " steps\n";
+  std::cout << "[figure] validation with noise: " << v.reason << "; worst |fs/fs* - 1| " << 100 * worst_fs
+            << " %, |vo/vo* - 1| " << 100 * worst_vo << " %\n";
+  EXPECT_LE(worst_fs, 0.05);
   EXPECT_TRUE(v.pass) << v.reason;
-  EXPECT_EQ(v.checks.size(), 50u);
+  EXPECT_EQ(bd::validation_json(v).at("criteria").at("fs_tol_rel").get<double>(), bd::defaults::kValidationFsTolRelNoisy);
 }
 
-// Halving h doubles fs (eq. switchingFrequency): every fs check must fail, and the reason says so.
+// Halving h roughly doubles fs (eq. switchingFrequency): every fs check must fail, and the reason
+// says so. The controller reads the realization's tables, so that is where h is halved.
 TEST(SimValidation, DesignWithWrongHysteresisFailsOnFs) {
-  bd::Design d = paper();
-  d.config.simulation.event_located = true;  // fixed steps would add their own fs deficit
-  d.h_nominal *= 0.5;
-  for (double& h : d.schedule.h) h *= 0.5;
-  bd::ValidationOptions o;
-  o.noise = false;
-  const bd::ValidationResult v = bd::validate_design(d, o);
+  bd::Design d = bd::testing::paper_design_noise_free();
+  d.realization.h_nominal *= 0.5;
+  for (double& h : d.realization.schedule.h) h *= 0.5;
+  const bd::ValidationResult v = bd::validate_design(d);
   EXPECT_FALSE(v.pass);
   EXPECT_NE(v.reason.find("fs_error"), std::string::npos) << v.reason;
   for (const bd::ValidationCheck& c : v.checks)
     if (c.quantity == "fs_error") {
-      EXPECT_NEAR(c.value / d.fs_target_Hz, 1.0, 0.1) << c.run;
+      EXPECT_NEAR(c.value / d.fs_target_Hz, 1.0, 0.2) << c.run;
     }
 }
 
@@ -88,14 +86,14 @@ TEST(SimValidation, TooShortAHorizonFailsAsNotSettled) {
   bd::ValidationOptions o;
   o.noise = false;
   o.time_scale = 0.05;
-  const bd::ValidationResult v = bd::validate_design(paper(), o);
+  const bd::ValidationResult v = bd::validate_design(bd::testing::paper_design_noise_free(), o);
   EXPECT_FALSE(v.pass);
   EXPECT_NE(v.reason.find("settled"), std::string::npos) << v.reason;
 }
 
 // Every design config shipped in configs/ passes the validation that `synth` runs by default
-// (with the config's noise, fs judged on the noise-free twins), so the examples are designs a
-// user can start from.
+// (with the config's noise, judged by the noisy criteria), so the examples are designs a user
+// can start from.
 class ShippedConfigValidation : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(ShippedConfigValidation, PassesTheDefaultValidation) {

@@ -116,8 +116,10 @@ struct SimulationSettings {
 };
 
 struct ValidationSettings {
-  double vo_tol_rel = defaults::kValidationVoTolRel;
+  double vo_tol_rel = defaults::kValidationVoTolRel;  // noise-free runs
   double fs_tol_rel = defaults::kValidationFsTolRel;
+  double vo_tol_noisy_rel = defaults::kValidationVoTolRelNoisy;  // runs with measurement noise
+  double fs_tol_noisy_rel = defaults::kValidationFsTolRelNoisy;
   double p_tol_rel = defaults::kValidationPTolRel;
 };
 

@@ -17,12 +17,9 @@ struct ValidationOptions {
   // Multiplies every horizon (< 1 for quick sweeps; the criteria are unchanged, so too short
   // a horizon fails with "not settled").
   double time_scale = 1.0;
-  std::optional<bool> noise;  // default: the config's noise
-  // Judge fs on a second, noise-free run of each test (the fs formula of DESIGN.md §4 is a
-  // noise-free statement; comparator noise raises fs, up to +19 % for the paper at vin.max).
-  // vo, p̂ and settling are still judged with noise. Doubles the simulated time. On by default:
-  // the fs criterion checks the hysteresis design, and synth of the paper config must pass.
-  bool fs_without_noise = true;
+  // Default: the config's noise. Runs with noise are judged by the noisy criteria, fs on the
+  // noisy runs themselves (the calibration made h for the loop with its noise).
+  std::optional<bool> noise;
 };
 
 // One pass/fail figure: |value| ≤ limit.
@@ -53,6 +50,8 @@ struct ValidationResult {
   long steps = 0;
   double s2_time_scale = 0;   // S2's event times × this factor
   double corner_t_end_s = 0;  // horizon of each corner run
+  bool noisy = false;         // the runs had measurement noise (noisy criteria applied)
+  double control_period_s = 0;  // the controller's sample period in the runs
   ValidationSettings criteria;
 };
 
