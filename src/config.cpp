@@ -617,7 +617,8 @@ ValidationSettings read_validation(const Obj& root) {
 FirmwareSettings read_firmware(const Obj& root, const SimulationSettings& sim) {
   const Obj f = section(root, "firmware", {"f_ctrl", "precision"}, false);
   FirmwareSettings s;
-  s.f_ctrl_Hz = 1.0 / sim.controller_period_s;  // read and checked with the simulation (one rate)
+  // Read and checked with the simulation (one rate); as written when given.
+  s.f_ctrl_Hz = find(f, "f_ctrl") ? read_number(f, "f_ctrl", Unit::Hertz, kPositive).value : 1.0 / sim.controller_period_s;
   s.precision = read_enum(f, "precision", kPrecisionNames, Precision::Float);
   return s;
 }

@@ -34,7 +34,7 @@ SwitchingController::SwitchingController(const Design& design, EstimatorForm for
   if (!(T_ > 0.0)) throw std::invalid_argument("SwitchingController: controller period must be > 0");
   // The design's own realization when it is the one asked for; else the same function anew.
   const bool basic = form_ == EstimatorForm::Basic;
-  const bool reuse = !basic && design.realization.period_s == T_;
+  const bool reuse = !basic && design.realization.period_s == T_ && design.realization.estimator.r == cfg.estimator.r;
   const ControllerRealization fresh = reuse ? ControllerRealization{} : realize_controller(design, T_, basic);
   const ControllerRealization& rz = reuse ? design.realization : fresh;
 

@@ -474,12 +474,28 @@ std::vector<RuleCase> rule_cases() {
        {{"/simulation", {{"Ts", 5e-8}, {"controller_period", 1e-8}}}},
        "simulation.controller_period",
        "1e-08 s",
-       "must be \u2265 simulation.Ts = 5e-08 s"},
-      {"ControllerPeriodBelowDefaultTs",
-       {{"/simulation", {{"controller_period", "10 ns"}}}},
+       "the control period must be \u2265 simulation.Ts = 5e-08 s"},
+      {"ControllerPeriodNotAMultipleOfTs",
+       {{"/simulation", {{"Ts", 2e-8}, {"controller_period", 5e-8}}}},
        "simulation.controller_period",
-       "10 ns",
-       "must be \u2265 simulation.Ts = 5e-08 s (default)"},
+       "5e-08 s",
+       "the control period 5e-08 s must be a whole multiple of simulation.Ts = 2e-08 s"},
+      {"ControllerPeriodAndFctrlDisagree",
+       {{"/simulation", {{"controller_period", "50 ns"}}}, {"/firmware", {{"f_ctrl", "10 MHz"}}}},
+       "simulation.controller_period",
+       "50 ns",
+       "must equal 1/firmware.f_ctrl = 1e-07 s (one control rate)"},
+      {"FctrlBelowTheShortestPhaseRule",
+       {{"/firmware", {{"f_ctrl", "5 MHz"}}}},
+       "firmware.f_ctrl",
+       "5 MHz",
+       "must be at least 7200000 Hz: 4 control samples in the shortest on- or off-time of the box, "
+       "min(sigma*min, 1 - sigma*max)/fs = 5.55555555556e-07 s"},
+      {"CalibrationUnknown",
+       {{"/hysteresis", {{"calibration", "exact"}}}},
+       "hysteresis.calibration",
+       "\"exact\"",
+       "must be one of \"implementation\", \"formula\""},
       {"EventLocatedNumber",
        {{"/simulation", {{"event_located", 1}}}},
        "simulation.event_located",
@@ -674,8 +690,11 @@ TEST(Config, EveryDefaultIsFilled) {
   EXPECT_EQ(cfg.simulation.noise.highpass_Hz, 100e3);
   EXPECT_EQ(cfg.simulation.noise.seen_by, NoiseSeenBy::Both);
   EXPECT_EQ(cfg.simulation.noise.seed, 1u);
-  EXPECT_EQ(cfg.validation.vo_tol_rel, 0.005);
-  EXPECT_EQ(cfg.validation.fs_tol_rel, 0.10);
+  EXPECT_EQ(cfg.validation.vo_tol_rel, 0.0005);
+  EXPECT_EQ(cfg.validation.fs_tol_rel, 0.02);
+  EXPECT_EQ(cfg.validation.vo_tol_noisy_rel, 0.001);
+  EXPECT_EQ(cfg.validation.fs_tol_noisy_rel, 0.05);
+  EXPECT_EQ(cfg.hysteresis.calibration, HysteresisCalibration::Implementation);
   EXPECT_EQ(cfg.validation.p_tol_rel, 0.02);
   EXPECT_NEAR(cfg.firmware.f_ctrl_Hz, 20e6, 20e6 * tol::kAlgebraRel);  // 1/Ts
   EXPECT_EQ(cfg.firmware.precision, Precision::Float);
@@ -702,25 +721,26 @@ TEST(Config, DefaultsFollowTheSettingsTheyDependOn) {
 TEST(Config, ExplicitSettingsAreRead) {
   json j = paper_json();
   j["lmi"] = {{"objective", "fast-sliding"}, {"margin", 1e-3}};
-  j["hysteresis"] = {{"grid", {{"vin", 3}, {"iload", 2}}}};
+  j["hysteresis"] = {{"grid", {{"vin", 3}, {"iload", 2}}}, {"calibration", "formula"}};
   j["simulation"] = {
       {"Ts", "25 ns"},
-      {"controller_period", "500 ns"},
+      {"controller_period", "100 ns"},
       {"event_located", true},
       {"h_scheduled", false},
       {"initial_state", {{"iL", "57.857 A"}, {"vo", "450 V"}}},
       {"decimation", 7},
       {"noise", {{"power", 0}, {"highpass", "50 kHz"}, {"seen_by", "estimator"}, {"seed", 42}}}};
-  j["validation"] = {{"vo_tol", 0.001}, {"fs_tol", 0.05}, {"p_tol", 0.01}};
-  j["firmware"] = {{"f_ctrl", "2 MHz"}, {"precision", "double"}};
+  j["validation"] = {{"vo_tol", 0.001}, {"fs_tol", 0.05}, {"vo_tol_noisy", 0.002}, {"fs_tol_noisy", 0.08}, {"p_tol", 0.01}};
+  j["firmware"] = {{"f_ctrl", "10 MHz"}, {"precision", "double"}};
   j["scenarios"] = {{"ramp", {{"anything", "validated by simulate"}}}};
   const Config cfg = parse_config(j);
+  EXPECT_EQ(cfg.hysteresis.calibration, HysteresisCalibration::Formula);
   EXPECT_EQ(cfg.lmi.objective, LmiObjective::FastSliding);
   EXPECT_EQ(cfg.lmi.margin_rel, 1e-3);
   EXPECT_EQ(cfg.hysteresis.grid_vin, 3);
   EXPECT_EQ(cfg.hysteresis.grid_iload, 2);
   EXPECT_EQ(cfg.simulation.Ts_s, 25e-9);
-  EXPECT_EQ(cfg.simulation.controller_period_s, 500e-9);
+  EXPECT_EQ(cfg.simulation.controller_period_s, 100e-9);
   EXPECT_TRUE(cfg.simulation.event_located);
   EXPECT_FALSE(cfg.simulation.h_scheduled);
   EXPECT_TRUE(cfg.simulation.has_initial_state);
@@ -733,8 +753,10 @@ TEST(Config, ExplicitSettingsAreRead) {
   EXPECT_EQ(cfg.simulation.noise.seed, 42u);
   EXPECT_EQ(cfg.validation.vo_tol_rel, 0.001);
   EXPECT_EQ(cfg.validation.fs_tol_rel, 0.05);
+  EXPECT_EQ(cfg.validation.vo_tol_noisy_rel, 0.002);
+  EXPECT_EQ(cfg.validation.fs_tol_noisy_rel, 0.08);
   EXPECT_EQ(cfg.validation.p_tol_rel, 0.01);
-  EXPECT_EQ(cfg.firmware.f_ctrl_Hz, 2e6);
+  EXPECT_EQ(cfg.firmware.f_ctrl_Hz, 10e6);
   EXPECT_EQ(cfg.firmware.precision, Precision::Double);
   EXPECT_EQ(cfg.extra, json({{"scenarios", j["scenarios"]}}));
 }
@@ -747,15 +769,20 @@ TEST(Config, EdgeValuesOnTheRightSideOfEachRuleAreAccepted) {
   j["hysteresis"] = {{"grid", {{"vin", 2}, {"iload", 1}}}};  // 1 allowed on a single point
   j["estimator"]["r"] = 8.0;                                 // integral float is an integer
   j["estimator"]["gamma"] = 1.0000001;
+  // The control rate at its minimum, 4 samples in the on-time σ*min/fs = (1 - 449.9/450)/fs, with
+  // Ts equal to the control period (the smallest whole fraction of it).
+  const double f_min = 4.0 * 200e3 / (1.0 - 449.9 / 450.0);
   j["simulation"] = {
-      {"Ts", 2.5e-6}, {"initial_state", "power-up"}, {"noise", {{"seed", 4294967295ULL}}}};
+      {"Ts", 1.0 / f_min}, {"initial_state", "power-up"}, {"noise", {{"seed", 4294967295ULL}}}};
+  j["firmware"] = {{"f_ctrl", f_min}};
   const Config cfg = parse_config(j);
+  EXPECT_EQ(cfg.firmware.f_ctrl_Hz, f_min);
   EXPECT_EQ(cfg.controller.alpha_per_s, 0.0);
   EXPECT_EQ(cfg.circuit.iload_A.min, 0.0);
   EXPECT_EQ(cfg.circuit.iload_A.max, 0.0);
   EXPECT_EQ(cfg.hysteresis.grid_iload, 1);
   EXPECT_EQ(cfg.estimator.r, 8);
-  EXPECT_EQ(cfg.simulation.Ts_s, 2.5e-6);
+  EXPECT_EQ(cfg.simulation.Ts_s, 1.0 / f_min);
   EXPECT_FALSE(cfg.simulation.has_initial_state);
   EXPECT_EQ(cfg.simulation.vo0_V, 449.9);
   EXPECT_EQ(cfg.simulation.noise.seed, 4294967295u);
@@ -1020,8 +1047,8 @@ json full_json() {
   j["lmi"] = {{"objective", "fast-sliding"}, {"margin", 1e-4}};
   j["hysteresis"] = {{"grid", {{"vin", 11}, {"iload", 3}}}};
   j["simulation"] = {
-      {"Ts", "40 ns"},
-      {"controller_period", "0.5 us"},
+      {"Ts", "25 ns"},
+      {"controller_period", "0.1 us"},
       {"event_located", true},
       {"h_scheduled", false},
       {"initial_state", {{"iL", 1.0 / 3.0}, {"vo", 300}}},
@@ -1029,7 +1056,7 @@ json full_json() {
       {"noise",
        {{"power", 2e-11}, {"highpass", "30 kHz"}, {"seen_by", "controller"}, {"seed", 7}}}};
   j["validation"] = {{"vo_tol", 0.004}, {"fs_tol", 0.2}, {"p_tol", 0.03}};
-  j["firmware"] = {{"f_ctrl", "1.6 MHz"}, {"precision", "double"}};
+  j["firmware"] = {{"f_ctrl", "10 MHz"}, {"precision", "double"}};
   j["scenarios"] = {{"my_steps", {{"t_end", 0.2}, {"vin", {{"steps", {{0, 350}, {0.1, 320}}}}}}}};
   return j;
 }
@@ -1053,7 +1080,7 @@ TEST(Config, ResolvedConfigIsSiNumbersWithEveryDefault) {
   EXPECT_EQ(r["circuit"]["L"].get<double>(), 1.1e-3);
   EXPECT_EQ(r["circuit"]["Ro"], json({{"nominal", 10.0}, {"min", 8.0}, {"max", 12.5}}));
   EXPECT_EQ(r["estimator"]["lambda"].get<double>(), 3300.0);
-  EXPECT_EQ(r["simulation"]["Ts"].get<double>(), 40e-9);
+  EXPECT_EQ(r["simulation"]["Ts"].get<double>(), 25e-9);
   EXPECT_EQ(r["scenarios"], full_json()["scenarios"]);
 
   const json m = resolved_config(parse_config(minimal_json()));
@@ -1071,12 +1098,12 @@ TEST(Config, ResolvedConfigIsSiNumbersWithEveryDefault) {
       {"controller", {"alpha", "fs"}},
       {"estimator", {"A_p", "C_p", "gamma", "lambda", "model", "r"}},
       {"firmware", {"f_ctrl", "precision"}},
-      {"hysteresis", {"grid"}},
+      {"hysteresis", {"calibration", "grid"}},
       {"lmi", {"margin", "objective"}},
       {"simulation",
        {"Ts", "controller_period", "decimation", "event_located", "h_scheduled", "initial_state",
         "noise"}},
-      {"validation", {"fs_tol", "p_tol", "vo_tol"}}};
+      {"validation", {"fs_tol", "fs_tol_noisy", "p_tol", "vo_tol", "vo_tol_noisy"}}};
   for (const auto& [section, names] : keys) {
     std::vector<std::string> got;
     for (auto it = m[section].begin(); it != m[section].end(); ++it) got.push_back(it.key());

@@ -33,94 +33,81 @@ const bd::Design& design_of(const std::string& file) {
   return it->second;
 }
 
-// The continuous estimator of DESIGN.md §5 written out directly (not through the controller's
-// F, B matrices): state [ζ̂ (m); η; z_2 … z_r] for the filtered form, ẑ for the basic one.
-struct ReferenceEstimator {
-  MatrixXd Ap, Cp, K, G, th, A[2];
-  int r = 1;
-  bool filtered = true;
-  VectorXd s;
-  int m() const { return static_cast<int>(Ap.rows()); }
-  VectorXd f(const VectorXd& st, const Eigen::Vector2d& x, int sg) const {
-    VectorXd d = VectorXd::Zero(st.size());
-    if (!filtered) {
-      const MatrixXd H = Ap - K * G * Cp;
-      d = H * st + H * K * x - K * A[sg] * x;
-      return d;
-    }
-    // The reference carries z_1 = η + θx instead of η (|η| ~ θ|x| ~ 5e6 would cost digits): with
-    // x held, z_1' = η' = θ[-(A_σ + θ)x - G C_p ζ̂ - η] = θ[-A_σ x - G C_p ζ̂ - z_1], and z_1 jumps
-    // by θ Δx when the held x changes (η is continuous).
-    const int mm = m();
-    const VectorXd zeta = st.head(mm);
-    std::vector<Eigen::Vector2d> z(static_cast<size_t>(r + 1));
-    z[1] = st.segment(mm, 2);
-    for (int i = 2; i <= r; ++i) z[static_cast<size_t>(i)] = st.segment(mm + 2 * (i - 1), 2);
-    d.head(mm) = Ap * zeta + K * z[static_cast<size_t>(r)];
-    d.segment(mm, 2) = th * (-A[sg] * x - G * Cp * zeta - z[1]);
-    for (int i = 2; i <= r; ++i)
-      d.segment(mm + 2 * (i - 1), 2) = th * (z[static_cast<size_t>(i - 1)] - z[static_cast<size_t>(i)]);
-    return d;
-  }
-  Eigen::Vector2d p_hat(const Eigen::Vector2d& x) const {
-    return filtered ? Eigen::Vector2d(Cp * s.head(m())) : Eigen::Vector2d(Cp * (s + K * x));
-  }
-};
-
-ReferenceEstimator reference_for(const bd::Design& d, bool filtered, const Eigen::Vector2d& p0,
-                                 const Eigen::Vector2d& x0) {
-  const bd::Circuit& c = d.config.circuit;
-  ReferenceEstimator e;
-  e.Ap = d.exo.A_p;
-  e.Cp = d.exo.C_p;
-  e.K = d.kappa;
-  e.G = bd::input_matrix(c);
-  e.th = d.theta;
-  e.A[0] = bd::mode_matrix(c, 0, c.Ro_ohm.nominal);
-  e.A[1] = bd::mode_matrix(c, 1, c.Ro_ohm.nominal);
-  e.r = d.config.estimator.r;
-  e.filtered = filtered;
-  const VectorXd zeta0 = e.Cp.completeOrthogonalDecomposition().solve(p0);
-  if (filtered) {
-    e.s = VectorXd::Zero(e.m() + 2 * e.r);
-    e.s.head(e.m()) = zeta0;
-    // z_1 = 0 at the first sample (η = -θ x0).
-  } else {
-    e.s = zeta0 - e.K * x0;
-  }
-  return e;
-}
-
-// Exact ZOH estimator vs RK4 (100 substeps per period: truncation (θT/100)^5 is negligible and
-// fewer additions keep the rounding of the large η = z_1 - θx small) on a rippling input and a PWM mode
-// pattern, over 2000 periods.
+// The sampled estimator against the continuous estimator of DESIGN.md §5 driven by the plant's
+// exact continuous trajectory: RK4 (100 substeps per period) on the joint system [x; reference
+// estimator] with the true p held and a PWM mode pattern, the reference written in the error form
+// of DESIGN.md §5 (z_1' = θ (G (p - C_p ζ̂) - z_1), ζ̂' = A_p ζ̂ + κ z_r) for the filtered estimator,
+// and as ẑ' = H ẑ + (Hκ - κA_σ) x for the basic one. Because the sampled form integrates the
+// estimator along the plant's own motion between samples, the two agree to rounding at every
+// sample (a zero-order hold of x would differ by O(T) instead), over 2000 periods.
 void check_discretisation(bd::Design d, bd::EstimatorForm form, double period_s) {
   d.config.simulation.controller_period_s = period_s;
   bd::SwitchingController ctrl(d, form);
-  const Eigen::Vector2d p0(340.0, 4.0);
+  const bd::Circuit& c = d.config.circuit;
+  const Eigen::Vector2d p0(340.0, 4.0), p(352.0, 3.0);  // guess and truth
   ctrl.init(p0(0), p0(1));
-  auto x_at = [](int k) { return Eigen::Vector2d(60.0 + 5.0 * std::sin(0.3 * k), 450.0 + 2.0 * std::cos(0.17 * k)); };
-  ReferenceEstimator ref = reference_for(d, form == bd::EstimatorForm::Filtered, p0, x_at(0));
+  const bool filtered = form == bd::EstimatorForm::Filtered;
+  const MatrixXd& Ap = d.exo.A_p;
+  const MatrixXd& Cp = d.exo.C_p;
+  const MatrixXd& K = d.kappa;
+  const Eigen::Matrix2d G = bd::input_matrix(c);
+  const Eigen::Matrix2d A[2] = {bd::mode_matrix(c, 0, c.Ro_ohm.nominal), bd::mode_matrix(c, 1, c.Ro_ohm.nominal)};
+  const int m = static_cast<int>(Ap.rows()), r = d.config.estimator.r;
+  const int n_ref = filtered ? m + 2 * r : m;
+  Eigen::Vector2d x(60.0, 447.0);
+  VectorXd ref = VectorXd::Zero(n_ref);
+  const VectorXd zeta0 = Cp.completeOrthogonalDecomposition().solve(p0);
+  if (filtered) ref.head(m) = zeta0;  // z_1 = 0 at the first sample
+  else ref = zeta0 - K * x;
+  auto ref_p_hat = [&](const VectorXd& st, const Eigen::Vector2d& xv) {
+    return filtered ? Eigen::Vector2d(Cp * st.head(m)) : Eigen::Vector2d(Cp * (st + K * xv));
+  };
+  // Joint derivative of [x; ref] in mode sg.
+  const MatrixXd H = Ap - K * G * Cp;
+  const MatrixXd B_basic[2] = {H * K - K * A[0], H * K - K * A[1]};
+  auto f = [&](const VectorXd& z, int sg, VectorXd& dz) {
+    const Eigen::Vector2d xv = z.head<2>();
+    dz.head<2>() = A[sg] * xv + G * p;
+    if (filtered) {
+      const Eigen::Vector2d z_r = z.segment(2 + m + 2 * (r - 1), 2);
+      dz.segment(2, m).noalias() = Ap * z.segment(2, m);
+      dz.segment(2, m).noalias() += K * z_r;
+      Eigen::Vector2d p_hat;
+      p_hat.noalias() = Cp * z.segment(2, m);
+      const Eigen::Vector2d z1 = z.segment(2 + m, 2);
+      dz.segment(2 + m, 2) = d.theta * (G * (p - p_hat) - z1);
+      for (int i = 2; i <= r; ++i)
+        dz.segment(2 + m + 2 * (i - 1), 2) =
+            d.theta * (z.segment(2 + m + 2 * (i - 2), 2) - z.segment(2 + m + 2 * (i - 1), 2));
+    } else {
+      dz.tail(n_ref).noalias() = H * z.tail(n_ref);
+      dz.tail(n_ref).noalias() += B_basic[sg] * xv;
+    }
+  };
   const int sub = 100;
   const double h = period_s / sub;
   double worst = 0.0;
+  VectorXd z(2 + n_ref), k1(2 + n_ref), k2(2 + n_ref), k3(2 + n_ref), k4(2 + n_ref), zt(2 + n_ref);
+  z << x, ref;
   for (int k = 0; k < 2000; ++k) {
-    const Eigen::Vector2d x = x_at(k);
     const int sg = (k % 7) < 2 ? 1 : 0;
-    if (k > 0 && form == bd::EstimatorForm::Filtered)
-      ref.s.segment(ref.m(), 2) += ref.th * (x - x_at(k - 1));  // z_1 = η + θx jumps with the held x
-    ctrl.step(x(0), x(1));
+    ctrl.step(z(0), z(1));
     ctrl.set_applied_duty(sg);  // the mode held over [t_k, t_k+1] for the next update
-    const Eigen::Vector2d pr = ref.p_hat(x);
+    const Eigen::Vector2d pr = ref_p_hat(z.tail(n_ref), z.head<2>());
     worst = std::max(worst, (ctrl.estimate() - pr).cwiseAbs().maxCoeff() / 350.0);
-    for (int j = 0; j < sub; ++j) {  // RK4 with x and σ held
-      const VectorXd k1 = ref.f(ref.s, x, sg), k2 = ref.f(ref.s + 0.5 * h * k1, x, sg),
-                     k3 = ref.f(ref.s + 0.5 * h * k2, x, sg), k4 = ref.f(ref.s + h * k3, x, sg);
-      ref.s += h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4);
+    for (int j = 0; j < sub; ++j) {
+      f(z, sg, k1);
+      zt = z + 0.5 * h * k1;
+      f(zt, sg, k2);
+      zt = z + 0.5 * h * k2;
+      f(zt, sg, k3);
+      zt = z + h * k3;
+      f(zt, sg, k4);
+      z += h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4);
     }
   }
-  std::cout << "[figure] estimator (n = " << ctrl.estimator_states() << ", T = " << period_s
-            << " s) vs RK4: worst error / 350 V = " << worst << "\n";
+  std::cout << "[figure] sampled estimator (n = " << ctrl.estimator_states() << ", T = " << period_s
+            << " s) vs the continuous one on the exact plant (RK4): worst error / 350 V = " << worst << "\n";
   EXPECT_LE(worst, bd::tol::kSimEstimatorRel);
 }
 
@@ -157,7 +144,12 @@ TEST(SimController, SurfaceAndEquilibriumMatchTheModel) {
   bd::SwitchingController ctrl(d, bd::EstimatorForm::None);
   const bd::Circuit& c = d.config.circuit;
   ctrl.step(40.0, 430.0);
-  const bd::Vector2 xs = bd::equilibrium(c, bd::nominal_parameters(c));
+  // x*(p) of DESIGN.md §2 for the calibrated reference v_r = vo* + vo_offset(p) at the nominal p.
+  const bd::Vector2 p = bd::nominal_parameters(c);
+  const double v_r = c.vo_ref_V + d.schedule.offset(p(0), p(1));
+  bd::Circuit shifted = c;
+  shifted.vo_ref_V = v_r;
+  const bd::Vector2 xs = bd::equilibrium(shifted, p);
   EXPECT_NEAR(ctrl.equilibrium_estimate()(0), xs(0), 1e-12 * xs(0));
   for (const bd::Vector2& x : {bd::Vector2(40.0, 430.0), bd::Vector2(70.0, 455.0), bd::Vector2(0.0, 350.0)}) {
     const double ref = bd::switching_surface(d.P, bd::switch_difference(c), x, xs);

@@ -49,9 +49,11 @@ namespace boostdesign::tol {
 inline constexpr double kSimModeRel = 1e-9;
 // Power series of a mode (event location) against the Φ/Γ step: both exact to rounding.
 inline constexpr double kSimSeriesRel = 1e-13;
-// Exact ZOH estimator against an RK4 reference with 100 substeps per period over 2000 periods
-// (RK4 truncation ~ (θT/100)^5 is negligible; measured ≤ 5e-14).
-inline constexpr double kSimEstimatorRel = 1e-12;
+// The sampled estimator against the continuous one on the exact plant trajectory, integrated by
+// RK4 with 100 substeps per period over 2000 periods (RK4 truncation ~ (θT/100)^5 is negligible;
+// the rounding of the RK4 sums over 2e5 substeps dominates): measured 7e-15 (basic) to 1.6e-12
+// (polynomial, 6 states) of 350 V.
+inline constexpr double kSimEstimatorRel = 5e-12;
 }  // namespace boostdesign::tol
 
 // LMI module (tests/test_lmi.cpp, tests/test_fast_sliding.cpp).
