@@ -168,7 +168,7 @@ void SwitchingController::init(double vin0_V, double iload0_A) {
   since_switch_ = stall_samples_;  // full: the first decision has no band
   dither_ = controller_defaults::kDitherSeed;
   update_equilibrium();
-  h_scaled_ = h_ * p1c_;
+  h_scaled_ = h_band_scaled_ = h_ * p1c_;
 }
 
 }  // namespace boostdesign

@@ -93,6 +93,7 @@ SimResult simulate(const Design& design, const Scenario& scenario, const SimOpti
                    const SampleSink& sink) {
   SwitchingController ctrl(design, scenario.estimator ? SwitchingController::configured_form(design)
                                                       : EstimatorForm::None);
+  if (options.event_located.value_or(design.config.simulation.event_located)) ctrl.use_continuous_comparator();
   return simulate_with(ctrl, design, scenario, options, sink);
 }
 

@@ -32,4 +32,17 @@ inline const Design& paper_design_noise_free() {
   return d;
 }
 
+// The paper's design with hysteresis.calibration = "formula": h from DESIGN.md §4 and no
+// reference correction, the paper's own law. The simulator tests compare it with the formula's fs.
+inline const Design& paper_design_formula() {
+  static const Design d = [] {
+    Config cfg = load_config(std::string(BOOSTDESIGN_SOURCE_DIR) + "/configs/paper.json");
+    cfg.hysteresis.calibration = HysteresisCalibration::Formula;
+    const DesignResult r = synthesize(cfg);
+    EXPECT_EQ(r.status, DesignStatus::Done) << r.message;
+    return r.design;
+  }();
+  return d;
+}
+
 }  // namespace boostdesign::testing

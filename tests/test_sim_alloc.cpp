@@ -31,7 +31,7 @@ namespace {
 
 // Heap allocations made by one simulate() of S2 over t_end (no output sink).
 long allocations_for(double t_end_s, bool noise, bool event_located) {
-  const bd::Design& d = bd::testing::paper_design();
+  const bd::Design& d = bd::testing::paper_design_formula();
   const bd::Scenario s2 = bd::scenario_s2(d.config.circuit);
   bd::SimOptions o;
   o.t_end_s = t_end_s;
@@ -47,7 +47,7 @@ long allocations_for(double t_end_s, bool noise, bool event_located) {
 }  // namespace
 
 TEST(SimAllocation, StepLoopAllocatesNothingWhateverTheHorizon) {
-  (void)bd::testing::paper_design();  // synthesize outside the counted region
+  (void)bd::testing::paper_design_formula();  // synthesize outside the counted region
   for (const bool noise : {false, true})
     for (const bool event_located : {false, true}) {
       // 0.02 s and 0.08 s stay inside S2's first segment (0.1 s), so the segment list is the same.

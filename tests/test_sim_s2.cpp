@@ -18,7 +18,7 @@ namespace bd = boostdesign;
 
 namespace {
 
-const bd::Design& paper() { return bd::testing::paper_design(); }
+const bd::Design& paper() { return bd::testing::paper_design_formula(); }
 
 // S2 without measurement noise: the switching-frequency formula of DESIGN.md §4 is a noise-free
 // statement (noise at the comparator switches early and raises fs; see the validation test).
@@ -167,9 +167,13 @@ TEST(SimS1, OffsetsAndRecoveryAsThePaperDescribes) {
   EXPECT_LE(std::fabs(r.segments[0].vo_error), 5e-3 * vo_ref);          // nominal: on target
   EXPECT_GT(std::fabs(r.segments[1].vo_error), 0.05 * vo_ref);          // vin 300 V: offset (measured 366 V)
   EXPECT_GT(r.segments[1].fs_avg, 0.1 * paper().fs_target_Hz);          // ... still switching
-  for (int i : {2, 3, 4}) {                                             // unreachable x*: vo → vin
-    EXPECT_NEAR(r.segments[i].vo_mean, r.segments[i].vin_mean, 1e-3 * vo_ref) << i;
-    EXPECT_EQ(r.segments[i].fs_avg, 0.0) << i;
+  // Unreachable x*: switching stops and vo falls to vin. Where the mode-0 rest point lies inside
+  // the band (|s| < h), the start-up/stall rule drops the band after 10 periods without a switch
+  // and fires a pulse when s < 0, so a few pulses remain there (measured ≤ 12.4 kHz, vo 0.44 V above
+  // vin, at 400 V, 10 A).
+  for (int i : {2, 3, 4}) {
+    EXPECT_NEAR(r.segments[i].vo_mean, r.segments[i].vin_mean, 2e-3 * vo_ref) << i;
+    EXPECT_LT(r.segments[i].fs_avg, 0.1 * paper().fs_target_Hz) << i;
   }
   EXPECT_LE(std::fabs(r.segments[5].vo_error), 5e-3 * vo_ref);          // nominal again at 0.3 s
 }

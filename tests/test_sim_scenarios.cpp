@@ -357,8 +357,8 @@ TEST(SimScenario, SameSeedGivesIdenticalBytesOtherSeedDiffers) {
 // h = 0: the ideal law slides at unbounded frequency; the guard stops the run.
 TEST(SimScenario, ChatteringDesignStopsWithTheGuardStatus) {
   bd::Design d = paper();
-  d.h_nominal = 0.0;
-  d.config.simulation.h_scheduled = false;
+  d.realization.h_nominal = 0.0;  // the controller reads its realization
+  d.realization.h_scheduled = false;
   for (bool ev : {false, true}) {
     bd::SimOptions o;
     o.event_located = ev;

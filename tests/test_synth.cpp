@@ -85,13 +85,13 @@ TEST(Synth, SlidingPolesAndHysteresisAgreeWithTheirDefinitions) {
     EXPECT_LT(s.pole_per_s, 0.0);
     EXPECT_NEAR(s.settling_time_s, 4.0 / std::fabs(pole), 1e-8 * s.settling_time_s);
   }
-  // The schedule's nominal-row h reproduces the target fs through the closed form.
+  // The formula schedule's h reproduces the target fs through the closed form.
   for (size_t i = 0; i < d.schedule.vin_V.size(); ++i)
     for (size_t j = 0; j < d.schedule.iload_A.size(); ++j) {
-      const double h = d.schedule.h[i * d.schedule.iload_A.size() + j];
+      const double h = d.schedule_formula.h[i * d.schedule.iload_A.size() + j];
       EXPECT_NEAR(switching_frequency(c, d.P, {d.schedule.vin_V[i], d.schedule.iload_A[j]}, h), 200e3, 1e-6);
     }
-  EXPECT_NEAR(switching_frequency(c, d.P, nominal_parameters(c), d.h_nominal), 200e3, 1e-6);
+  EXPECT_NEAR(switching_frequency(c, d.P, nominal_parameters(c), d.h_formula_nominal), 200e3, 1e-6);
   EXPECT_LE(d.fs_range_fixed_h.min_Hz, 200e3);
   EXPECT_GE(d.fs_range_fixed_h.max_Hz, 200e3);
 }

@@ -67,6 +67,10 @@ class SwitchingController {
     vo_offset_nominal_ = vo_offset_V;
   }
 
+  // The comparator acts between samples (event-located simulation): no threshold dither, which
+  // only a sampled comparator needs.
+  void use_continuous_comparator() { dither_rel_ = 0.0; }
+
   // One controller period with the same measurement for comparator and estimator. Returns σ.
   int step(double iL_meas_A, double vo_meas_V) { return step(iL_meas_A, vo_meas_V, iL_meas_A, vo_meas_V); }
   // Split measurements: the comparator sees (iLc, voc), the estimator (iLe, voe)
@@ -78,8 +82,8 @@ class SwitchingController {
     dither_ ^= dither_ << 13;  // xorshift32 (Marsaglia 2003): the same words in C and C++
     dither_ ^= dither_ >> 17;
     dither_ ^= dither_ << 5;
-    const double h_dithered = h_ * (1.0 + dither_rel_ * (static_cast<double>(dither_) * 0x1p-32 - 0.5));
-    h_scaled_ = since_switch_ > stall_samples_ ? 0.0 : h_dithered * p1c_;
+    h_band_scaled_ = h_ * (1.0 + dither_rel_ * (static_cast<double>(dither_) * 0x1p-32 - 0.5)) * p1c_;
+    h_scaled_ = since_switch_ > stall_samples_ ? 0.0 : h_band_scaled_;
     s_scaled_ = surface_scaled_at(iLc_A, voc_V);
     const int before = sigma_;
     if (s_scaled_ <= -h_scaled_) sigma_ = 1;
@@ -103,10 +107,11 @@ class SwitchingController {
     const double s = surface_scaled_at(iL_A, vo_V);
     return sigma ? s - h_scaled_ : -s - h_scaled_;
   }
-  // Event-located switching: the comparator fired between samples.
+  // Event-located switching: the comparator fired between samples (the band is back at once).
   void set_mode(int sigma) {
     sigma_ = sigma;
     since_switch_ = 0;
+    h_scaled_ = h_band_scaled_;
   }
   // Fraction of the last period spent in σ = 1 (used by the next estimator update).
   void set_applied_duty(double duty) { duty_ = duty; }
@@ -250,7 +255,7 @@ class SwitchingController {
   mutable Cell cell_;
 
   double p_hat_[2] = {0.0, 0.0};
-  double p1c_ = 1, iL_num_ = 0, vo_r_ = 0, h_ = 0, h_scaled_ = 0, s_scaled_ = 0, duty_ = 0;
+  double p1c_ = 1, iL_num_ = 0, vo_r_ = 0, h_ = 0, h_scaled_ = 0, h_band_scaled_ = 0, s_scaled_ = 0, duty_ = 0;
   int sigma_ = 0;
 };
 
