@@ -227,7 +227,7 @@ SteadyState simulate_steady(const Design& d, const LoopModel& L, SwitchingContro
     const double r1 = (M * xs).dot(b1);
     x = xs - b1 * (r1 > 0.0 ? h / r1 : 0.0);
   }
-  ctrl.set_mode(sigma);
+  ctrl.resume_in_mode(sigma);
 
   const long period_samples = std::max(1L, std::lround(1.0 / (fs * L.period_s)));
   const long settle = std::lround(budget.settle_periods * period_samples);

@@ -368,7 +368,11 @@ std::string params_header(const Design& d, Precision precision) {
   e.scalar("p1_floor_V", rz.p1_floor_V,
            "lower bound on p_hat[0] in x*(p_hat) (V): 0.01 vin_min, keeps iL* finite and v > 0");
   os << "/* start-up/stall rule: control periods without a command change before the band is dropped */\n"
-     << "#define " << n.P << "_STALL_SAMPLES " << rz.stall_samples << "L\n\n";
+     << "#define " << n.P << "_STALL_SAMPLES " << rz.stall_samples << "L\n"
+     << "/* threshold dither (docs/calibration.md): xorshift32 state at init */\n"
+     << "#define " << n.P << "_DITHER_SEED " << controller_defaults::kDitherSeed << "UL\n\n";
+  e.scalar("dither_rel", rz.dither_rel,
+           "threshold dither amplitude a: each decision compares with h (1 + a (u - 1/2)), u = dither / 2^32");
 
   os << "/* ---- Hysteresis ---- */\n\n";
   e.scalar("h_nominal", rz.h_nominal, "hysteresis half-width h at the nominal p (1/s)");
@@ -459,6 +463,7 @@ std::string controller_header(const Design& d, Precision precision) {
      << " * One state per converter; the functions are reentrant across different states.\n"
      << " */\n"
      << "#ifndef " << guard << "\n#define " << guard << "\n\n"
+     << "#include <stdint.h>\n"
      << "#include \"" << params_header_name(d) << "\"\n\n";
 
   os << "/* Controller state. Initialise with " << p << "_init() before the first " << p << "_step(). */\n"
@@ -470,7 +475,9 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    BD_REAL vin_used;          /* max(p_hat[0], p1_floor_V) at the last step (V) */\n"
      << "    BD_REAL s_scaled;          /* vin_used * s(x) at the last step (V/s) */\n"
      << "    BD_REAL h;                 /* hysteresis half-width h(p_hat) at the last step (1/s) */\n"
+     << "    BD_REAL h_scaled;          /* the threshold of the last decision, v h (1 + dither), 0 when stalled (V/s) */\n"
      << "    long since_switch;         /* control periods since the command last changed (saturates) */\n"
+     << "    uint32_t dither;           /* xorshift32 state of the threshold dither */\n"
      << "    int sigma;                 /* switch command held by the hysteresis: 1 on, 0 off */\n"
      << "    int primed;                /* 0 until the first step has initialised xi */\n"
      << "} " << p << "_state;\n\n";
@@ -551,8 +558,10 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    st->vin_used = (vin0 > " << p << "_p1_floor_V) ? vin0 : " << p << "_p1_floor_V;\n"
      << "    st->s_scaled = " << R << "(0.0);\n"
      << "    st->h = " << h_expr("vin0", "iload0", "&vo_offset") << ";\n"
+     << "    st->h_scaled = st->h * st->vin_used;\n"
      << "    (void)vo_offset;\n"
      << "    st->since_switch = " << n.P << "_STALL_SAMPLES;\n"
+     << "    st->dither = " << n.P << "_DITHER_SEED;\n"
      << "    st->sigma = 0;\n"
      << "    st->primed = 0;\n"
      << "}\n\n";
@@ -646,7 +655,14 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    if (st->since_switch <= " << n.P << "_STALL_SAMPLES) {\n"
      << "        st->since_switch += 1;\n"
      << "    }\n"
-     << "    h_scaled = (st->since_switch > " << n.P << "_STALL_SAMPLES) ? " << R << "(0.0) : (v * h);\n"
+     << "    st->dither ^= st->dither << 13; /* xorshift32 (Marsaglia 2003), the reference's sequence */\n"
+     << "    st->dither ^= st->dither >> 17;\n"
+     << "    st->dither ^= st->dither << 5;\n"
+     << "    h_scaled = (h * (" << R << "(1.0) + (" << p << "_dither_rel * (((BD_REAL)st->dither * "
+     << lit(n, 0x1p-32) << ") - " << R << "(0.5))))) * v;\n"
+     << "    if (st->since_switch > " << n.P << "_STALL_SAMPLES) {\n"
+     << "        h_scaled = " << R << "(0.0);\n"
+     << "    }\n"
      << "    before = st->sigma;\n"
      << "    if (s_scaled <= -h_scaled) {\n"
      << "        st->sigma = 1;\n"
@@ -663,6 +679,7 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    st->vin_used = v;\n"
      << "    st->s_scaled = s_scaled;\n"
      << "    st->h = h;\n"
+     << "    st->h_scaled = h_scaled;\n"
      << "    /* 6. the part of the next update known now (sigma held over the coming period) */\n"
      << "    e = (st->sigma != 0) ? " << p << "_est_E_prev1 : " << p << "_est_E_prev0;\n";
   for (int k = 0; k < nxi; ++k) {

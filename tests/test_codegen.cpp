@@ -272,6 +272,7 @@ TEST(CodegenHeader, EveryLiteralReadsBackBitExactly) {
         {"P", row_major(d.P)},
         {"PD", row_major(d.P * switch_difference(c))},
         {"inv_Ro", {1.0 / c.Ro_ohm.nominal}},
+        {"dither_rel", {rz.dither_rel}},
         {"p1_floor_V", {0.01 * c.vin_V.min}},
         {"h_nominal", {d.h_nominal}},
         {"vo_offset_nominal_V", {d.vo_offset_nominal_V}},
@@ -336,18 +337,19 @@ TEST(CodegenHeader, KernelHasNoDivisionAndNoLibraryCalls) {
     const Design& d = design_from_json(json);
     const std::string ctrl = controller_header(d, Precision::Float);
     const std::string params = params_header(d, Precision::Float);
-    // Outside comments there is no '/' operator and no #include other than the params header.
+    // Outside comments there is no '/' operator, and the only #includes are the params header and
+    // <stdint.h> (the dither's uint32_t; a freestanding header, no library code).
     const std::string code = std::regex_replace(ctrl + params, std::regex("/\\*[^*]*\\*+([^/*][^*]*\\*+)*/"), "");
     EXPECT_EQ(code.find('/'), std::string::npos) << d.config.name;
     std::smatch m;
     std::string rest = code;
     int includes = 0;
     while (std::regex_search(rest, m, std::regex("#include [<\"]([^>\"]*)[>\"]"))) {
-      EXPECT_EQ(m[1].str(), params_header_name(d));
+      EXPECT_TRUE(m[1].str() == params_header_name(d) || m[1].str() == "stdint.h") << m[1].str();
       ++includes;
       rest = m.suffix();
     }
-    EXPECT_EQ(includes, 1);
+    EXPECT_EQ(includes, 2);
     for (const char* banned : {"malloc", "free(", "sqrt", "fabs", "exp(", "math.h", "stdlib.h", "static float",
                                "static double"})
       EXPECT_EQ(code.find(banned), std::string::npos) << banned;

@@ -146,7 +146,9 @@ TEST(CodegenCompile, CortexM4FCrossCompileSizeAndNoLibraryCalls) {
         EXPECT_EQ(disasm.output.find("vdiv"), std::string::npos) << what;
         EXPECT_EQ(disasm.output.find("\tbl\t"), std::string::npos) << what;
         EXPECT_EQ(disasm.output.find(".f64"), std::string::npos) << what;
-        EXPECT_LT(s.text, 2048) << what;  // code + tables, measured 1.1-1.4 kB (docs/firmware.md)
+        // Code + tables, measured 1.8-2.2 kB (docs/firmware.md): the sampled estimator keeps two
+        // weight tables per mode and completes each update in two compensated halves.
+        EXPECT_LT(s.text, 2560) << what;
       } else {
         // No double FPU on the M4F: double builds use the EABI soft-float routines (and only those).
         std::istringstream in(undefined.output);

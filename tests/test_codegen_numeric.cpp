@@ -35,6 +35,7 @@ namespace {
 struct Row {
   int sigma = 0;
   double vin_hat = 0, iload_hat = 0, s = 0, h = 0;
+  double h_used = 0;  // the threshold of the decision: h (1 + dither), 0 when stalled
 };
 
 struct Recording {
@@ -113,7 +114,7 @@ std::vector<Row> replay(const Design& d, Precision precision, const Recording& r
   std::vector<Row> rows;
   std::ifstream out(dir.file("output.txt"));
   Row r;
-  while (out >> r.sigma >> r.vin_hat >> r.iload_hat >> r.s >> r.h) rows.push_back(r);
+  while (out >> r.sigma >> r.vin_hat >> r.iload_hat >> r.s >> r.h >> r.h_used) rows.push_back(r);
   return rows;
 }
 
@@ -160,18 +161,25 @@ void compare(const Design& d, const Recording& rec, const std::vector<Row>& c_ro
     max_dh = std::max(max_dh, std::fabs(cr.h - rr.h) / rr.h);
     if (cr.sigma != rr.sigma) {
       ++sigma_mismatches;
-      const double margin = std::min(std::fabs(rr.s - rr.h), std::fabs(rr.s + rr.h));
+      const double margin = std::min(std::fabs(rr.s - cr.h_used), std::fabs(rr.s + cr.h_used));
       EXPECT_LE(margin, tol.tie_rel * rr.h) << what << ": σ differs at step " << k << " away from a threshold";
     }
     // (b) closed forms at the C controller's own p̂ and its previous σ.
     const Vector2 p_used(std::max(cr.vin_hat, floor), cr.iload_hat);
-    const Vector2 x_star = equilibrium(c, p_used);
+    Circuit shifted = c;  // x* for the calibrated reference v_r = vo* + vo_offset(p̂)
+    shifted.vo_ref_V += d.config.simulation.h_scheduled ? d.schedule.offset(cr.vin_hat, cr.iload_hat) : d.vo_offset_nominal_V;
+    const Vector2 x_star = equilibrium(shifted, p_used);
     const double s_closed = switching_surface(d.P, D, rec.meas[k], x_star);
     const double h_closed = d.config.simulation.h_scheduled ? d.schedule.lookup(cr.vin_hat, cr.iload_hat) : d.h_nominal;
     max_ds_closed = std::max(max_ds_closed, std::fabs(cr.s - s_closed) / d.h_nominal);
     EXPECT_LE(std::fabs(cr.h - h_closed), tol.h_rel * h_closed) << what << " step " << k;
-    const int expected_sigma = cr.s <= -cr.h ? 1 : (cr.s >= cr.h ? 0 : prev_sigma);
+    const int expected_sigma = cr.s <= -cr.h_used ? 1 : (cr.s >= cr.h_used ? 0 : prev_sigma);
     EXPECT_EQ(cr.sigma, expected_sigma) << what << " step " << k;  // the hysteresis rule itself
+    // The threshold is h (1 + a (u - 1/2)) with u ∈ [0, 1), or 0 after a stall.
+    if (cr.h_used != 0.0) {
+      EXPECT_LE(std::fabs(cr.h_used / cr.h - 1.0), 0.5 * d.realization.dither_rel * (1.0 + 1e-6) + 1e-6)
+          << what << " step " << k;
+    }
     c_switches += cr.sigma != prev_sigma;
     prev_sigma = cr.sigma;
   }

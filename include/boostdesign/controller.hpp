@@ -109,9 +109,15 @@ class SwitchingController {
   }
   // Event-located switching: the comparator fired between samples (the band is back at once).
   void set_mode(int sigma) {
+    if (sigma == sigma_) return;
     sigma_ = sigma;
     since_switch_ = 0;
     h_scaled_ = h_band_scaled_;
+  }
+  // Continue from a state held in mode σ as if it had just switched there (warm starts).
+  void resume_in_mode(int sigma) {
+    sigma_ = sigma;
+    since_switch_ = 0;
   }
   // Fraction of the last period spent in σ = 1 (used by the next estimator update).
   void set_applied_duty(double duty) { duty_ = duty; }
