@@ -89,6 +89,19 @@ DesignResult synthesize(const Config& cfg) {
   d.vertices = lmi_vertices(c);
   d.lmi_problem = boost_lmi_problem(c, cfg.controller.alpha_per_s);
   d.alpha_bound = max_decay_rate(d.lmi_problem);
+  // α at or above the smallest α proven infeasible needs no solver: it is infeasible, however
+  // large (1e308 overflows the shifted LMI). Proven: the bisection's upper end when every test was
+  // conclusive, else the single-vertex Lyapunov bound alone.
+  const double proven_infeasible = d.alpha_bound.conclusive ? d.alpha_bound.alpha_upper_per_s
+                                                            : d.alpha_bound.alpha_single_vertex_per_s;
+  if (d.alpha_bound.feasible_at_zero && cfg.controller.alpha_per_s >= proven_infeasible) {
+    result.status = DesignStatus::Infeasible;
+    result.message = "controller.alpha = " + six_digits(cfg.controller.alpha_per_s) +
+                     " 1/s is not feasible: the largest feasible decay rate is alpha_max = " +
+                     six_digits(d.alpha_bound.alpha_max_per_s) + " 1/s (alpha >= " +
+                     six_digits(proven_infeasible) + " 1/s is proven infeasible)";
+    return result;
+  }
   solve_lmi(d.lmi_problem, d);
   if (d.analytic_center.status != LmiStatus::Solved) {
     const bool infeasible = d.analytic_center.status == LmiStatus::Infeasible ||

@@ -296,6 +296,25 @@ FeasibilityResult phase1(const ScaledLmi& s, Phase1Goal goal, const MatrixXd* wa
   BarrierWorkspace ws;
   BarrierEval e, et;
   VectorXd d, trial;
+  // DeepPoint: the first strictly feasible point met (eigenvalue-checked). Near ᾱ the feasible
+  // set is so thin that centering deeper breaks down numerically (singular Newton system, step
+  // limit); a point already proven strictly feasible is then still a valid start.
+  VectorXd fallback;
+  auto use_fallback = [&] {
+    if (goal != Phase1Goal::DeepPoint || fallback.size() == 0) return false;
+    const std::vector<double> mins = block_min_eigenvalues(s, fallback.head(m));
+    result.feasible = true;
+    result.conclusive = true;
+    result.P_scaled = to_matrix(s, fallback.head(m));
+    result.max_eig = -*std::min_element(mins.begin() + 1, mins.end());
+    result.message = "phase 1 found a strictly feasible P (near the boundary: " + result.message + ")";
+    return true;
+  };
+  auto note_feasible = [&](const VectorXd& yy) {
+    if (goal != Phase1Goal::DeepPoint || fallback.size() != 0 || !(yy(m) < 0.0)) return;
+    const std::vector<double> mins = block_min_eigenvalues(s, yy.head(m));
+    if (*std::min_element(mins.begin(), mins.end()) > 0.0) fallback = yy;
+  };
   auto finish_feasible = [&](const VectorXd& yy) {
     const VectorXd xx = yy.head(m);
     const std::vector<double> mins = block_min_eigenvalues(s, xx);
@@ -313,6 +332,7 @@ FeasibilityResult phase1(const ScaledLmi& s, Phase1Goal goal, const MatrixXd* wa
       if (!evaluate_barrier(blocks, y, 2, e, ws)) {
         result.conclusive = false;
         result.message = "phase 1 left the barrier's domain";
+        use_fallback();
         return result;
       }
       e.value += t * y(m);
@@ -320,6 +340,7 @@ FeasibilityResult phase1(const ScaledLmi& s, Phase1Goal goal, const MatrixXd* wa
       if (!newton_direction(e.hessian, e.gradient, a, d)) {
         result.conclusive = false;
         result.message = "phase 1 Newton system is singular";
+        use_fallback();
         return result;
       }
       const double decrement2 = -e.gradient.dot(d);
@@ -337,6 +358,7 @@ FeasibilityResult phase1(const ScaledLmi& s, Phase1Goal goal, const MatrixXd* wa
       }
       ++result.iterations;
       if (!accepted) break;  // no progress possible at this t: treat as centered
+      note_feasible(y);
       if (goal == Phase1Goal::AnyPoint && y(m) < 0.0 && finish_feasible(y)) return result;
     }
     result.max_eig = y(m);
@@ -352,12 +374,14 @@ FeasibilityResult phase1(const ScaledLmi& s, Phase1Goal goal, const MatrixXd* wa
     if (gap < kPhase1GapTol * (1.0 + std::fabs(y(m)))) {
       result.message = "no strictly feasible P: phase 1 optimum is within " + format_number(kPhase1GapTol) +
                        " of 0 (boundary of the feasible set)";
+      use_fallback();
       return result;
     }
     t *= kBarrierGrowth;
   }
   result.conclusive = false;
   result.message = "phase 1 reached its Newton step limit";
+  use_fallback();
   return result;
 }
 

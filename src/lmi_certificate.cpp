@@ -17,7 +17,7 @@ const char* to_string(LmiStatus s) {
   switch (s) {
     case LmiStatus::Solved: return "solved";
     case LmiStatus::Infeasible: return "infeasible";
-    case LmiStatus::SolverFailure: return "solver-failure";
+    case LmiStatus::SolverFailure: return "solver_failure";
   }
   return "unknown";
 }

@@ -1,8 +1,14 @@
 // boostdesign CLI: parses arguments, calls the library, prints, maps outcomes to exit codes.
-// Exit codes (README "Exit codes"): 0 done, 1 validation failed (or, for sweep, some point
-// failed), 2 invalid config, sweep file or usage, 3 design infeasible, 4 solver failure,
-// 5 output could not be written.
+// Exit codes (README "Exit codes"), mapped from the library's statuses here and nowhere else:
+// 0 done, 1 validation failed (or, for sweep, some point failed), 2 invalid config, sweep file or
+// usage, 3 design infeasible or refused, 4 solver failure, 5 output could not be written,
+// 6 internal error, 128 + signal when interrupted (130 SIGINT, 143 SIGTERM).
+#include <spawn.h>
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -14,7 +20,9 @@
 #include "boostdesign/codegen.hpp"
 #include "boostdesign/config.hpp"
 #include "boostdesign/design.hpp"
+#include "boostdesign/interrupt.hpp"
 #include "boostdesign/io.hpp"
+#include "boostdesign/pipeline.hpp"
 #include "boostdesign/report.hpp"
 #include "boostdesign/scenario.hpp"
 #include "boostdesign/simulate.hpp"
@@ -32,66 +40,35 @@ enum ExitCode : int {
   kInfeasible = 3,
   kSolverFailure = 4,
   kOutputError = 5,
+  kInternalError = 6,
+  kSignalBase = 128,  // 128 + the signal: 130 SIGINT, 143 SIGTERM (the shell convention)
 };
 
-int exit_code_for(bd::DesignStatus s) {
-  switch (s) {
-    case bd::DesignStatus::Done: return kDone;
-    case bd::DesignStatus::Infeasible: return kInfeasible;
-    case bd::DesignStatus::SolverFailure: return kSolverFailure;
+// The only place where outcomes become exit codes (README "Exit codes").
+int exit_code_for(const bd::PipelineResult& r) {
+  switch (r.status) {
+    case bd::RunStatus::Done: return kDone;
+    case bd::RunStatus::ValidationFailed: return kValidationFailed;
+    case bd::RunStatus::InvalidConfig: return kInvalidInput;
+    case bd::RunStatus::Infeasible: return kInfeasible;
+    case bd::RunStatus::DesignRefused: return kInfeasible;  // no emittable design: nothing written, like 3
+    case bd::RunStatus::SolverFailure: return kSolverFailure;
+    case bd::RunStatus::OutputError: return kOutputError;
+    case bd::RunStatus::Interrupted: return kSignalBase + r.signal;
+    case bd::RunStatus::InternalError: return kInternalError;
   }
-  return kSolverFailure;
+  return kInternalError;
 }
+
+int exit_code_for_signal(int sig) { return kSignalBase + sig; }
 
 std::string default_out_dir(const bd::Config& cfg) { return "outputs/" + cfg.name; }
 
-// One line: file-level errors already start with the path, field errors get it prepended.
-void print_config_error(const std::string& path, const bd::ConfigError& e) {
-  const std::string what = e.what();
-  if (what.rfind(path, 0) == 0)
-    std::cerr << "boostdesign: invalid config " << what << '\n';
-  else
-    std::cerr << "boostdesign: invalid config " << path << ": " << what << '\n';
-}
-
-// Load + synthesize, or the exit code and one message on stderr.
-struct Synthesized {
-  bd::Config config;
-  bd::DesignResult result;
-  int exit_code = kDone;
-};
-
-Synthesized load_and_synthesize(const std::string& path, const std::string& precision) {
-  Synthesized s;
-  try {
-    s.config = bd::load_config(path);
-    if (precision == "float") s.config.firmware.precision = bd::Precision::Float;
-    if (precision == "double") s.config.firmware.precision = bd::Precision::Double;
-    s.result = bd::synthesize(s.config);
-  } catch (const bd::ConfigError& e) {
-    print_config_error(path, e);
-    s.exit_code = kInvalidInput;
-    return s;
-  }
-  if (s.result.status != bd::DesignStatus::Done) {
-    std::cerr << "boostdesign: " << s.config.name << ": " << s.result.message << '\n';
-    s.exit_code = exit_code_for(s.result.status);
-    return s;
-  }
-  // Hysteresis control needs the band sampled often enough (issue 4): refuse, naming the minimum.
-  const bd::Design& d = s.result.design;
-  const double f_min = bd::min_control_rate_Hz(d);
-  if (d.config.firmware.f_ctrl_Hz < f_min) {
-    char msg[256];
-    std::snprintf(msg, sizeof msg,
-                  "firmware.f_ctrl = %.6g Hz: must be at least %.6g Hz (%d samples per switching period "
-                  "at fs = %.6g Hz) for hysteresis control",
-                  d.config.firmware.f_ctrl_Hz, f_min, bd::codegen_defaults::kMinSamplesPerSwitchingPeriod,
-                  d.fs_target_Hz);
-    std::cerr << "boostdesign: invalid config " << path << ": " << msg << '\n';
-    s.exit_code = kInvalidInput;
-  }
-  return s;
+// The one line for an outcome that is not Done (validation failures are printed by the caller).
+void print_outcome(const bd::PipelineResult& r) {
+  if (r.status == bd::RunStatus::Done) return;
+  const bool named = r.designed && r.status != bd::RunStatus::OutputError && r.status != bd::RunStatus::InvalidConfig;
+  std::cerr << "boostdesign: " << (named ? r.design.design.config.name + ": " : std::string()) << r.message << '\n';
 }
 
 // ---------------------------------------------------------------- synth
@@ -107,52 +84,26 @@ struct SynthArgs {
 };
 
 int run_synth(const SynthArgs& a) {
-  Synthesized s = load_and_synthesize(a.config_path, a.precision);
-  if (s.exit_code != kDone) {
-    if (a.json && s.exit_code != kInvalidInput) std::cout << bd::design_report(s.result, {a.timings}).dump(2) << '\n';
-    return s.exit_code;
+  bd::PipelineOptions o;
+  if (a.precision == "float") o.precision = bd::Precision::Float;
+  if (a.precision == "double") o.precision = bd::Precision::Double;
+  o.validate = !a.no_validate;
+  o.report.include_timings = a.timings;
+  o.out_dir = a.out_dir;  // empty: outputs/<name>
+  if (o.validate && !a.quiet && !a.json) std::cerr << "validating in the simulator...\n";
+  const bd::PipelineResult r = bd::run_pipeline_file(a.config_path, o);
+  print_outcome(r);
+  const bool written = r.status == bd::RunStatus::Done || r.status == bd::RunStatus::ValidationFailed;
+  if (a.json && r.designed && r.status != bd::RunStatus::InvalidConfig) {
+    std::cout << r.report.dump(2) << '\n';
+  } else if (written && !a.quiet) {
+    std::cout << bd::design_summary(r.design);
+    if (r.validation)
+      std::cout << "  validation    " << (r.validation->pass ? "passed" : "FAILED") << ": " << r.validation->reason
+                << '\n';
+    std::cout << "  outputs       " << r.out_dir << "/\n";
   }
-  const bd::Design& d = s.result.design;
-  nlohmann::json report = bd::design_report(s.result, {a.timings});
-  bool validated_ok = true;
-  if (!a.no_validate) {
-    if (!a.quiet && !a.json) std::cerr << "validating " << d.config.name << " in the simulator...\n";
-    bd::ValidationResult v;
-    try {
-      v = bd::validate_design(d);
-    } catch (const bd::ConfigError& e) {
-      print_config_error(a.config_path, e);
-      return kInvalidInput;
-    }
-    report["validation"] = bd::validation_json(v);
-    validated_ok = v.pass;
-    if (!v.pass) std::cerr << "boostdesign: " << d.config.name << ": validation failed: " << v.reason << '\n';
-  }
-  const std::string dir = a.out_dir.empty() ? default_out_dir(d.config) : a.out_dir;
-  try {
-    bd::make_directories(dir);
-    bd::AtomicFileSet files;
-    const bd::Precision precision = d.config.firmware.precision;
-    files.stage(dir + "/" + bd::params_header_name(d), bd::params_header(d, precision));
-    files.stage(dir + "/" + bd::controller_header_name(d), bd::controller_header(d, precision));
-    files.stage(dir + "/" + bd::kExampleMainName, bd::example_main(d));
-    files.stage(dir + "/report.json", report.dump(2) + "\n");
-    files.stage(dir + "/design.json", bd::resolved_config(d.config).dump(2) + "\n");
-    files.commit();
-  } catch (const std::exception& e) {
-    std::cerr << "boostdesign: " << e.what() << '\n';
-    return kOutputError;
-  }
-  if (a.json) {
-    std::cout << report.dump(2) << '\n';
-  } else if (!a.quiet) {
-    std::cout << bd::design_summary(s.result);
-    if (report.contains("validation"))
-      std::cout << "  validation    " << (validated_ok ? "passed" : "FAILED") << ": "
-                << report["validation"]["reason"].get<std::string>() << '\n';
-    std::cout << "  outputs       " << dir << "/\n";
-  }
-  return validated_ok ? kDone : kValidationFailed;
+  return exit_code_for(r);
 }
 
 // ---------------------------------------------------------------- simulate
@@ -190,10 +141,42 @@ void print_metrics(const bd::SimResult& r) {
   }
 }
 
+// Runs scripts/plot.py on the CSV with an argument vector: no shell, so no quoting of the path
+// can go wrong ("--" keeps a path that starts with '-' from reading as an option).
+bool run_plotter(const std::string& csv_path, std::string& why) {
+  const std::string python = "/usr/bin/python3", script = BOOSTDESIGN_SCRIPTS_DIR "/plot.py";
+  std::vector<std::string> args{python, script, "--", csv_path};
+  std::vector<char*> argv;
+  for (std::string& arg : args) argv.push_back(arg.data());
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  const int err = ::posix_spawn(&pid, python.c_str(), nullptr, nullptr, argv.data(), environ);
+  if (err != 0) {
+    why = "cannot start " + python + ": " + std::strerror(err);
+    return false;
+  }
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0)
+    if (errno != EINTR) {
+      why = std::string("waiting for the plotter: ") + std::strerror(errno);
+      return false;
+    }
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return true;
+  why = python + " " + script + " exited with status " +
+        std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status));
+  return false;
+}
+
 int run_simulate(const SimulateArgs& a) {
-  Synthesized s = load_and_synthesize(a.config_path, "");
-  if (s.exit_code != kDone) return s.exit_code;
-  const bd::Design& d = s.result.design;
+  bd::PipelineOptions o;
+  o.validate = false;
+  o.write_artifacts = false;
+  const bd::PipelineResult p = bd::run_pipeline_file(a.config_path, o);
+  if (p.status != bd::RunStatus::Done) {
+    print_outcome(p);
+    return exit_code_for(p);
+  }
+  const bd::Design& d = p.design.design;
   bd::Scenario scenario;
   try {
     if (!a.irradiance_csv.empty() && a.scenario != "S3")
@@ -217,21 +200,27 @@ int run_simulate(const SimulateArgs& a) {
   const std::string metrics_path = dir + "/" + scenario.name + "_metrics.json";
   bd::SimResult result;
   try {
+    bd::check_simulation_bounds(d, scenario, options, true);  // before the folder exists
     bd::make_directories(dir);
     bd::AtomicFileSet files;
     {
       // Streamed: memory stays flat in the horizon whatever the decimation.
       std::ofstream csv(files.stage_path(csv_path), std::ios::binary);
-      if (!csv) throw std::runtime_error("cannot write " + csv_path);
+      if (!csv) throw bd::OutputError("cannot write " + csv_path);
       if (!a.quiet) std::cerr << "simulating " << scenario.name << "...\n";
       result = bd::simulate_to_csv(d, scenario, csv, options);
       csv.close();
-      if (!csv) throw std::runtime_error("cannot write " + csv_path);
+      if (!csv) throw bd::OutputError("cannot write " + csv_path);
+    }
+    // Interrupted: the set's destructor removes the partial CSV; nothing new is in place.
+    if (result.status == bd::SimStatus::Interrupted) {
+      std::cerr << "boostdesign: " << scenario.name << ": " << result.message << '\n';
+      return exit_code_for_signal(bd::interrupt_signal());
     }
     files.stage(metrics_path, bd::metrics_json(result).dump(2) + "\n");
     files.commit();
   } catch (const bd::ConfigError& e) {
-    print_config_error(a.config_path, e);
+    std::cerr << "boostdesign: invalid config " << a.config_path << ": " << e.what() << '\n';
     return kInvalidInput;
   } catch (const std::exception& e) {
     std::cerr << "boostdesign: " << e.what() << '\n';
@@ -239,12 +228,15 @@ int run_simulate(const SimulateArgs& a) {
   }
   if (!a.quiet) print_metrics(result);
   if (a.plot) {
-    const std::string cmd = "/usr/bin/python3 '" BOOSTDESIGN_SCRIPTS_DIR "/plot.py' '" + csv_path + "'";
-    if (std::system(cmd.c_str()) != 0) {
-      std::cerr << "boostdesign: plotting failed (" << cmd << ")\n";
+    std::string why;
+    if (!run_plotter(csv_path, why)) {
+      std::cerr << "boostdesign: plotting failed: " << why << '\n';
       return kOutputError;
     }
   }
+  if (result.status != bd::SimStatus::Completed)
+    std::cerr << "boostdesign: " << scenario.name << ": " << bd::to_string(result.status) << ": " << result.message
+              << '\n';
   return result.status == bd::SimStatus::Completed ? kDone : kValidationFailed;
 }
 
@@ -300,7 +292,10 @@ int run_sweep_cmd(const SweepArgs& a) {
   bd::SweepOptions options;
   try {
     spec = bd::load_sweep(a.sweep_path);
-    if (!a.shard.empty()) bd::parse_shard(a.shard, options.shard_index, options.shard_count);
+    if (!a.shard.empty()) {
+      bd::parse_shard(a.shard, options.shard_index, options.shard_count);
+      options.sharded = true;
+    }
   } catch (const bd::ConfigError& e) {
     std::cerr << "boostdesign: invalid sweep file " << a.sweep_path << ": " << e.what() << '\n';
     return kInvalidInput;
@@ -317,24 +312,33 @@ int run_sweep_cmd(const SweepArgs& a) {
   } catch (const bd::ConfigError& e) {
     std::cerr << "boostdesign: invalid sweep file " << a.sweep_path << ": " << e.what() << '\n';
     return kInvalidInput;
-  } catch (const std::exception& e) {
+  } catch (const bd::Interrupted& e) {
+    std::cerr << "boostdesign: sweep " << e.what() << ": no result written\n";
+    return exit_code_for_signal(e.signal);
+  } catch (const bd::OutputError& e) {
     std::cerr << "boostdesign: " << e.what() << '\n';
     return kOutputError;
+  } catch (const std::exception& e) {
+    std::cerr << "boostdesign: internal error: " << e.what() << '\n';
+    return kInternalError;
   }
   if (!a.quiet) print_counts(outcome.counts, a.out_dir);
-  return outcome.exit_code();
+  return outcome.counts.failed == 0 ? kDone : kValidationFailed;
 }
 
 int run_merge(const std::vector<std::string>& dirs, const std::string& out_dir, bool quiet) {
   bd::SweepOutcome outcome;
   try {
     outcome = bd::merge_shards(dirs, out_dir);
-  } catch (const std::exception& e) {
+  } catch (const bd::OutputError& e) {
+    std::cerr << "boostdesign: merge: " << e.what() << '\n';
+    return kOutputError;
+  } catch (const std::exception& e) {  // shards missing, mismatched or unreadable
     std::cerr << "boostdesign: merge: " << e.what() << '\n';
     return kInvalidInput;
   }
   if (!quiet) print_counts(outcome.counts, out_dir);
-  return outcome.exit_code();
+  return outcome.counts.failed == 0 ? kDone : kValidationFailed;
 }
 
 }  // namespace
@@ -348,7 +352,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.footer(
       "Exit codes: 0 done, 1 validation failed (sweep: some point failed), 2 invalid config, sweep file\n"
-      "or usage, 3 design infeasible, 4 solver failure, 5 output could not be written.\n"
+      "or usage, 3 design infeasible or refused, 4 solver failure, 5 output could not be written,\n"
+      "6 internal error, 130/143 interrupted by SIGINT/SIGTERM (nothing written).\n"
       "Run 'boostdesign <command> --help' for a command's options.");
 
   SynthArgs synth;
@@ -410,6 +415,7 @@ int main(int argc, char** argv) {
     app.exit(e);
     return kInvalidInput;
   }
+  bd::install_interrupt_handlers();
   if (synth_cmd->parsed()) return run_synth(synth);
   if (sim_cmd->parsed()) return run_simulate(sim);
   if (sweep_cmd->parsed()) return run_sweep_cmd(sweep);

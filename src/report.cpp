@@ -49,7 +49,7 @@ const char* to_string(DesignStatus s) {
   switch (s) {
     case DesignStatus::Done: return "done";
     case DesignStatus::Infeasible: return "infeasible";
-    case DesignStatus::SolverFailure: return "solver-failure";
+    case DesignStatus::SolverFailure: return "solver_failure";  // pipeline.hpp vocabulary
   }
   return "unknown";
 }

@@ -12,6 +12,7 @@ const char* to_string(SimStatus s) {
     case SimStatus::ChatteringGuard: return "chattering_guard";
     case SimStatus::NonFinite: return "non_finite";
     case SimStatus::Unsupported: return "unsupported";
+    case SimStatus::Interrupted: return "interrupted";
   }
   return "unknown";
 }

@@ -22,7 +22,25 @@ long effective_decimation(const Design& design, const Scenario& scenario, const 
   return std::max(1L, steps_for(t_end, design.config.simulation.Ts_s) / 20000);
 }
 
+void check_simulation_bounds(const Design& design, const Scenario& sc, const SimOptions& options, bool csv) {
+  const double Ts = design.config.simulation.Ts_s;
+  const double t_end = options.t_end_s > 0 ? options.t_end_s : sc.t_end_s;
+  const double steps = t_end / Ts;  // in double: the step count itself may not fit a long
+  if (!(steps <= sim_limits::kMaxStepsPerRun))
+    throw ConfigError("simulation.Ts", format_number(Ts),
+                      "a run of " + format_number(t_end) + " s (" + sc.name + ") would take " + format_number(steps) +
+                          " steps: the bound is " + format_number(sim_limits::kMaxStepsPerRun) +
+                          " steps per run (raise Ts or shorten the run)");
+  if (!csv) return;
+  const double rows = steps / static_cast<double>(effective_decimation(design, sc, options));
+  if (!(rows <= sim_limits::kMaxCsvRows))
+    throw ConfigError("--decimation", std::to_string(effective_decimation(design, sc, options)),
+                      "the CSV would have " + format_number(std::ceil(rows)) + " rows: the bound is " +
+                          format_number(sim_limits::kMaxCsvRows) + " rows (raise the decimation)");
+}
+
 RunSetup make_run_setup(const Design& design, const Scenario& sc, const SimOptions& options) {
+  check_simulation_bounds(design, sc, options, false);
   const Config& cfg = design.config;
   const SimulationSettings& ss = cfg.simulation;
   RunSetup st;
@@ -125,6 +143,7 @@ void CsvWriter::operator()(const Sample& s) {
 
 SimResult simulate_to_csv(const Design& design, const Scenario& scenario, std::ostream& out,
                           const SimOptions& options) {
+  check_simulation_bounds(design, scenario, options, true);
   CsvWriter writer(out, scenario.pv_battery);
   return simulate(design, scenario, options, [&](const Sample& s) { writer(s); });
 }

@@ -8,6 +8,7 @@
 #include <string_view>
 #include <vector>
 
+#include "boostdesign/io.hpp"
 #include "boostdesign/sweep.hpp"
 
 namespace boostdesign::sweep_detail {
@@ -24,6 +25,9 @@ class StagedFile {
   void write(std::string_view text);
   void close();   // flush + fsync; the temporary can then be read back
   void commit();  // close if open, rename over the final path
+  // Closes the file and hands the temporary to `set`, which commits it with the other outputs
+  // (all or nothing) or removes it.
+  void hand_over(AtomicFileSet& set);
   const std::string& path() const { return path_; }
   const std::string& temp_path() const { return temp_; }
 
@@ -41,6 +45,7 @@ struct OutputMeta {
   std::vector<std::string> columns;  // result_columns()
   unsigned shard_index = 1;
   unsigned shard_count = 1;
+  bool sharded = false;  // run with --shard (also 1/1): write shard.json so that merge accepts it
   bool validated = false;
 };
 

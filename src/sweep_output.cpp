@@ -21,9 +21,10 @@ using json = nlohmann::json;
 using ojson = nlohmann::ordered_json;
 
 StagedFile::StagedFile(std::string path) : path_(std::move(path)) {
-  temp_ = path_ + ".tmp." + std::to_string(::getpid());
+  remove_stale_temporaries(path_);
+  temp_ = temp_path_for(path_);
   file_ = std::fopen(temp_.c_str(), "wb");
-  if (file_ == nullptr) throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno));
+  if (file_ == nullptr) throw OutputError("cannot write " + path_ + ": " + std::strerror(errno));
 }
 
 StagedFile::~StagedFile() {
@@ -33,7 +34,7 @@ StagedFile::~StagedFile() {
 
 void StagedFile::write(std::string_view text) {
   if (file_ == nullptr || std::fwrite(text.data(), 1, text.size(), file_) != text.size())
-    throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno));
+    throw OutputError("cannot write " + path_ + ": " + std::strerror(errno));
 }
 
 void StagedFile::close() {
@@ -41,13 +42,19 @@ void StagedFile::close() {
   const bool ok = std::fflush(file_) == 0 && ::fsync(::fileno(file_)) == 0;
   const bool closed = std::fclose(file_) == 0;
   file_ = nullptr;
-  if (!ok || !closed) throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno));
+  if (!ok || !closed) throw OutputError("cannot write " + path_ + ": " + std::strerror(errno));
+}
+
+void StagedFile::hand_over(AtomicFileSet& set) {
+  close();
+  set.adopt(temp_, path_);
+  committed_ = true;  // the set owns the temporary now
 }
 
 void StagedFile::commit() {
   close();
   if (std::rename(temp_.c_str(), path_.c_str()) != 0)
-    throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno));
+    throw OutputError("cannot write " + path_ + ": " + std::strerror(errno));
   committed_ = true;
 }
 
@@ -285,7 +292,7 @@ SweepOutcome finalize_outputs(const OutputMeta& meta, StagedFile& jsonl, const s
   summary.write(first_failing ? "]\n}\n" : "\n  ]\n}\n");
 
   std::unique_ptr<StagedFile> shard;
-  if (meta.shard_count > 1) {
+  if (meta.sharded) {
     shard = std::make_unique<StagedFile>(output_path(out_dir, kShard));
     ojson s;
     s["format"] = 1;
@@ -300,11 +307,13 @@ SweepOutcome finalize_outputs(const OutputMeta& meta, StagedFile& jsonl, const s
 
   SweepOutcome outcome;
   outcome.counts = acc.counts;
+  AtomicFileSet set;  // all or nothing over an earlier result set
   for (StagedFile* f : {&jsonl, &csv, &junit, &summary, shard.get()}) {
     if (f == nullptr) continue;
-    f->commit();
+    f->hand_over(set);
     outcome.files.push_back(f->path());
   }
+  set.commit();
   // An unsharded output directory must not keep a stale shard marker from an earlier run.
   if (!shard) std::remove(output_path(out_dir, kShard).c_str());
   return outcome;

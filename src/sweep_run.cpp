@@ -23,7 +23,9 @@
 #include <thread>
 
 #include "boostdesign/design.hpp"
+#include "boostdesign/interrupt.hpp"
 #include "boostdesign/io.hpp"
+#include "boostdesign/pipeline.hpp"
 #include "boostdesign/validation.hpp"
 #include "sweep_detail.hpp"
 
@@ -33,15 +35,6 @@ using json = nlohmann::json;
 using ojson = nlohmann::ordered_json;
 
 namespace {
-
-const char* status_text(DesignStatus s) {
-  switch (s) {
-    case DesignStatus::Done: return "pass";
-    case DesignStatus::Infeasible: return "infeasible";
-    case DesignStatus::SolverFailure: return "solver_failure";
-  }
-  return "error";
-}
 
 // The val_* columns (docs/sweeps.md): worst |value| per quantity over every run and segment,
 // and the worst |value| / limit over all checks (≤ 1 when every check is inside its limit).
@@ -85,49 +78,43 @@ ojson point_row(const SweepSpec& spec, const std::vector<std::string>& columns, 
   bool feasible = false, validated = false;
   try {
     const Config cfg = parse_config(point_config(spec, pt));
-    const DesignResult r = synthesize(cfg);
-    const Design& d = r.design;
-    row["alpha_max"] = d.alpha_bound.alpha_max_per_s;
-    const Eigen::Index kappa_rows = std::min<Eigen::Index>(d.kappa.rows(), spec.kappa_rows);
-    for (Eigen::Index i = 0; i < kappa_rows; ++i)
-      for (Eigen::Index k = 0; k < d.kappa.cols() && k < 2; ++k)
-        row["kappa_" + std::to_string(i + 1) + "_" + std::to_string(k + 1)] = d.kappa(i, k);
-    status = status_text(r.status);
-    reason = r.message;
-    if (r.status == DesignStatus::Done) {
-      const Certificate& cert = d.lmi.certificate;
-      row["min_eig_P"] = cert.min_eig_P;
-      if (!cert.max_eig_lmi.empty())
-        row["max_eig_lmi"] = *std::max_element(cert.max_eig_lmi.begin(), cert.max_eig_lmi.end());
-      row["h_nominal"] = d.h_nominal;
-      feasible = cert.valid;
-      if (!cert.valid) {
-        status = "solver_failure";
-        reason = "the emitted P fails its certificate (DESIGN.md \u00a73)";
-      } else if (validate) {
-        ValidationOptions vo;
-        vo.time_scale = spec.validation.time_scale;
-        vo.noise = spec.validation.noise;
-        const ValidationResult v = validate_design(d, vo);
-        validation_cells(v, row);
-        validated = true;
-        if (!v.pass) {
-          status = "validation_failed";
-          reason = "validation failed: " + v.reason;
-        }
+    PipelineOptions o;
+    o.validate = validate;
+    o.validation.time_scale = spec.validation.time_scale;
+    o.validation.noise = spec.validation.noise;
+    o.write_artifacts = false;
+    const PipelineResult r = run_pipeline(cfg, o);
+    if (r.status == RunStatus::Interrupted) throw Interrupted(r.signal);
+    status = to_string(r.status);
+    reason = r.status == RunStatus::Done ? std::string() : r.message;
+    if (r.designed) {
+      const Design& d = r.design.design;
+      row["alpha_max"] = d.alpha_bound.alpha_max_per_s;
+      const Eigen::Index kappa_rows = std::min<Eigen::Index>(d.kappa.rows(), spec.kappa_rows);
+      for (Eigen::Index i = 0; i < kappa_rows; ++i)
+        for (Eigen::Index k = 0; k < d.kappa.cols() && k < 2; ++k)
+          row["kappa_" + std::to_string(i + 1) + "_" + std::to_string(k + 1)] = d.kappa(i, k);
+      if (r.design.status == DesignStatus::Done) {
+        const Certificate& cert = d.lmi.certificate;
+        row["min_eig_P"] = cert.min_eig_P;
+        if (!cert.max_eig_lmi.empty())
+          row["max_eig_lmi"] = *std::max_element(cert.max_eig_lmi.begin(), cert.max_eig_lmi.end());
+        row["h_nominal"] = d.h_nominal;
+        feasible = cert.valid;
       }
     }
+    if (r.validation) {
+      validation_cells(*r.validation, row);
+      validated = true;
+    }
   } catch (const ConfigError& e) {
-    status = "invalid_config";
-    reason = e.what();
-  } catch (const std::exception& e) {
-    status = "error";
+    status = to_string(RunStatus::InvalidConfig);
     reason = e.what();
   }
   row["status"] = status;
   row["feasible"] = feasible;
   row["validated"] = validated;
-  row["pass"] = status == "pass";
+  row["pass"] = status == to_string(RunStatus::Done);
   row["reason"] = reason;
   return row;
 }
@@ -180,6 +167,8 @@ bool send_frame(int fd, std::uint64_t id, const std::string& payload) {
       const std::uint64_t id = first + j * stride;
       if (!send_frame(fd, id, point_line(spec, columns, id, validate))) status = 2;
     }
+  } catch (const Interrupted&) {
+    status = 3;  // the parent saw the signal too (same process group) or will see the pipe close
   } catch (const std::exception& e) {
     status = send_frame(fd, kWorkerError, e.what()) ? 1 : 2;
   } catch (...) {
@@ -297,6 +286,7 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepOptions& options, const
   if (threads == 1) {
     report(0);
     for (std::uint64_t j = 0; j < local; ++j) {
+      throw_if_interrupted();
       jsonl.write(point_line(spec, columns, first + j * stride, options.validate));
       tick(j + 1);
     }
@@ -337,6 +327,7 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepOptions& options, const
           std::memcpy(&h, w.buffer.data() + w.offset, sizeof h);
           if (h.id == kWorkerError || have - sizeof h >= h.size) break;
         }
+        throw_if_interrupted();  // the Workers destructor then kills and reaps the workers
         pollfd p{w.fd, POLLIN, 0};
         const int r = ::poll(&p, 1, 200);
         if (r < 0 && errno != EINTR) throw system_error("poll");
@@ -345,6 +336,7 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepOptions& options, const
           const ssize_t n = ::read(w.fd, chunk, sizeof chunk);
           if (n < 0 && errno != EINTR) throw system_error("read");
           if (n == 0) {
+            throw_if_interrupted();
             const std::string name = worker_name(w, index, threads);
             const std::string why = reap(w);
             throw std::runtime_error(name + " " + (why.empty() ? "exited" : why) + " before sending point " +
@@ -361,6 +353,7 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepOptions& options, const
         tick(j);
       }
       if (h.id == kWorkerError) {
+        throw_if_interrupted();
         // The message may still be arriving: the worker exits right after it, so read to the end.
         std::string message = w.buffer.substr(w.offset + sizeof h);
         char chunk[1 << 12];
@@ -397,6 +390,7 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepOptions& options, const
   meta.columns = columns;
   meta.shard_index = options.shard_index;
   meta.shard_count = options.shard_count;
+  meta.sharded = options.sharded || options.shard_count > 1;
   meta.validated = options.validate;
   return sweep_detail::finalize_outputs(meta, jsonl, options.out_dir);
 }

@@ -4,7 +4,9 @@
 #include <charconv>
 #include <cmath>
 
+#include "boostdesign/interrupt.hpp"
 #include "boostdesign/scenario.hpp"
+#include "boostdesign/units.hpp"
 #include "boostdesign/sliding.hpp"
 
 namespace boostdesign {
@@ -70,8 +72,23 @@ ValidationResult validate_design(const Design& d, const ValidationOptions& opt) 
   // S2 step test, time-scaled so that its shortest segment (0.05 s) can settle.
   out.s2_time_scale = std::max(0.1, 2.5 * settle / non_steady / 0.05) * opt.time_scale;
   const Scenario s2 = time_scaled(scenario_s2(c), out.s2_time_scale);
+  out.corner_t_end_s = std::max(5e-3, 3.0 * settle) / non_steady * opt.time_scale;
+  const std::vector<Vector2> points = report_points(c);
+  // Bounded work (issue 11): refuse before the first step, naming what sets the horizons.
+  {
+    const double runs = opt.fs_without_noise && so.noise.value_or(true) ? 2.0 : 1.0;
+    const double simulated = runs * (s2.t_end_s + static_cast<double>(points.size() - 1) * out.corner_t_end_s);
+    const double steps = simulated / d.config.simulation.Ts_s;
+    if (!(steps <= sim_limits::kMaxValidationSteps))
+      throw ConfigError("validation", format_number(steps) + " steps",
+                        "the validation runs (" + fmt(simulated) + " s at simulation.Ts = " +
+                            fmt(d.config.simulation.Ts_s) + " s, horizons set by the slowest settling time " +
+                            fmt(settle) + " s of the sliding poles and estimator.lambda) exceed the bound of " +
+                            format_number(sim_limits::kMaxValidationSteps) + " steps per validation");
+  }
   auto run = [&](const std::string& name, const Scenario& sc) {
     const SimResult r = simulate(d, sc, so);
+    throw_if_interrupted();
     out.simulated_s += r.t_stop_s;
     out.steps += r.steps;
     out.runs.push_back({name, r.t_end_s, r.status, r.message, r.segments});
@@ -79,6 +96,7 @@ ValidationResult validate_design(const Design& d, const ValidationOptions& opt) 
       SimOptions quiet = so;
       quiet.noise = false;
       const SimResult q = simulate(d, sc, quiet);
+      throw_if_interrupted();
       out.simulated_s += q.t_stop_s;
       out.steps += q.steps;
       judge(d, name, r, q, out);
@@ -90,10 +108,8 @@ ValidationResult validate_design(const Design& d, const ValidationOptions& opt) 
 
   // Step/hold at each corner: from the nominal equilibrium with the estimator at the nominal
   // p, the parameters jump to the corner at t = 0 and are held.
-  out.corner_t_end_s = std::max(5e-3, 3.0 * settle) / non_steady * opt.time_scale;
   const Vector2 p_nom = nominal_parameters(c);
   const Vector2 x_nom = equilibrium(c, p_nom);
-  const std::vector<Vector2> points = report_points(c);
   for (size_t i = 1; i < points.size(); ++i) {
     Scenario sc;
     sc.name = "corner";

@@ -496,7 +496,7 @@ TEST(Lmi, RelativeDifferenceAndStatusNames) {
   EXPECT_NEAR(relative_difference(a, b), 0.5, tol::kAlgebraRel);  // ‖I‖/‖2I‖
   EXPECT_STREQ(to_string(LmiStatus::Solved), "solved");
   EXPECT_STREQ(to_string(LmiStatus::Infeasible), "infeasible");
-  EXPECT_STREQ(to_string(LmiStatus::SolverFailure), "solver-failure");
+  EXPECT_STREQ(to_string(LmiStatus::SolverFailure), "solver_failure");
   // A non-symmetric "P" is never certified.
   Matrix2 P;
   P << 1.0, 0.1, 0.0, 1.0;

@@ -259,7 +259,7 @@ TEST_F(CiSweep, SummaryConsistentWithRows) {
     EXPECT_EQ(c[s].get<std::uint64_t>(), by_status[s]) << s;
   EXPECT_EQ(outcome_->counts.passed, pass);
   EXPECT_EQ(outcome_->counts.points, rows.size());
-  EXPECT_EQ(outcome_->exit_code(), pass == rows.size() ? 0 : 1);
+  EXPECT_EQ(outcome_->all_done(), pass == rows.size());
   EXPECT_EQ(summary["worst"]["alpha_max"]["value"].get<double>(), worst_alpha);
   EXPECT_EQ(summary["worst"]["alpha_max"]["point"].get<std::uint64_t>(), worst_alpha_point);
   EXPECT_EQ(summary["worst"]["max_eig_lmi"]["value"].get<double>(), worst_lmi);
@@ -368,7 +368,7 @@ TEST_F(CiSweep, EmptyShardAndProgress) {
   const std::string dir = bt::scratch("sweep_ci_empty_shard");
   const SweepOutcome o = run(*spec_, dir, 2, 30, 40);  // 12 points: shard 30 of 40 has none
   EXPECT_EQ(o.counts.points, 0u);
-  EXPECT_EQ(o.exit_code(), 0);
+  EXPECT_TRUE(o.all_done());
   EXPECT_EQ(bt::slurp(dir + "/results.jsonl"), "");
   EXPECT_EQ(json::parse(bt::slurp(dir + "/summary.json"))["points"], 0);
 
@@ -513,7 +513,7 @@ TEST(SweepRun, FailingPointsAreRecordedNotFatal) {
   EXPECT_EQ(o.counts.infeasible, 1u);
   EXPECT_EQ(o.counts.invalid_config, 2u);
   EXPECT_EQ(o.counts.failed, 3u);
-  EXPECT_EQ(o.exit_code(), 1);
+  EXPECT_FALSE(o.all_done());
 }
 
 TEST(SweepRun, JunitEscapesReasons) {

@@ -1,17 +1,33 @@
-// File output that never leaves a half-written file behind (temp file + rename).
+// File output that never leaves a half-written file or a mixed output set behind.
 #pragma once
 
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 namespace boostdesign {
 
+// An output could not be written (exit 5 in the CLI). Thrown by everything in this header
+// that writes; the message names the path and the reason.
+struct OutputError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// The temporary beside `path` that this process stages it in: path.tmp.<pid>.
+std::string temp_path_for(const std::string& path);
+
+// Removes path.tmp.<pid> and path.bak.<pid> left by processes that no longer run (a kill -9,
+// a power cut): temporaries of a live process (a concurrent run) are left alone. Called by
+// every staging below, so the next run over the same output set cleans up.
+void remove_stale_temporaries(const std::string& path);
+
 // Writes contents to path atomically: a temporary file in the same directory, flushed,
-// then renamed over path. Throws std::runtime_error naming the path on failure.
+// then renamed over path. Throws OutputError naming the path on failure.
 void write_file_atomic(const std::string& path, const std::string& contents);
 
-// A group of files committed together: every file is staged as a temporary first and only
-// renamed into place once all of them were written, so a failure leaves no new output.
+// A group of files committed together, all or nothing: every file is staged as a temporary
+// first, and commit() puts the whole set in place or, on any failure, leaves the earlier set
+// exactly as it was (see commit() in io.cpp for the protocol and why).
 class AtomicFileSet {
  public:
   AtomicFileSet() = default;
@@ -22,7 +38,10 @@ class AtomicFileSet {
   // For large outputs that are streamed: registers path and returns the temporary file to
   // write (the caller opens, writes and closes it before commit()).
   std::string stage_path(const std::string& path);
-  void commit();  // renames every staged file into place
+  // Takes over a temporary written by someone else (the sweep's streamed files): the set
+  // renames it on commit() and removes it otherwise.
+  void adopt(const std::string& temp_path, const std::string& path);
+  void commit();  // puts every staged file in place, or none (throws OutputError)
 
  private:
   std::vector<std::pair<std::string, std::string>> staged_;  // (temp path, final path)
@@ -31,7 +50,7 @@ class AtomicFileSet {
 // Reads a whole file; throws std::runtime_error naming the path when it cannot.
 std::string read_file(const std::string& path);
 
-// mkdir -p; throws std::runtime_error naming the path on failure.
+// mkdir -p; throws OutputError naming the path on failure (also when it exists as a file).
 void make_directories(const std::string& path);
 
 }  // namespace boostdesign

@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "boostdesign/controller.hpp"
+#include "boostdesign/interrupt.hpp"
 #include "boostdesign/noise.hpp"
 #include "boostdesign/scenario.hpp"
 #include "boostdesign/simulate.hpp"
@@ -439,6 +440,15 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
   long metrics_event = metrics.next_event();
 
   for (long k = 0; k < ls.n_steps; ++k) {
+    // A signal asked the process to stop (interrupt.hpp): one load every 2^16 steps (~1 ms).
+    if ((k & 0xFFFF) == 0 && interrupt_signal() != 0) {
+      out.status = SimStatus::Interrupted;
+      out.message = "interrupted by signal " + std::to_string(interrupt_signal()) + " at t = " +
+                    std::to_string(k * ls.Ts_s) + " s";
+      out.steps = k;
+      metrics.finish(k, blk, out.switches);
+      return out;
+    }
     drive.update(k, x);
     const double nu = noise ? noise->next() : 0.0;
     const double nu_c = ls.noise_to_controller ? nu : 0.0;

@@ -34,6 +34,7 @@ enum class SimStatus {
   ChatteringGuard, // switching ran away (> guard bound in a window, or too many crossings in one step)
   NonFinite,       // the state became NaN or infinite
   Unsupported,     // the controller type lacks what the settings need (split noise, event location)
+  Interrupted,     // SIGINT/SIGTERM received (interrupt.hpp): the run stopped early
 };
 const char* to_string(SimStatus s);
 
@@ -90,6 +91,20 @@ struct SimOptions {
   double guard_window_periods = 100;
   double guard_factor = 10;
 };
+
+// Work and output bounds (issue 11), checked before a run starts; a run beyond one is refused
+// (ConfigError naming the setting, the figure and the bound), never started.
+namespace sim_limits {
+inline constexpr double kMaxStepsPerRun = 1e9;      // plant steps of one run: ~20 s at 50 M steps/s
+inline constexpr double kMaxValidationSteps = 2e9;  // all runs of one validate_design: ~40 s
+inline constexpr double kMaxCsvRows = 5e6;          // rows of one simulate CSV: ~600 MB
+}  // namespace sim_limits
+
+// Throws ConfigError when the run would take more than kMaxStepsPerRun steps or (csv) write
+// more than kMaxCsvRows rows. make_run_setup calls it for every run; the CLI calls it before
+// creating the output folder.
+void check_simulation_bounds(const Design& design, const Scenario& scenario, const SimOptions& options,
+                             bool csv);
 
 using SampleSink = std::function<void(const Sample&)>;
 

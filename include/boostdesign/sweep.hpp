@@ -107,6 +107,7 @@ struct SweepOptions {
   unsigned threads = 0;      // 0: std::thread::hardware_concurrency()
   unsigned shard_index = 1;  // K of --shard K/N, 1-based
   unsigned shard_count = 1;  // N; point p belongs to shard K when p % N == K - 1
+  bool sharded = false;      // --shard given (also 1/1): the outputs carry shard.json for merge
   bool validate = true;      // run the validation after a successful synthesis
   std::string out_dir;       // created if missing
 };
@@ -138,15 +139,15 @@ struct SweepCounts {
 struct SweepOutcome {
   SweepCounts counts;
   std::vector<std::string> files;  // written outputs, in commit order
-  // 0 every point passed (also for an empty shard), 1 some failed. (2, a bad sweep file, is a
-  // ConfigError thrown by load_sweep / parse_sweep.)
-  int exit_code() const { return counts.failed == 0 ? 0 : 1; }
+  // Every point done (also true for an empty shard); the CLI maps false to exit 1.
+  bool all_done() const { return counts.failed == 0; }
 };
 
 // Runs the sweep (or one shard of it) and writes, atomically and byte-deterministically,
 // results.csv, results.jsonl, summary.json and junit.xml into options.out_dir (a shard also
 // writes shard.json for merge_shards). A failing point is a row, never an exception; I/O
-// errors throw std::runtime_error and leave no new output.
+// errors throw OutputError and a SIGINT/SIGTERM throws Interrupted (interrupt.hpp), both
+// leaving the earlier outputs as they were and no temporary behind.
 SweepOutcome run_sweep(const SweepSpec& spec, const SweepOptions& options,
                        const ProgressSink& progress = {});
 
