@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
@@ -23,12 +24,20 @@
 namespace boostdesign {
 
 std::string c_identifier(const std::string& design_name) {
+  // Lowercased, so that BD_<ID> macros and bd_<id> symbols share one spelling; the case pattern of
+  // a name with capitals is kept as a decimal prefix (bit i: character i was upper case), so that
+  // names differing only in case get distinct symbols, macros and include guards. The prefix
+  // starts with a digit, which no config name does (a name starts with a letter): no collision
+  // with a lowercase name either. "Paper" -> "1_paper", "paper" -> "paper".
   std::string id;
-  for (const char ch : design_name) {
-    const unsigned char u = static_cast<unsigned char>(ch);
+  unsigned long long mask = 0;
+  for (std::size_t i = 0; i < design_name.size(); ++i) {
+    const unsigned char u = static_cast<unsigned char>(design_name[i]);
+    if (std::isupper(u) && i < 64) mask |= 1ULL << i;  // names are at most 32 characters
     id += std::isalnum(u) ? static_cast<char>(std::tolower(u)) : '_';
   }
-  return id.empty() ? std::string("design") : id;
+  if (id.empty()) return "design";
+  return mask == 0 ? id : std::to_string(mask) + "_" + id;
 }
 
 unsigned long long fnv1a64(const std::string& bytes) {
@@ -127,8 +136,21 @@ struct Names {
       : id(c_identifier(d.config.name)), p("bd_" + id), P("BD_" + upper(id)), lit(P + "_LIT") {}
 };
 
-// `value` as an emitted literal: BD_<NAME>_LIT(1.25) or -BD_<NAME>_LIT(1.25).
+// `value` as an emitted literal: BD_<NAME>_LIT(1.25) or -BD_<NAME>_LIT(1.25). Every number must
+// also be a valid float literal, whatever the precision emitted: a consumer may build the header
+// with BD_REAL = float, and a literal beyond float range (or one that rounds to zero) fails its
+// -Werror build (-Woverflow). Refused, never clamped: a clamped table is another design.
 std::string lit(const Names& n, double value) {
+  if (std::isfinite(value)) {
+    const float f = static_cast<float>(value);
+    if (std::isinf(f) || (f == 0.0f && value != 0.0)) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "%.6g is outside the float range (%.6g <= |x| <= %.6g, or 0)", value,
+                    0.5 * static_cast<double>(std::numeric_limits<float>::denorm_min()),
+                    static_cast<double>(std::numeric_limits<float>::max()));
+      throw std::invalid_argument(buf);
+    }
+  }
   std::string text = c_real_literal(value + 0.0);  // + 0.0: -0.0 is written as 0.0
   std::string sign;
   if (text[0] == '-') {
@@ -174,14 +196,15 @@ class Emitter {
   std::string str() const { return os_.str(); }
 
   void scalar(const std::string& name, double v, const std::string& comment) {
+    const std::string text = named(name, [&] { return lit(n_, v); });
     os_ << "/* " << comment << " */\n"
-        << "static const BD_REAL " << n_.p << "_" << name << " = " << lit(n_, v) << ";\n\n";
+        << "static const BD_REAL " << n_.p << "_" << name << " = " << text << ";\n\n";
   }
   void vector(const std::string& name, const std::string& dim, const std::vector<double>& v,
               const std::string& comment) {
     os_ << "/* " << comment << " */\n"
         << "static const BD_REAL " << n_.p << "_" << name << "[" << dim << "] = {";
-    for (size_t i = 0; i < v.size(); ++i) os_ << (i ? ", " : " ") << lit(n_, v[i]);
+    for (size_t i = 0; i < v.size(); ++i) os_ << (i ? ", " : " ") << named(name, [&] { return lit(n_, v[i]); });
     os_ << " };\n\n";
   }
   void matrix(const std::string& name, const std::string& rows, const std::string& cols,
@@ -190,13 +213,24 @@ class Emitter {
         << "static const BD_REAL " << n_.p << "_" << name << "[" << rows << "][" << cols << "] = {\n";
     for (Eigen::Index i = 0; i < M.rows(); ++i) {
       os_ << "    {";
-      for (Eigen::Index j = 0; j < M.cols(); ++j) os_ << (j ? ", " : " ") << lit(n_, M(i, j));
+      for (Eigen::Index j = 0; j < M.cols(); ++j)
+        os_ << (j ? ", " : " ") << named(name, [&] { return lit(n_, M(i, j)); });
       os_ << " }" << (i + 1 < M.rows() ? "," : "") << "\n";
     }
     os_ << "};\n\n";
   }
 
  private:
+  // A refused number names the emitted table it belongs to.
+  template <class F>
+  std::string named(const std::string& name, F&& f) {
+    try {
+      return f();
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument("codegen: " + n_.p + "_" + name + ": " + e.what());
+    }
+  }
+
   const Names& n_;
   std::ostringstream os_;
 };

@@ -360,22 +360,25 @@ E read_enum(const Obj& o, std::string_view key, const Names<E, N>& names, E fall
   fail(path, json_excerpt(*j), rule);
 }
 
-// name: a C identifier (it prefixes generated C symbols and names the output directory).
+// name: a C identifier (it prefixes generated C symbols and names the output directory). It
+// starts with a letter and has no "__" and no trailing "_": the emitted symbols bd_<name>_… and
+// BD_<NAME>_… would otherwise hold "__", which C++ reserves (and C, after a leading _).
 std::string read_name(const Obj& root) {
   const json* j = find(root, "name");
   if (j == nullptr)
     fail("name", "", "required field is missing (a C identifier such as \"paper\")");
-  const std::string rule = "must be a C identifier: a letter or _ followed by at most " +
-                           std::to_string(limits::kNameMaxLength - 1) + " letters, digits or _";
+  const std::string rule = "must be a C identifier: a letter followed by at most " +
+                           std::to_string(limits::kNameMaxLength - 1) +
+                           " letters, digits or single _, not ending in _ (no reserved identifiers in the "
+                           "generated C)";
   if (!j->is_string()) fail("name", json_excerpt(*j), rule + ", not " + type_name(*j));
   const std::string name = j->get<std::string>();
-  auto ascii_alpha = [](char c) {
-    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_';
-  };
-  auto ascii_alnum = [&](char c) { return ascii_alpha(c) || (c >= '0' && c <= '9'); };
+  auto ascii_alpha = [](char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z'); };
+  auto ascii_alnum = [&](char c) { return ascii_alpha(c) || c == '_' || (c >= '0' && c <= '9'); };
   const bool ok = !name.empty() &&
                   name.size() <= static_cast<std::size_t>(limits::kNameMaxLength) &&
-                  ascii_alpha(name[0]) && std::all_of(name.begin(), name.end(), ascii_alnum);
+                  ascii_alpha(name[0]) && std::all_of(name.begin(), name.end(), ascii_alnum) &&
+                  name.find("__") == std::string::npos && name.back() != '_';
   if (!ok) fail("name", json_excerpt(*j), rule);
   return name;
 }

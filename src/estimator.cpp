@@ -3,6 +3,8 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <cmath>
+#include <complex>
+#include <cstdio>
 #include <stdexcept>
 #include <vector>
 
@@ -107,6 +109,43 @@ MatrixXd balanced(MatrixXd M) {
   return M;
 }
 
+// Checked after every placement (issue 11): a placement that silently failed (κ = 0 from a
+// singular observability solve, poles left at those of A_p) must not become a design.
+// Two tests on A_cl = A_p - κ G C_p, both relative to λ:
+//  - the mean of its eigenvalues, trace(A_cl)/m, is -λ: exact algebra, so rounding-level
+//    (measured ≤ 6e-15 on the shipped models);
+//  - every eigenvalue is within kPoleTolRel·λ of -λ: an m-fold root moves by about ε^(1/m) under
+//    rounding (measured 1.3e-3 for the 10-fold polynomial order 4, 1e-8 for the constant model),
+//    so this bound catches a missed pole (relative error ≈ 1) without refusing a clustered one.
+constexpr double kTraceTolRel = 1e-9;
+constexpr double kPoleTolRel = 0.1;
+
+EstimatorGain checked(EstimatorGain g, const ExoModel& exo, const Eigen::Matrix2d& G, double lambda) {
+  if (g.status != GainStatus::Ok) return g;
+  const Eigen::Index m = exo.A_p.rows();
+  const MatrixXd closed = exo.A_p - g.kappa * G * exo.C_p;
+  const double mean_dev = std::fabs(closed.trace() / (static_cast<double>(m) * lambda) + 1.0);
+  double worst = 0.0;
+  std::complex<double> worst_pole = 0.0;
+  if (g.kappa.allFinite())
+    for (const std::complex<double>& z : estimator_poles(exo, G, g.kappa))
+      if (!(std::abs(z / lambda + 1.0) < worst)) {
+        worst = std::abs(z / lambda + 1.0);
+        worst_pole = z;
+      }
+  if (g.kappa.allFinite() && mean_dev <= kTraceTolRel && worst <= kPoleTolRel) return g;
+  char buf[320];
+  std::snprintf(buf, sizeof buf,
+                "pole placement failed: A_p - kappa G C_p has a pole at %.6g%+.6gi 1/s and mean pole %.6g 1/s "
+                "instead of all at -lambda = %.6g 1/s; the model is too ill-conditioned at this lambda",
+                worst_pole.real(), worst_pole.imag(), closed.trace() / static_cast<double>(m), -lambda);
+  g.status = GainStatus::PlacementFailed;
+  g.message = buf;
+  return g;
+}
+
+EstimatorGain place(const ExoModel& exo, const Eigen::Matrix2d& G, double lambda_per_s);
+
 }  // namespace
 
 ExoModel constant_exo_model() {
@@ -134,6 +173,12 @@ bool is_observable(const ExoModel& exo, const Eigen::Matrix2d& G) {
 }
 
 EstimatorGain estimator_gain(const ExoModel& exo, const Eigen::Matrix2d& G, double lambda_per_s) {
+  return checked(place(exo, G, lambda_per_s), exo, G, lambda_per_s);
+}
+
+namespace {
+
+EstimatorGain place(const ExoModel& exo, const Eigen::Matrix2d& G, double lambda_per_s) {
   EstimatorGain out;
   const Eigen::Index m = exo.A_p.rows();
   out.kappa = MatrixXd::Zero(m, 2);
@@ -149,6 +194,7 @@ EstimatorGain estimator_gain(const ExoModel& exo, const Eigen::Matrix2d& G, doub
     // Channel by channel: each is single-output observable (else the whole would not be).
     for (Eigen::Index ch = 0; ch < 2; ++ch) {
       const auto& idx = split.states[static_cast<size_t>(ch)];
+      if (idx.empty()) continue;  // an output that reads no exo-state: nothing to place (κ column 0)
       const MatrixXd A_ch = select(A_unit, idx, idx);
       const MatrixXd c_ch = select(H, {ch}, idx);
       const VectorXd l = lambda_per_s * ackermann_unit(A_ch, c_ch);
@@ -170,6 +216,8 @@ EstimatorGain estimator_gain(const ExoModel& exo, const Eigen::Matrix2d& G, doub
       "(A_p not cyclic): repeated poles at -lambda cannot be placed by this construction";
   return out;
 }
+
+}  // namespace
 
 std::vector<std::complex<double>> estimator_poles(const ExoModel& exo, const Eigen::Matrix2d& G,
                                                   const Eigen::MatrixXd& kappa) {

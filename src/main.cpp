@@ -279,10 +279,11 @@ bd::ProgressSink progress_printer(bool quiet) {
 
 void print_counts(const bd::SweepCounts& c, const std::string& dir) {
   std::printf("%llu points: %llu passed, %llu failed (invalid config %llu, infeasible %llu, solver failure %llu, "
-              "validation failed %llu, error %llu); results in %s/\n",
+              "design refused %llu, validation failed %llu, error %llu); results in %s/\n",
               static_cast<unsigned long long>(c.points), static_cast<unsigned long long>(c.passed),
               static_cast<unsigned long long>(c.failed), static_cast<unsigned long long>(c.invalid_config),
               static_cast<unsigned long long>(c.infeasible), static_cast<unsigned long long>(c.solver_failure),
+              static_cast<unsigned long long>(c.design_refused),
               static_cast<unsigned long long>(c.validation_failed), static_cast<unsigned long long>(c.error),
               dir.c_str());
 }

@@ -160,6 +160,7 @@ struct Accumulator {
       if (status == "invalid_config") ++counts.invalid_config;
       else if (status == "infeasible") ++counts.infeasible;
       else if (status == "solver_failure") ++counts.solver_failure;
+      else if (status == "design_refused") ++counts.design_refused;
       else if (status == "validation_failed") ++counts.validation_failed;
       else ++counts.error;
     }
@@ -194,6 +195,7 @@ ojson summary_head(const OutputMeta& meta, const Accumulator& acc, const ColumnR
                  {"invalid_config", acc.counts.invalid_config},
                  {"infeasible", acc.counts.infeasible},
                  {"solver_failure", acc.counts.solver_failure},
+                 {"design_refused", acc.counts.design_refused},
                  {"validation_failed", acc.counts.validation_failed},
                  {"error", acc.counts.error}};
   ojson worst = ojson::object();

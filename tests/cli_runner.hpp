@@ -2,6 +2,7 @@
 #pragma once
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -38,9 +39,11 @@ inline CliRun run_cli(const std::string& args, const std::string& workdir) {
   return r;
 }
 
-// A fresh empty directory under the build tree's temp area.
+// A fresh empty directory under the temp area, private to this process: the name carries the
+// PID, so two suite runs at once (or CTest's parallel test processes) never share one.
 inline std::string fresh_dir(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("boostdesign_test_" + name);
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("boostdesign_test_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir.string();

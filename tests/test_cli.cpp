@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_runner.hpp"
+#include "environment.hpp"
 
 using namespace boostdesign::testing;
 namespace fs = std::filesystem;
@@ -153,6 +154,7 @@ TEST(Cli, SimulateReadsAnIrradianceCsvAndRejectsABadOne) {
 // height tells the number of stacked panels (8 × 2.2·n inches at 120 dpi): S1 vo, iL; S2 also vin
 // with p̂1 and iLoad with p̂2; S3 also irradiance, battery current and battery voltage.
 TEST(Cli, SimulatePlotDrawsThePaperFigureSet) {
+  BOOSTDESIGN_REQUIRE(Prerequisite::Matplotlib);
   const std::string dir = fresh_dir("cli_plot");
   const std::string config = "'" + source_dir() + "/configs/paper.json'";
   for (const auto& [scenario, panels] : {std::pair<const char*, int>{"S1", 2}, {"S2", 4}, {"S3", 7}}) {

@@ -132,7 +132,11 @@ TEST(CodegenLiteral, FloatRoundingMidpointsGetEnoughDigits) {
 
 TEST(CodegenNames, IdentifierHashAndFileNames) {
   EXPECT_EQ(c_identifier("paper"), "paper");
-  EXPECT_EQ(c_identifier("EV_400to800"), "ev_400to800");
+  // Capitals keep their positions as a digit-led prefix: names equal ignoring case stay distinct.
+  EXPECT_EQ(c_identifier("EV_400to800"), "3_ev_400to800");
+  EXPECT_EQ(c_identifier("Paper"), "1_paper");
+  EXPECT_EQ(c_identifier("PAPER"), "31_paper");
+  EXPECT_EQ(c_identifier("paPer"), "4_paper");
   // FNV-1a 64 reference vectors (Fowler/Noll/Vo test suite).
   EXPECT_EQ(fnv1a64(""), 0xcbf29ce484222325ULL);
   EXPECT_EQ(fnv1a64("a"), 0xaf63dc4c8601ec8cULL);
@@ -161,8 +165,10 @@ TEST(CodegenRate, ControlRateRule) {
   EXPECT_DOUBLE_EQ(min_control_rate_Hz(d), 2e6);  // the 2 MHz example is the limit
   const Design& v = design_from_json(variant_configs()[3]);
   EXPECT_DOUBLE_EQ(control_rate_Hz(v), 4e6);
-  // The floor of p̂1 in x*(p̂) is the reference controller's.
-  EXPECT_DOUBLE_EQ(p1_floor_V(d), SwitchingController(d, EstimatorForm::Filtered).p1_floor_V());
+  // The floor of p̂1 in x*(p̂): 1 % of vin.min = 300 V (design.hpp EquilibriumCoefficients), in
+  // the generated C and in the reference controller alike.
+  EXPECT_DOUBLE_EQ(p1_floor_V(d), 3.0);
+  EXPECT_DOUBLE_EQ(SwitchingController(d, EstimatorForm::Filtered).p1_floor_V(), 3.0);
 }
 
 TEST(CodegenEstimator, RealizationIsTheFilteredEstimatorOfDesignSection5) {
@@ -369,6 +375,7 @@ TEST(CodegenHeader, RejectsWhatItCannotRepresent) {
 //   BOOSTDESIGN_UPDATE_GOLDEN=1 ./build/tests/test_codegen --gtest_filter='CodegenGolden.*'
 TEST(CodegenGolden, HeadersMatchTheCheckedInFiles) {
   const bool update = std::getenv("BOOSTDESIGN_UPDATE_GOLDEN") != nullptr;
+  std::vector<std::string> written;
   for (const char* config : {"paper.json", "polynomial.json"}) {
     const Design& d = design_from_config(config);
     const std::pair<std::string, std::string> files[] = {
@@ -379,6 +386,7 @@ TEST(CodegenGolden, HeadersMatchTheCheckedInFiles) {
       const std::string path = source_path("tests/codegen/golden/" + name);
       if (update) {
         write_file_atomic(path, text);
+        written.push_back(path);
         continue;
       }
       const std::string golden = slurp(path);
@@ -393,5 +401,13 @@ TEST(CodegenGolden, HeadersMatchTheCheckedInFiles) {
                       << "\n  generated: " << lb << "\n(regenerate with BOOSTDESIGN_UPDATE_GOLDEN=1)";
       }
     }
+  }
+  // Update mode rewrites the tree, so it must never pass: a run with the variable set (in CI or
+  // by accident) would otherwise accept any generator change silently.
+  if (update) {
+    std::string list;
+    for (const std::string& p : written) list += "\n  " + p;
+    FAIL() << "BOOSTDESIGN_UPDATE_GOLDEN is set: rewrote " << written.size() << " golden files (review the diff, "
+           << "then run again without it):" << list;
   }
 }

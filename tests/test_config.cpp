@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -138,6 +139,11 @@ std::vector<RuleCase> rule_cases() {
       {"NameNotIdentifier", {{"/name", "1paper"}}, "name", "\"1paper\"", "must be a C identifier"},
       {"NameWithDash", {{"/name", "pa-per"}}, "name", "\"pa-per\"", "must be a C identifier"},
       {"NameTooLong", {{"/name", std::string(33, 'a')}}, "name", "aaaa", "at most 31 letters"},
+      // names whose generated C symbols would be reserved identifiers (__, a leading _)
+      {"NameUnderscoreOnly", {{"/name", "_"}}, "name", "\"_\"", "no reserved identifiers"},
+      {"NameLeadingUnderscore", {{"/name", "_paper"}}, "name", "\"_paper\"", "no reserved identifiers"},
+      {"NameDoubleUnderscore", {{"/name", "a__b"}}, "name", "\"a__b\"", "no reserved identifiers"},
+      {"NameTrailingUnderscore", {{"/name", "paper_"}}, "name", "\"paper_\"", "not ending in _"},
       {"NameNotString", {{"/name", 5}}, "name", "5", "not a number"},
       // structure and types
       {"CircuitMissing", {{"/circuit", kRemove}}, "circuit", "", "required section is missing"},
@@ -987,7 +993,8 @@ TEST(Config, MissingAndUnreadableFilesNameThePath) {
 
 TEST(Config, FileErrorsAfterParsingNameTheJsonPath) {
   const std::filesystem::path tmp =
-      std::filesystem::temp_directory_path() / "boostdesign_test_config_bad.json";
+      std::filesystem::temp_directory_path() /
+      ("boostdesign_test_config_bad_" + std::to_string(::getpid()) + ".json");  // private to this run
   json j = paper_json();
   j["estimator"]["gamma"] = 0.9;
   {

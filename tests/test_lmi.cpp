@@ -201,8 +201,8 @@ TEST(Lmi, PaperCircuitAlphaMaxBracketsTheFeasibilityBoundary) {
   EXPECT_TRUE(bound.conclusive);
   const double one_vertex = 1.0 / (2.0 * c.Ro_ohm.nominal * c.C_F);  // 1000 1/s
   EXPECT_NEAR(bound.alpha_single_vertex_per_s, one_vertex, tol::kAlgebraRel * one_vertex);
-  EXPECT_GT(bound.alpha_max_per_s, 40.0);
-  EXPECT_LT(bound.alpha_max_per_s, one_vertex);
+  EXPECT_NEAR(bound.alpha_max_per_s, tol::kPaperAlphaMax, tol::kPaperAlphaMaxAbs);  // measured, < one_vertex
+  EXPECT_LT(bound.alpha_upper_per_s, one_vertex);
   EXPECT_LE(bound.alpha_upper_per_s - bound.alpha_max_per_s, kDecayRateRelTolDefault * bound.alpha_upper_per_s);
 
   // Independent: the best P on a zooming grid reaches ᾱ from below and never beats the

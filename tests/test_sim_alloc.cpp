@@ -1,45 +1,95 @@
 // The simulator's step loop allocates nothing (issue 3: "keep the inner loop free of allocation";
-// memory flat in the horizon): this executable replaces the global operator new to count heap
-// allocations, and a run four times as long makes exactly as many as a short one.
+// memory flat in the horizon): this executable replaces the global operator new and the C
+// allocator (malloc, calloc, realloc and the aligned forms, glibc's __libc_* underneath) to count
+// heap allocations of either kind, and a run four times as long makes exactly as many as a short
+// one, for the constant-model (paper) and the polynomial-model estimators.
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <cstdlib>
 #include <iostream>
 #include <new>
+#include <string>
 
+#include "boostdesign/config.hpp"
 #include "boostdesign/scenario.hpp"
 #include "boostdesign/simulate.hpp"
 
 #include "paper_design.hpp"
 
 namespace {
-std::atomic<long> g_allocations{0};
+std::atomic<long> g_new{0};     // operator new
+std::atomic<long> g_malloc{0};  // malloc, calloc, realloc, aligned allocations
 }  // namespace
 
+// glibc's allocator proper, so that the replacements below can count and forward.
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+void __libc_free(void*);
+
+void* malloc(std::size_t n) {
+  g_malloc.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t n, std::size_t size) {
+  g_malloc.fetch_add(1, std::memory_order_relaxed);
+  return __libc_calloc(n, size);
+}
+void* realloc(void* p, std::size_t n) {
+  g_malloc.fetch_add(1, std::memory_order_relaxed);
+  return __libc_realloc(p, n);
+}
+void* aligned_alloc(std::size_t alignment, std::size_t n) {
+  g_malloc.fetch_add(1, std::memory_order_relaxed);
+  return __libc_memalign(alignment, n);
+}
+int posix_memalign(void** out, std::size_t alignment, std::size_t n) {
+  g_malloc.fetch_add(1, std::memory_order_relaxed);
+  *out = __libc_memalign(alignment, n);
+  return *out != nullptr || n == 0 ? 0 : 12;  // ENOMEM
+}
+void free(void* p) { __libc_free(p); }
+}
+
 void* operator new(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n > 0 ? n : 1)) return p;
+  g_new.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = __libc_malloc(n > 0 ? n : 1)) return p;  // not counted twice as a malloc
   throw std::bad_alloc();
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p) noexcept { __libc_free(p); }
+void operator delete(void* p, std::size_t) noexcept { __libc_free(p); }
 
 namespace bd = boostdesign;
 
 namespace {
 
+struct Counts {
+  long news = 0, mallocs = 0;
+};
+
+const bd::Design& polynomial_design() {
+  static const bd::Design d = [] {
+    const bd::DesignResult r =
+        bd::synthesize(bd::load_config(std::string(BOOSTDESIGN_SOURCE_DIR) + "/configs/polynomial.json"));
+    EXPECT_EQ(r.status, bd::DesignStatus::Done) << r.message;
+    return r.design;
+  }();
+  return d;
+}
+
 // Heap allocations made by one simulate() of S2 over t_end (no output sink).
-long allocations_for(double t_end_s, bool noise, bool event_located) {
-  const bd::Design& d = bd::testing::paper_design();
+Counts allocations_for(const bd::Design& d, double t_end_s, bool noise, bool event_located) {
   const bd::Scenario s2 = bd::scenario_s2(d.config.circuit);
   bd::SimOptions o;
   o.t_end_s = t_end_s;
   o.noise = noise;
   o.event_located = event_located;
-  const long before = g_allocations.load();
+  const long new0 = g_new.load(), malloc0 = g_malloc.load();
   const bd::SimResult r = bd::simulate(d, s2, o);
-  const long n = g_allocations.load() - before;
+  const Counts n{g_new.load() - new0, g_malloc.load() - malloc0};
   EXPECT_EQ(r.status, bd::SimStatus::Completed) << r.message;
   return n;
 }
@@ -47,15 +97,27 @@ long allocations_for(double t_end_s, bool noise, bool event_located) {
 }  // namespace
 
 TEST(SimAllocation, StepLoopAllocatesNothingWhateverTheHorizon) {
-  (void)bd::testing::paper_design();  // synthesize outside the counted region
-  for (const bool noise : {false, true})
-    for (const bool event_located : {false, true}) {
-      // 0.02 s and 0.08 s stay inside S2's first segment (0.1 s), so the segment list is the same.
-      const long short_run = allocations_for(0.02, noise, event_located);
-      const long long_run = allocations_for(0.08, noise, event_located);
-      std::cout << "[figure] allocations, noise " << noise << ", event-located " << event_located << ": "
-                << short_run << " for 0.4 M steps, " << long_run << " for 1.6 M steps\n";
-      EXPECT_EQ(long_run, short_run) << "noise " << noise << ", event-located " << event_located;
-      EXPECT_GT(short_run, 0);  // the counter does count (set-up allocates)
-    }
+  // Synthesize outside the counted region.
+  const std::pair<const char*, const bd::Design*> designs[] = {{"paper (constant model)", &bd::testing::paper_design()},
+                                                               {"polynomial model", &polynomial_design()}};
+  for (const auto& [name, design] : designs)
+    for (const bool noise : {false, true})
+      for (const bool event_located : {false, true}) {
+        // 0.02 s and 0.08 s stay inside S2's first segment (0.1 s), so the segment list is the same.
+        const Counts short_run = allocations_for(*design, 0.02, noise, event_located);
+        const Counts long_run = allocations_for(*design, 0.08, noise, event_located);
+        std::cout << "[figure] allocations, " << name << ", noise " << noise << ", event-located " << event_located
+                  << ": new " << short_run.news << " / malloc " << short_run.mallocs << " for 0.4 M steps, new "
+                  << long_run.news << " / malloc " << long_run.mallocs << " for 1.6 M steps\n";
+        const std::string what = std::string(name) + ", noise " + std::to_string(noise) + ", event-located " +
+                                 std::to_string(event_located);
+        EXPECT_EQ(long_run.news, short_run.news) << what;
+        EXPECT_EQ(long_run.mallocs, short_run.mallocs) << what;
+        EXPECT_GT(short_run.news, 0) << what;  // the counter does count (set-up allocates)
+      }
+  // The malloc counter counts too: a direct call is seen.
+  const long before = g_malloc.load();
+  void* volatile p = std::malloc(16);
+  std::free(p);
+  EXPECT_EQ(g_malloc.load() - before, 1);
 }

@@ -387,6 +387,19 @@ class MinimalController {
  private:
   bd::SwitchingController inner_;
 };
+
+// A controller that is not the reference one: the switch stays open (σ = 0).
+class OpenSwitch {
+ public:
+  void init(double vin0, double iload0) { p_ = {vin0, iload0}; }
+  int step(double, double) { return 0; }
+  bd::Vector2 estimate() const { return p_; }
+  double surface() const { return 0.0; }
+  double width() const { return 0.0; }
+
+ private:
+  bd::Vector2 p_ = bd::Vector2::Zero();
+};
 }  // namespace
 
 TEST(SimScenario, SoftwareInTheLoopContractRunsAnyControllerType) {
@@ -399,8 +412,21 @@ TEST(SimScenario, SoftwareInTheLoopContractRunsAnyControllerType) {
   MinimalController mc(paper());
   bd::CsvWriter w(b, false);
   const bd::SimResult rb = bd::simulate_with(mc, paper(), s2, o, [&](const bd::Sample& smp) { w(smp); });
+  // Detecting the optional members does not change the loop's path (same controller inside).
   EXPECT_EQ(a.str(), b.str());
   EXPECT_EQ(bd::metrics_json(ra).dump(), bd::metrics_json(rb).dump());
+  // Independent of the reference controller: with the switch held open the loop must reach the
+  // closed-form equilibrium of mode 0, A0 x + G p = 0: vo = vin = 350 V, iL = vin / Ro = 35 A
+  // (the LC transient decays with 2 Ro C = 1 ms, so it is gone by the window at 8–10 ms).
+  OpenSwitch open;
+  bd::SimOptions quiet = o;
+  quiet.noise = false;
+  const bd::SimResult ro = bd::simulate_with(open, paper(), s2, quiet, {});
+  ASSERT_EQ(ro.status, bd::SimStatus::Completed) << ro.message;
+  ASSERT_EQ(ro.segments.size(), 1u);
+  EXPECT_EQ(ro.switch_count, 0);
+  EXPECT_NEAR(ro.segments[0].vo_mean, 350.0, 1e-3 * 350.0);
+  EXPECT_NEAR(ro.segments[0].iL_mean, 35.0, 1e-3 * 35.0);
   o.event_located = true;
   MinimalController mc2(paper());
   EXPECT_EQ(bd::simulate_with(mc2, paper(), s2, o, {}).status, bd::SimStatus::Unsupported);

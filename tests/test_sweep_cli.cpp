@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_runner.hpp"
+#include "environment.hpp"
 #include "test_sweep_scratch.hpp"
 
 namespace bt = boostdesign::testing;
@@ -25,6 +26,7 @@ int expected_exit(const std::string& dir) {
 }  // namespace
 
 TEST(SweepCli, GnuParallelShardsMergeToSingleRunBytes) {
+  BOOSTDESIGN_REQUIRE(bt::Prerequisite::GnuParallel);
   const std::string dir = bt::scratch("sweep_cli_parallel");
   const bt::CliRun single = bt::run_cli("sweep " + ci_sweep() + " -j 2 -o single", dir);
   ASSERT_TRUE(single.exit_code == 0 || single.exit_code == 1) << single.err;

@@ -16,6 +16,7 @@
 #include "boostdesign/sweep.hpp"
 #include "boostdesign/validation.hpp"
 #include "cli_runner.hpp"
+#include "environment.hpp"
 #include "test_sweep_scratch.hpp"
 #include "tolerances.hpp"
 
@@ -187,7 +188,7 @@ TEST_F(CiSweep, RowsMatchPointsAndIndependentChecks) {
     EXPECT_EQ(row["sample"].get<std::uint64_t>(), p.sample);
     EXPECT_EQ(row["circuit.C"].get<double>(), p.mc_values[0]);
     EXPECT_EQ(row["circuit.Ro"].get<double>(), p.mc_values[1]);
-    EXPECT_EQ(row["pass"].get<bool>(), row["status"] == "pass");
+    EXPECT_EQ(row["pass"].get<bool>(), row["status"] == "done");
     EXPECT_EQ(row["validated"].get<bool>(), false);
     const Config cfg = parse_config(point_config(*spec_, p));
     // κ = diag(λ L, -λ C) for the constant exo-model (DESIGN.md §5), from the point's own L, C.
@@ -201,7 +202,7 @@ TEST_F(CiSweep, RowsMatchPointsAndIndependentChecks) {
     const double bound = 1.0 / (2.0 * row["circuit.Ro"].get<double>() * row["circuit.C"].get<double>());
     EXPECT_GT(row["alpha_max"].get<double>(), 0.0);
     EXPECT_LE(row["alpha_max"].get<double>(), bound * (1 + tol::kAlphaMaxRel));
-    if (row["status"] == "pass") {
+    if (row["status"] == "done") {
       EXPECT_TRUE(row["feasible"].get<bool>());
       EXPECT_EQ(row["reason"], "");
       EXPECT_GT(row["min_eig_P"].get<double>(), 0.0);
@@ -255,7 +256,7 @@ TEST_F(CiSweep, SummaryConsistentWithRows) {
   const json& c = summary["counts"];
   EXPECT_EQ(c["pass"].get<std::uint64_t>(), pass);
   EXPECT_EQ(c["fail"].get<std::uint64_t>(), rows.size() - pass);
-  for (const char* s : {"invalid_config", "infeasible", "solver_failure", "validation_failed", "error"})
+  for (const char* s : {"invalid_config", "infeasible", "solver_failure", "design_refused", "validation_failed", "error"})
     EXPECT_EQ(c[s].get<std::uint64_t>(), by_status[s]) << s;
   EXPECT_EQ(outcome_->counts.passed, pass);
   EXPECT_EQ(outcome_->counts.points, rows.size());
@@ -400,7 +401,7 @@ std::vector<pid_t> child_pids() {
 // -j 1 runs in this process; -j N forks N workers (not threads: the MUMPS lock), and a worker
 // that dies is an error naming it, with no output left behind.
 TEST_F(CiSweep, WorkersAreProcessesAndADeadWorkerFailsTheRun) {
-  ASSERT_TRUE(fs::exists("/proc/thread-self/children"));
+  BOOSTDESIGN_REQUIRE(bt::Prerequisite::ProcFs);
   std::vector<std::size_t> children;
   auto count_children = [&](const SweepProgress& p) {
     if (p.done == 0) children.push_back(child_pids().size());
@@ -466,7 +467,7 @@ TEST_F(CiSweep, ValidatedPointsCarryTheirFigures) {
     EXPECT_EQ(row["val_simulated_s"].get<double>(), v.simulated_s);
     EXPECT_EQ(row["pass"].get<bool>(), v.pass);
     if (v.pass) {
-      EXPECT_EQ(row["status"], "pass");
+      EXPECT_EQ(row["status"], "done");
       EXPECT_LE(ratio, 1.0);
     } else {
       EXPECT_EQ(row["status"], "validation_failed");
@@ -476,6 +477,7 @@ TEST_F(CiSweep, ValidatedPointsCarryTheirFigures) {
 }
 
 TEST_F(CiSweep, PlotScriptWritesPng) {
+  BOOSTDESIGN_REQUIRE(bt::Prerequisite::Matplotlib);
   const std::string out = bt::scratch("sweep_plot") + "/ci.png";
   const std::string cmd = "/usr/bin/python3 '" + bt::source_dir() + "/scripts/plot_sweep.py' '" + *dir_ +
                           "' -o '" + out + "' --metric max_eig_lmi >/dev/null";
@@ -498,7 +500,7 @@ TEST(SweepRun, FailingPointsAreRecordedNotFatal) {
   const SweepOutcome o = run(spec, dir, 2);
   const std::vector<ojson> rows = rows_of(dir);
   ASSERT_EQ(rows.size(), 4u);
-  EXPECT_EQ(rows[0]["status"], "pass");
+  EXPECT_EQ(rows[0]["status"], "done");
   EXPECT_EQ(rows[1]["status"], "infeasible");  // α = 5000 1/s > 1/(2 Ro C) = 1000 1/s ≥ ᾱ
   EXPECT_LT(rows[1]["alpha_max"].get<double>(), 1000.0 * (1 + tol::kAlphaMaxRel));
   EXPECT_NE(rows[1]["reason"].get<std::string>().find("alpha_max"), std::string::npos);

@@ -20,7 +20,7 @@ inline std::vector<std::string>& scratch_dirs() {
 }
 
 inline std::string scratch(const std::string& name) {
-  scratch_dirs().push_back(fresh_dir(name + "_" + std::to_string(::getpid())));
+  scratch_dirs().push_back(fresh_dir(name));  // fresh_dir adds the PID
   return scratch_dirs().back();
 }
 

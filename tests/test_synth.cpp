@@ -51,13 +51,13 @@ TEST(Synth, PaperConfigIsCertifiedAndCrossChecked) {
   expect_certified(d);
   EXPECT_NEAR(d.x_star(0), 57.857, 1e-3);
   EXPECT_LT(d.x_star_residual.norm(), 1e-9);
-  // ᾱ: below the single-vertex bound 1/(2 Ro C) = 1000 1/s, above the requested 40.
-  EXPECT_GT(d.alpha_bound.alpha_max_per_s, 40.0);
-  EXPECT_LT(d.alpha_bound.alpha_max_per_s, 1000.0);
+  // ᾱ: its measured value (below the single-vertex bound 1/(2 Ro C) = 1000 1/s).
+  EXPECT_NEAR(d.alpha_bound.alpha_max_per_s, tol::kPaperAlphaMax, tol::kPaperAlphaMaxAbs);
+  EXPECT_LT(d.alpha_bound.alpha_upper_per_s, 1000.0);
   EXPECT_LE(d.alpha_bound.alpha_upper_per_s - d.alpha_bound.alpha_max_per_s,
             tol::kAlphaMaxRel * d.alpha_bound.alpha_max_per_s);
   EXPECT_EQ(d.analytic_center.solver.name, "ipopt");
-  EXPECT_GE(d.crosscheck_rel_diff, 0.0);
+  EXPECT_GE(d.crosscheck_rel_diff, 0.0);  // -1 would mean "no cross-check"
   EXPECT_LT(d.crosscheck_rel_diff, tol::kSolverAgreementRel);
   // κ = diag(λL, -λC) and θ = γλ (DESIGN.md §5).
   EXPECT_NEAR(d.kappa(0, 0), 4.0, 1e-12);
@@ -85,13 +85,27 @@ TEST(Synth, SlidingPolesAndHysteresisAgreeWithTheirDefinitions) {
     EXPECT_LT(s.pole_per_s, 0.0);
     EXPECT_NEAR(s.settling_time_s, 4.0 / std::fabs(pole), 1e-8 * s.settling_time_s);
   }
-  // The schedule's nominal-row h reproduces the target fs through the closed form.
+  // The schedule's h against DESIGN.md §4's width written out here from the circuit values (A_σ,
+  // G, x* by hand), not through hysteresis_width/switching_frequency, which invert each other.
+  auto h_by_hand = [&](double vin, double iload) {
+    const double L = c.L_H, C = c.C_F, Ro = c.Ro_ohm.nominal, vo = c.vo_ref_V;
+    const Vector2 xs(vo * (vo / Ro + iload) / vin, vo);
+    Matrix2 A0, A1, G;
+    A0 << 0, -1 / L, 1 / C, -1 / (Ro * C);
+    A1 << 0, 0, 0, -1 / (Ro * C);
+    G << 1 / L, 0, 0, -1 / C;
+    const Vector2 p(vin, iload);
+    const Vector2 b0 = A0 * xs + G * p, b1 = A1 * xs + G * p;
+    const Vector2 w = d.P * (A1 - A0) * xs;  // P D x*
+    return std::fabs(b0.dot(w) * b1.dot(w)) / (2.0 * 200e3 * (std::fabs(b0.dot(w)) + std::fabs(b1.dot(w))));
+  };
   for (size_t i = 0; i < d.schedule.vin_V.size(); ++i)
     for (size_t j = 0; j < d.schedule.iload_A.size(); ++j) {
       const double h = d.schedule.h[i * d.schedule.iload_A.size() + j];
-      EXPECT_NEAR(switching_frequency(c, d.P, {d.schedule.vin_V[i], d.schedule.iload_A[j]}, h), 200e3, 1e-6);
+      const double expected = h_by_hand(d.schedule.vin_V[i], d.schedule.iload_A[j]);
+      EXPECT_NEAR(h, expected, tol::kHandFormulaRel * expected) << i << "," << j;
     }
-  EXPECT_NEAR(switching_frequency(c, d.P, nominal_parameters(c), d.h_nominal), 200e3, 1e-6);
+  EXPECT_NEAR(d.h_nominal, h_by_hand(350.0, 0.0), tol::kHandFormulaRel * d.h_nominal);
   EXPECT_LE(d.fs_range_fixed_h.min_Hz, 200e3);
   EXPECT_GE(d.fs_range_fixed_h.max_Hz, 200e3);
 }

@@ -4,14 +4,26 @@
 namespace boostdesign::tol {
 // Closed-form algebra in double precision (equilibria, residuals, pole placement by formula).
 inline constexpr double kAlgebraRel = 1e-12;
+// A closed form written out by hand in the test against the library's own evaluation of it (h of
+// DESIGN.md §4): the same products in another order, entries 1e3…1e4 whose sums partly cancel
+// (w'b0 against w'b1), so agreement to ~1e-13 measured; 1e-10 leaves room for other circuits.
+inline constexpr double kHandFormulaRel = 1e-10;
 // Eigenvalues of repeated-root pole placement: a root of multiplicity m is only
 // determined to ~eps^(1/m) relative, so m ≤ 3 gives ~5e-6.
 inline constexpr double kRepeatedPoleRel = 1e-4;
 // A root of multiplicity m moves by ~δ^(1/m) under a relative perturbation δ of the matrix;
 // repeated-pole checks use λ·kPolePerturbation^(1/m) (the characteristic polynomial check is tight).
 inline constexpr double kPolePerturbation = 1e-10;
-// Two independent solvers (Ipopt, NLopt) converging to the same analytic center.
-inline constexpr double kSolverAgreementRel = 1e-4;
+// Two independent solvers (Ipopt, NLopt) converging to the same analytic center, relative
+// Frobenius distance of their P: both stop at a squared Newton decrement ≤ 1e-16, so
+// ‖x - x*‖ ≲ 1e-8 in the barrier's Hessian norm. Measured 6.6e-10 (paper), 5.4e-11
+// (ev_400to800), 1.3e-13 (ro_range): 1e-8 is 15× the worst.
+inline constexpr double kSolverAgreementRel = 1e-8;
+// ᾱ of the paper circuit (Table I), measured: the bisection's bracket is [850.8453, 850.8530]
+// 1/s. The reported lower end is within the bisection's relative width 1e-5 (≈ 0.0085 1/s) of
+// the true ᾱ, so 850.85 ± 0.01 holds whatever the bisection's path.
+inline constexpr double kPaperAlphaMax = 850.85;
+inline constexpr double kPaperAlphaMaxAbs = 0.01;
 // ᾱ bisection accuracy required by the issue.
 inline constexpr double kAlphaMaxRel = 1e-3;
 // Monte Carlo statistics (sweeps): an estimate must lie within this many standard errors of its

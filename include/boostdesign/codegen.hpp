@@ -32,6 +32,8 @@ inline constexpr int kMinSamplesPerSwitchingPeriod = 10;
 
 // "paper" → "paper": the design name as a C identifier fragment (letters, digits, '_';
 // anything else becomes '_', upper case is lowered). Symbols are bd_<id>_*, macros BD_<ID>_*.
+// A name with capitals gets its case pattern as a decimal prefix ("Paper" → "1_paper"), so names
+// that differ only in case never share symbols, macros or include guards.
 std::string c_identifier(const std::string& design_name);
 
 // FNV-1a 64-bit hash of resolved_config(design.config).dump() as "fnv1a64:<16 hex digits>".

@@ -28,6 +28,7 @@ enum class GainStatus {
   Ok,            // every eigenvalue of A_p - κ G C_p placed at -λ
   Unobservable,  // (A_p, G C_p) not observable: no κ exists
   Unsupported,   // observable but not placeable by the supported construction (see message)
+  PlacementFailed,  // the construction ran but the poles of A_p - κ G C_p miss -λ (checked after every placement)
 };
 
 struct EstimatorGain {

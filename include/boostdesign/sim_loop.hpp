@@ -395,6 +395,13 @@ template <class Controller, class Drive, class Sink>
   sink(smp);
 }
 
+// The state and the controller's signals (p̂, s, h) are all finite: a plant whose state is
+// still finite can drive the controller's products to inf - inf (issue 11).
+template <class Controller, class VecN>
+bool run_is_finite(const Controller& ctrl, const VecN& x) {
+  return std::isfinite(x.sum() + ctrl.estimate().sum() + ctrl.surface() + ctrl.width());
+}
+
 struct LoopOutcome {
   SimStatus status = SimStatus::Completed;
   long steps = 0;
@@ -479,9 +486,9 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
     if (++ctrl_count == ls.ctrl_every) ctrl_count = 0;
 
     if (dec_count == 0) {
-      if (!std::isfinite(x.sum())) {
+      if (!run_is_finite(ctrl, x)) {
         out.status = SimStatus::NonFinite;
-        out.message = "state not finite at t = " + std::to_string(k * ls.Ts_s) + " s";
+        out.message = "state or controller signal (p_hat, s, h) not finite at t = " + std::to_string(k * ls.Ts_s) + " s";
         out.steps = k;
         metrics.finish(k, blk, out.switches);
         return out;
@@ -543,6 +550,10 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
   }
   out.steps = ls.n_steps;
   metrics.finish(ls.n_steps, blk, out.switches);
+  if (!run_is_finite(ctrl, x)) {  // since the last decimated check
+    out.status = SimStatus::NonFinite;
+    out.message = "state or controller signal (p_hat, s, h) not finite at t_end";
+  }
   return out;
 }
 

@@ -132,6 +132,7 @@ struct SweepCounts {
   std::uint64_t invalid_config = 0;
   std::uint64_t infeasible = 0;
   std::uint64_t solver_failure = 0;
+  std::uint64_t design_refused = 0;
   std::uint64_t validation_failed = 0;
   std::uint64_t error = 0;  // unexpected exception inside a point (its message is the reason)
 };

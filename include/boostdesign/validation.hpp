@@ -59,7 +59,10 @@ struct ValidationResult {
 // Horizons from the design's sliding poles: S2 is time-scaled so that its shortest segment
 // (0.05 s in the paper) lasts 2.5 × the slowest reported 2 % settling time divided by the
 // non-steady fraction (0.8), at least 0.1 of the paper's; each corner run lasts
-// max(5 ms, 3 × slowest settling time) / 0.8. Both × options.time_scale.
+// max(5 ms, 3 × slowest settling time) / 0.8. Both × options.time_scale. Throws ConfigError
+// before the first step when the runs together would exceed sim_limits::kMaxValidationSteps
+// (a tiny estimator.lambda, a huge fs or a tiny Ts), and Interrupted (interrupt.hpp) after a run
+// that a signal stopped.
 ValidationResult validate_design(const Design& design, const ValidationOptions& options = {});
 
 // report.json["validation"]: {"pass", "reason", "criteria": {vo_tol_rel, fs_tol_rel, p_tol_rel},
