@@ -3,6 +3,7 @@
 // and the plotter started without a shell. Every class ends in its documented exit code, one
 // line on stderr, and nothing half-written.
 #include <gtest/gtest.h>
+#include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
