@@ -331,6 +331,9 @@ int run_merge(const std::vector<std::string>& dirs, const std::string& out_dir, 
   bd::SweepOutcome outcome;
   try {
     outcome = bd::merge_shards(dirs, out_dir);
+  } catch (const bd::Interrupted& e) {
+    std::cerr << "boostdesign: merge " << e.what() << ": no result written\n";
+    return exit_code_for_signal(e.signal);
   } catch (const bd::OutputError& e) {
     std::cerr << "boostdesign: merge: " << e.what() << '\n';
     return kOutputError;

@@ -76,6 +76,17 @@ void finish(PipelineResult& r, const PipelineOptions& o) {
     // Everything is rendered before anything touches the disk: a refusal (codegen) or a size
     // bound leaves no folder and no file behind.
     const std::vector<std::string> names = artifact_names(d);
+    auto too_big = [&](std::size_t i, std::size_t bytes) {
+      if (bytes <= kMaxArtifactBytes) return false;
+      r.status = RunStatus::InvalidConfig;
+      r.message = names[i] + " would be " + std::to_string(bytes) + " bytes: every output is limited to " +
+                  std::to_string(kMaxArtifactBytes) + " bytes (" + size_text(kMaxArtifactBytes) + ")";
+      return true;
+    };
+    // design.json first: the config is the only input that can make an output huge, so its bound
+    // is checked before the generators (which hash the same config) run on it.
+    std::string design_json = resolved_config(d.config).dump(2) + "\n";
+    if (too_big(names.size() - 1, design_json.size())) return;
     std::vector<std::string> texts;
     try {
       texts.push_back(params_header(d, d.config.firmware.precision));
@@ -87,14 +98,9 @@ void finish(PipelineResult& r, const PipelineOptions& o) {
       return;
     }
     texts.push_back(r.report.dump(2) + "\n");
-    texts.push_back(resolved_config(d.config).dump(2) + "\n");
+    texts.push_back(std::move(design_json));
     for (std::size_t i = 0; i < texts.size(); ++i)
-      if (texts[i].size() > kMaxArtifactBytes) {
-        r.status = RunStatus::InvalidConfig;
-        r.message = names[i] + " would be " + size_text(texts[i].size()) +
-                    ": every output is limited to " + size_text(kMaxArtifactBytes);
-        return;
-      }
+      if (too_big(i, texts[i].size())) return;
     r.out_dir = o.out_dir.empty() ? "outputs/" + d.config.name : o.out_dir;
     make_directories(r.out_dir);
     AtomicFileSet files;

@@ -11,6 +11,7 @@
 
 #include <unistd.h>
 
+#include "boostdesign/interrupt.hpp"
 #include "boostdesign/io.hpp"
 #include "boostdesign/units.hpp"
 #include "sweep_detail.hpp"
@@ -403,6 +404,7 @@ SweepOutcome merge_shards(const std::vector<std::string>& shard_dirs, const std:
   // Point p is row p / N of shard p % N + 1: an interleave, streamed line by line.
   std::string line;
   for (std::uint64_t p = 0; p < first.sweep_points; ++p) {
+    if ((p & 0xFFF) == 0) throw_if_interrupted();  // the staged files' destructors clean up
     const unsigned k = static_cast<unsigned>(p % n);
     if (!std::getline(rows[k], line)) merge_fail(sources[k] + " ends before point " + std::to_string(p));
     if (row_point(line, sources[k]) != p)

@@ -164,6 +164,7 @@ bool send_frame(int fd, std::uint64_t id, const std::string& payload) {
   int status = 0;
   try {
     for (std::uint64_t j = w; j < local && status == 0; j += n) {
+      if (interrupt_signal() != 0) throw Interrupted(interrupt_signal());
       const std::uint64_t id = first + j * stride;
       if (!send_frame(fd, id, point_line(spec, columns, id, validate))) status = 2;
     }

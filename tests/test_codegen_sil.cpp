@@ -19,6 +19,7 @@
 #include "codegen/golden/paper_controller.h"
 #include "codegen/golden/polynomial_controller.h"
 #include "codegen/support.hpp"
+#include "tolerances.hpp"
 
 using namespace boostdesign;
 using namespace boostdesign::testing;
@@ -132,8 +133,8 @@ void expect_agreement(const Design& d, const Trace& c, const Trace& ref, const s
   // the raw figure is printed above for the record.
   EXPECT_LE(a.vo_avg_rms_V, 0.1) << what;
   EXPECT_LE(a.switch_rel, 0.01) << what;
-  EXPECT_LE(a.p1_rel, 1e-3) << what;
-  EXPECT_LE(a.p2_rel, 1e-3) << what;
+  EXPECT_LE(a.p1_rel, tol::kSilParamRel) << what;
+  EXPECT_LE(a.p2_rel, tol::kSilParamRel) << what;
   EXPECT_GT(ref.result.switch_count, 1000) << what;  // a switching run, not a stalled one
 }
 

@@ -289,6 +289,23 @@ TEST(PipelineBounds, WorkBeyondTheBoundIsRefusedAtOnce) {
   }
 }
 
+// An output beyond the size bound is refused before anything is written (a value kept verbatim,
+// such as "scenarios", used to be re-printed into an 800 MB design.json).
+TEST(PipelineBounds, OversizedOutputIsRefusedBeforeWriting) {
+  const std::string dir = fresh_dir("pipeline_output_size");
+  Config cfg = parse_config(paper_json());
+  cfg.extra["scenarios"] = std::string(kMaxArtifactBytes + 1, 'x');  // past the loader, on purpose
+  PipelineOptions o;
+  o.validate = false;
+  o.out_dir = dir + "/out";
+  const PipelineResult r = run_pipeline(cfg, o);
+  EXPECT_EQ(r.status, RunStatus::InvalidConfig);
+  EXPECT_NE(r.message.find("design.json would be 6711"), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find("bytes: every output is limited to 67108864 bytes (64 MiB)"), std::string::npos)
+      << r.message;
+  EXPECT_FALSE(fs::exists(dir + "/out"));
+}
+
 // ---------------------------------------------------------------- all-or-nothing outputs
 
 // Rollback: when one rename of the set fails, the files already renamed get their old contents

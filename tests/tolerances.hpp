@@ -52,6 +52,13 @@ inline constexpr double kCodegenDoubleRel = 1e-9;
 inline constexpr double kCodegenFloatParamRel = 2e-5;
 inline constexpr double kCodegenFloatSurfaceRel = 2e-4;
 inline constexpr double kCodegenFloatWidthRel = 1e-5;
+// Software in the loop (test_codegen_sil.cpp): the float C controller against the double
+// reference over whole closed-loop runs, max |p̂ difference| relative to the parameter's scale.
+// Measured (2026-12-16, this estimator): p̂1 3.75e-6 / p̂2 4.75e-5 (paper S2), 2.36e-6 / 3.08e-5
+// (paper corner 400 V, 20 A), 8.04e-6 / 1.07e-4 (polynomial S2). The bound stays at 1e-3 (10–250×
+// those) on purpose while the estimator's sampled form is being replaced (issue 9): its float
+// error will move; tighten to ~3× the new measured figures once that lands.
+inline constexpr double kSilParamRel = 1e-3;
 }  // namespace boostdesign::tol
 
 // Simulator (tests/test_sim_*.cpp).
