@@ -406,6 +406,23 @@ TEST(PipelineSignals, InterruptedRunsLeaveNoTemporaries) {
   }
 }
 
+// A kill -9 cannot clean up: its temporary stays, and the next run writing the same outputs
+// removes it.
+TEST(PipelineSignals, RerunAfterKillNineRemovesItsTemporaries) {
+  const std::string dir = fresh_dir("pipeline_kill9");
+  const std::string paper = source_dir() + "/configs/paper.json";
+  const Child child = Child::start({"simulate", paper, "--t-end", "5", "--decimation", "200", "-q", "-o", "out"}, dir);
+  ASSERT_GT(child.pid, 0);
+  ASSERT_TRUE(wait_for_temporary(dir + "/out"));
+  kill(child.pid, SIGKILL);
+  EXPECT_EQ(child.wait(), -SIGKILL);
+  ASSERT_EQ(temporaries(dir + "/out").size(), 1u);  // S2.csv.tmp.<pid>, left behind
+  const CliRun again = run_cli("simulate '" + paper + "' --t-end 0.01 -q -o out", dir);
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_TRUE(temporaries(dir + "/out").empty());
+  EXPECT_EQ(tree(dir + "/out"), (std::set<std::string>{"S2.csv", "S2_metrics.json"}));
+}
+
 // ---------------------------------------------------------------- generated C
 
 // Names that differ only in case get distinct symbols, macros and include guards: both designs'
