@@ -90,7 +90,10 @@ int run_synth(const SynthArgs& a) {
   o.validate = !a.no_validate;
   o.report.include_timings = a.timings;
   o.out_dir = a.out_dir;  // empty: outputs/<name>
-  if (o.validate && !a.quiet && !a.json) std::cerr << "validating in the simulator...\n";
+  if (!a.quiet && !a.json)
+    o.on_validation_start = [](const bd::Design& d) {
+      std::cerr << "validating " << d.config.name << " in the simulator...\n";
+    };
   const bd::PipelineResult r = bd::run_pipeline_file(a.config_path, o);
   print_outcome(r);
   const bool written = r.status == bd::RunStatus::Done || r.status == bd::RunStatus::ValidationFailed;

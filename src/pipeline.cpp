@@ -67,6 +67,7 @@ void finish(PipelineResult& r, const PipelineOptions& o) {
   }
   bool validated_ok = true;
   if (o.validate) {
+    if (o.on_validation_start) o.on_validation_start(d);
     r.validation = validate_design(d, o.validation);
     throw_if_interrupted();
     r.report["validation"] = validation_json(*r.validation);

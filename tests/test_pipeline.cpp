@@ -172,6 +172,8 @@ TEST(PipelineExit, HugeAlphaIsInfeasibleNotSolverFailure) {
     EXPECT_FALSE(fs::exists(dir + "/out")) << alpha;
     const CliRun js = run_cli("synth c.json --no-validate --json -o out", dir);
     EXPECT_EQ(json::parse(js.out)["status"], "infeasible");
+    // With validation on, the progress line is printed only when validation starts: still one line.
+    expect_one_line(run_cli("synth c.json -o out", dir), "is not feasible");
   }
 }
 

@@ -3,6 +3,7 @@
 // design step. The outcome is a RunStatus; exit codes are a CLI concern (src/main.cpp).
 #pragma once
 
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -40,6 +41,9 @@ struct PipelineOptions {
   bool write_artifacts = true;         // false: stop after validation (sweep points, simulate)
   std::string out_dir;                 // artifacts go here (created); empty: outputs/<name>
   ReportOptions report;
+  // Called once, just before validation starts (the CLI prints a progress line; the library never
+  // prints).
+  std::function<void(const Design&)> on_validation_start;
 };
 
 // Artifacts above this size are refused (InvalidConfig) before anything is written.
