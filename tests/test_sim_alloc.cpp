@@ -17,11 +17,25 @@
 
 #include "paper_design.hpp"
 
+// Sanitizer builds own malloc (ASan intercepts it): there the C allocator is not replaced and
+// only operator new is counted.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define BOOSTDESIGN_COUNT_MALLOC 0
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
+#define BOOSTDESIGN_COUNT_MALLOC 0
+#endif
+#endif
+#ifndef BOOSTDESIGN_COUNT_MALLOC
+#define BOOSTDESIGN_COUNT_MALLOC 1
+#endif
+
 namespace {
 std::atomic<long> g_new{0};     // operator new
 std::atomic<long> g_malloc{0};  // malloc, calloc, realloc, aligned allocations
 }  // namespace
 
+#if BOOSTDESIGN_COUNT_MALLOC
 // glibc's allocator proper, so that the replacements below can count and forward.
 extern "C" {
 void* __libc_malloc(std::size_t);
@@ -53,14 +67,20 @@ int posix_memalign(void** out, std::size_t alignment, std::size_t n) {
 }
 void free(void* p) { __libc_free(p); }
 }
+#define BOOSTDESIGN_RAW_MALLOC __libc_malloc
+#define BOOSTDESIGN_RAW_FREE __libc_free
+#else
+#define BOOSTDESIGN_RAW_MALLOC std::malloc
+#define BOOSTDESIGN_RAW_FREE std::free
+#endif
 
 void* operator new(std::size_t n) {
   g_new.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = __libc_malloc(n > 0 ? n : 1)) return p;  // not counted twice as a malloc
+  if (void* p = BOOSTDESIGN_RAW_MALLOC(n > 0 ? n : 1)) return p;  // not counted twice as a malloc
   throw std::bad_alloc();
 }
-void operator delete(void* p) noexcept { __libc_free(p); }
-void operator delete(void* p, std::size_t) noexcept { __libc_free(p); }
+void operator delete(void* p) noexcept { BOOSTDESIGN_RAW_FREE(p); }
+void operator delete(void* p, std::size_t) noexcept { BOOSTDESIGN_RAW_FREE(p); }
 
 namespace bd = boostdesign;
 
@@ -115,6 +135,7 @@ TEST(SimAllocation, StepLoopAllocatesNothingWhateverTheHorizon) {
         EXPECT_EQ(long_run.mallocs, short_run.mallocs) << what;
         EXPECT_GT(short_run.news, 0) << what;  // the counter does count (set-up allocates)
       }
+  if (!BOOSTDESIGN_COUNT_MALLOC) GTEST_SKIP() << "skipped: malloc counting under a sanitizer (it owns malloc)";
   // The malloc counter counts too: a direct call is seen.
   const long before = g_malloc.load();
   void* volatile p = std::malloc(16);
