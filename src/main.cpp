@@ -64,7 +64,7 @@ int exit_code_for_signal(int sig) { return kSignalBase + sig; }
 
 std::string default_out_dir(const bd::Config& cfg) { return "outputs/" + cfg.name; }
 
-// The one line for an outcome that is not Done (validation failures are printed by the caller).
+// The one line for an outcome that is not Done.
 void print_outcome(const bd::PipelineResult& r) {
   if (r.status == bd::RunStatus::Done) return;
   const bool named = r.designed && r.status != bd::RunStatus::OutputError && r.status != bd::RunStatus::InvalidConfig;
@@ -223,7 +223,11 @@ int run_simulate(const SimulateArgs& a) {
     files.stage(metrics_path, bd::metrics_json(result).dump(2) + "\n");
     files.commit();
   } catch (const bd::ConfigError& e) {
-    std::cerr << "boostdesign: invalid config " << a.config_path << ": " << e.what() << '\n';
+    // An option's bound (--decimation) names the option; anything else comes from the config.
+    if (e.path().rfind("--", 0) == 0)
+      std::cerr << "boostdesign: " << e.what() << '\n';
+    else
+      std::cerr << "boostdesign: invalid config " << a.config_path << ": " << e.what() << '\n';
     return kInvalidInput;
   } catch (const std::exception& e) {
     std::cerr << "boostdesign: " << e.what() << '\n';

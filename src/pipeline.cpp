@@ -147,7 +147,6 @@ PipelineResult run_pipeline(const Config& config, const PipelineOptions& o) {
     r.status = RunStatus::InternalError;
     r.message = std::string("internal error: ") + e.what();
   }
-  if (r.status == RunStatus::InvalidConfig || r.status == RunStatus::Interrupted) r.files.clear();
   return r;
 }
 
