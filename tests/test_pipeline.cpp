@@ -408,6 +408,28 @@ TEST(PipelineSignals, InterruptedRunsLeaveNoTemporaries) {
   }
 }
 
+// SIGINT while synth validates (a slow estimator, λ = 40 1/s: about 5 s of validation runs):
+// exit 130, and neither the output folder nor any artifact exists (they come after validation).
+TEST(PipelineSignals, SynthInterruptedDuringValidationWritesNothing) {
+  const std::string dir = fresh_dir("pipeline_synth_sigint");
+  json j = paper_json();
+  j["estimator"]["lambda"] = 40;
+  write_json(dir + "/slow.json", j);
+  const Child child = Child::start({"synth", "slow.json", "-o", "out"}, dir);
+  ASSERT_GT(child.pid, 0);
+  bool validating = false;
+  for (int i = 0; i < 6000 && !validating; ++i) {
+    validating = slurp(dir + "/.child_err").find("validating paper") != std::string::npos;
+    if (!validating) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_TRUE(validating);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  kill(child.pid, SIGINT);
+  EXPECT_EQ(child.wait(), 130) << slurp(dir + "/.child_err");
+  EXPECT_NE(slurp(dir + "/.child_err").find("paper: interrupted by signal 2"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir + "/out"));
+}
+
 // A kill -9 cannot clean up: its temporary stays, and the next run writing the same outputs
 // removes it.
 TEST(PipelineSignals, RerunAfterKillNineRemovesItsTemporaries) {

@@ -3,6 +3,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <string>
 
 #include "boostdesign/config.hpp"
 #include "boostdesign/design.hpp"
@@ -116,7 +117,15 @@ TEST_P(ShippedConfig, SynthesizesACertifiedDesign) {
   const DesignResult r = synthesize(load(GetParam()));
   ASSERT_EQ(r.status, DesignStatus::Done) << r.message;
   expect_certified(r.design);
-  EXPECT_LT(r.design.crosscheck_rel_diff, tol::kSolverAgreementRel);
+  // rel_diff = -1 means "no cross-check", which a bare `< tol` would pass: state it instead.
+  if (std::string(GetParam()) == "lv_12to24.json") {
+    // Known gap: NLopt LD_LBFGS returns NLOPT_SUCCESS after 4 iterations away from the center on
+    // this circuit, so the report has no cross-check. When that is fixed, drop this branch.
+    EXPECT_EQ(r.design.crosscheck_rel_diff, -1.0);
+  } else {
+    EXPECT_GE(r.design.crosscheck_rel_diff, 0.0);
+    EXPECT_LT(r.design.crosscheck_rel_diff, tol::kSolverAgreementRel);
+  }
   for (const SlidingPoint& s : r.design.sliding) EXPECT_LT(s.pole_per_s, 0.0);
 }
 INSTANTIATE_TEST_SUITE_P(Configs, ShippedConfig,
