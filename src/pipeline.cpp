@@ -70,7 +70,7 @@ void finish(PipelineResult& r, const PipelineOptions& o) {
     if (o.on_validation_start) o.on_validation_start(d);
     r.validation = validate_design(d, o.validation);
     throw_if_interrupted();
-    r.report["validation"] = validation_json(*r.validation);
+    if (o.write_artifacts) r.report["validation"] = validation_json(*r.validation);
     validated_ok = r.validation->pass;
   }
   if (o.write_artifacts) {
@@ -126,7 +126,7 @@ PipelineResult run_pipeline(const Config& config, const PipelineOptions& o) {
     if (o.precision) cfg.firmware.precision = *o.precision;
     r.design = synthesize(cfg);
     r.designed = true;
-    r.report = design_report(r.design, o.report);
+    if (o.write_artifacts) r.report = design_report(r.design, o.report);  // sweep points skip the JSON
     switch (r.design.status) {
       case DesignStatus::Done: finish(r, o); break;
       case DesignStatus::Infeasible: r.status = RunStatus::Infeasible; break;

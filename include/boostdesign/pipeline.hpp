@@ -57,7 +57,7 @@ struct PipelineResult {
   bool designed = false;   // the design step returned (design below is filled)
   DesignResult design;
   std::optional<ValidationResult> validation;
-  nlohmann::json report;   // report.json, once designed
+  nlohmann::json report;   // report.json, once designed (built only with write_artifacts)
   std::string out_dir;     // where the artifacts went
   std::vector<std::string> files;  // written artifacts, in commit order
   int signal = 0;          // Interrupted: the signal number
