@@ -322,6 +322,9 @@ SteadyState simulate_steady(const Design& d, const LoopModel& L, SwitchingContro
 // iterate (off by the last change of h and the correction). Window: 500 periods with noise
 // (statistical error ≈ 0.4 % in fs for the paper's noise), 300 without (the threshold dither's
 // statistical error is smaller than the noise's).
+// Simulated steps a calibration may take: ~40 s at 50 M steps/s.
+constexpr double kMaxCalibrationSteps = 2e9;
+
 SimulationBudget budget_for(const Design& d, const LoopModel& L, const Vector2& p, bool warm) {
   const double pole = std::fabs(sliding_pole(d.config.circuit, d.P, p));
   const double tau_periods = d.fs_target_Hz / std::max(pole, 1e-9);
@@ -359,6 +362,23 @@ CalibrationResult calibrate_hysteresis(const Design& d) {
   const Circuit& c = d.config.circuit;
   const LoopModel L = loop_model(d);
   const Tolerance tol = tolerance_for(L);
+  if (L.method() == SteadyStateMethod::Simulation) {
+    // Bounded work (issue 11): the simulated steps of a typical calibration (4 evaluations a node
+    // at the cold budget of the slowest sliding pole of the box), refused before the first step.
+    double periods = 0.0;
+    for (const Vector2& p : report_points(c)) {
+      const SimulationBudget b = budget_for(d, L, p, false);
+      periods = std::max(periods, b.settle_periods + b.window_periods);
+    }
+    const double step_s = L.noise || L.continuous_comparator ? L.Ts_s : L.period_s;
+    const double steps = 4.0 * static_cast<double>(d.schedule.h.size()) * periods / (d.fs_target_Hz * step_s);
+    if (!(steps <= kMaxCalibrationSteps))
+      throw ConfigError("hysteresis.calibration", "\"implementation\"",
+                        "the calibration would simulate about " + format_number(std::round(steps)) +
+                            " steps (simulation step " + format_number(step_s) + " s), beyond the bound of " +
+                            format_number(kMaxCalibrationSteps) +
+                            ": lengthen simulation.Ts or the control period, or use \"formula\"");
+  }
   const double fs_target = d.fs_target_Hz, vo_ref = c.vo_ref_V;
   CalibrationResult res;
   res.method = L.method();

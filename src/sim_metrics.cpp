@@ -12,6 +12,7 @@ const char* to_string(SimStatus s) {
     case SimStatus::ChatteringGuard: return "chattering_guard";
     case SimStatus::NonFinite: return "non_finite";
     case SimStatus::Unsupported: return "unsupported";
+    case SimStatus::Interrupted: return "interrupted";
   }
   return "unknown";
 }
@@ -123,10 +124,20 @@ void MetricsAccumulator::close_segment(long k_stop, BlockSums& open, long switch
     cur_.vin_mean = window_.p1 / n;
     cur_.iload_mean = window_.p2 / n;
     // 2 % settling on the cycle-averaged vo: the last block outside ±2 % of the peak deviation
-    // from the final (steady-state) value; deviations below 1e-4 vo* do not count.
-    double max_dev = 0.0;
-    for (double m : block_mean_) max_dev = std::max(max_dev, std::fabs(m - cur_.vo_mean));
-    const double band = std::max(0.02 * max_dev, 1e-4 * vo_ref_);
+    // from the final (steady-state) value; deviations below 1e-4 vo*, or within 3 standard
+    // deviations of the steady window's own cycle averages (noise, threshold dither), do not count.
+    double max_dev = 0.0, window_sq = 0.0;
+    long window_blocks = 0;
+    for (size_t i = 0; i < block_mean_.size(); ++i) {
+      const double dev = std::fabs(block_mean_[i] - cur_.vo_mean);
+      max_dev = std::max(max_dev, dev);
+      if (block_end_[i] - block_len_[i] >= window_start_) {
+        window_sq += dev * dev;
+        ++window_blocks;
+      }
+    }
+    const double window_std = window_blocks > 1 ? std::sqrt(window_sq / static_cast<double>(window_blocks)) : 0.0;
+    const double band = std::max({0.02 * max_dev, 1e-4 * vo_ref_, 3.0 * window_std});
     long last_out = seg_k0_;
     for (size_t i = 0; i < block_mean_.size(); ++i)
       if (std::fabs(block_mean_[i] - cur_.vo_mean) > band) last_out = block_end_[i];

@@ -11,6 +11,7 @@
 
 #include <unistd.h>
 
+#include "boostdesign/interrupt.hpp"
 #include "boostdesign/io.hpp"
 #include "boostdesign/units.hpp"
 #include "sweep_detail.hpp"
@@ -21,9 +22,10 @@ using json = nlohmann::json;
 using ojson = nlohmann::ordered_json;
 
 StagedFile::StagedFile(std::string path) : path_(std::move(path)) {
-  temp_ = path_ + ".tmp." + std::to_string(::getpid());
+  remove_stale_temporaries(path_);
+  temp_ = temp_path_for(path_);
   file_ = std::fopen(temp_.c_str(), "wb");
-  if (file_ == nullptr) throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno));
+  if (file_ == nullptr) throw OutputError("cannot write " + path_ + ": " + std::strerror(errno));
 }
 
 StagedFile::~StagedFile() {
@@ -33,7 +35,7 @@ StagedFile::~StagedFile() {
 
 void StagedFile::write(std::string_view text) {
   if (file_ == nullptr || std::fwrite(text.data(), 1, text.size(), file_) != text.size())
-    throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno));
+    throw OutputError("cannot write " + path_ + ": " + std::strerror(errno));
 }
 
 void StagedFile::close() {
@@ -41,13 +43,19 @@ void StagedFile::close() {
   const bool ok = std::fflush(file_) == 0 && ::fsync(::fileno(file_)) == 0;
   const bool closed = std::fclose(file_) == 0;
   file_ = nullptr;
-  if (!ok || !closed) throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno));
+  if (!ok || !closed) throw OutputError("cannot write " + path_ + ": " + std::strerror(errno));
+}
+
+void StagedFile::hand_over(AtomicFileSet& set) {
+  close();
+  set.adopt(temp_, path_);
+  committed_ = true;  // the set owns the temporary now
 }
 
 void StagedFile::commit() {
   close();
   if (std::rename(temp_.c_str(), path_.c_str()) != 0)
-    throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno));
+    throw OutputError("cannot write " + path_ + ": " + std::strerror(errno));
   committed_ = true;
 }
 
@@ -153,6 +161,7 @@ struct Accumulator {
       if (status == "invalid_config") ++counts.invalid_config;
       else if (status == "infeasible") ++counts.infeasible;
       else if (status == "solver_failure") ++counts.solver_failure;
+      else if (status == "design_refused") ++counts.design_refused;
       else if (status == "validation_failed") ++counts.validation_failed;
       else ++counts.error;
     }
@@ -187,6 +196,7 @@ ojson summary_head(const OutputMeta& meta, const Accumulator& acc, const ColumnR
                  {"invalid_config", acc.counts.invalid_config},
                  {"infeasible", acc.counts.infeasible},
                  {"solver_failure", acc.counts.solver_failure},
+                 {"design_refused", acc.counts.design_refused},
                  {"validation_failed", acc.counts.validation_failed},
                  {"error", acc.counts.error}};
   ojson worst = ojson::object();
@@ -285,7 +295,7 @@ SweepOutcome finalize_outputs(const OutputMeta& meta, StagedFile& jsonl, const s
   summary.write(first_failing ? "]\n}\n" : "\n  ]\n}\n");
 
   std::unique_ptr<StagedFile> shard;
-  if (meta.shard_count > 1) {
+  if (meta.sharded) {
     shard = std::make_unique<StagedFile>(output_path(out_dir, kShard));
     ojson s;
     s["format"] = 1;
@@ -300,11 +310,13 @@ SweepOutcome finalize_outputs(const OutputMeta& meta, StagedFile& jsonl, const s
 
   SweepOutcome outcome;
   outcome.counts = acc.counts;
+  AtomicFileSet set;  // all or nothing over an earlier result set
   for (StagedFile* f : {&jsonl, &csv, &junit, &summary, shard.get()}) {
     if (f == nullptr) continue;
-    f->commit();
+    f->hand_over(set);
     outcome.files.push_back(f->path());
   }
+  set.commit();
   // An unsharded output directory must not keep a stale shard marker from an earlier run.
   if (!shard) std::remove(output_path(out_dir, kShard).c_str());
   return outcome;
@@ -392,6 +404,7 @@ SweepOutcome merge_shards(const std::vector<std::string>& shard_dirs, const std:
   // Point p is row p / N of shard p % N + 1: an interleave, streamed line by line.
   std::string line;
   for (std::uint64_t p = 0; p < first.sweep_points; ++p) {
+    if ((p & 0xFFF) == 0) throw_if_interrupted();  // the staged files' destructors clean up
     const unsigned k = static_cast<unsigned>(p % n);
     if (!std::getline(rows[k], line)) merge_fail(sources[k] + " ends before point " + std::to_string(p));
     if (row_point(line, sources[k]) != p)
