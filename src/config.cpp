@@ -20,7 +20,9 @@
 #include <utility>
 #include <vector>
 
+#include "boostdesign/scenario.hpp"
 #include "boostdesign/units.hpp"
+#include "json_reader.hpp"
 
 namespace boostdesign {
 
@@ -53,30 +55,10 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-[[noreturn]] void fail(const std::string& path, const std::string& value, const std::string& rule) {
-  throw ConfigError(path, value, rule);
-}
+using input::fail;
+using input::join;
 
-const char* type_name(const json& j) {
-  switch (j.type()) {
-    case json::value_t::null:
-      return "null";
-    case json::value_t::object:
-      return "an object";
-    case json::value_t::array:
-      return "an array";
-    case json::value_t::string:
-      return "a string";
-    case json::value_t::boolean:
-      return "a boolean";
-    case json::value_t::binary:
-      return "binary data";
-    case json::value_t::discarded:
-      return "a discarded value";
-    default:
-      return "a number";
-  }
-}
+const char* type_name(const json& j) { return input::type_name(j.type()); }
 
 // Derived bounds and defaults in messages: 12 significant digits, so 1/(2·1e-5 s) reads
 // 50000, not 49999.99999999999.
@@ -86,59 +68,14 @@ std::string readable(double v) {
   return buf.data();
 }
 
-std::string join(const std::string& path, std::string_view key) {
-  return path.empty() ? std::string(key) : path + "." + std::string(key);
-}
-
 std::string with_unit(const std::string& number, Unit unit) {
   return unit == Unit::None ? number : number + " " + unit_symbol(unit);
-}
-
-// Case-insensitive Levenshtein distance, for "did you mean".
-std::size_t edit_distance(std::string_view a, std::string_view b) {
-  auto lower = [](char c) { return c >= 'A' && c <= 'Z' ? static_cast<char>(c - 'A' + 'a') : c; };
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diagonal = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t above = row[j];
-      const std::size_t substitution = diagonal + (lower(a[i - 1]) == lower(b[j - 1]) ? 0 : 1);
-      row[j] = std::min({above + 1, row[j - 1] + 1, substitution});
-      diagonal = above;
-    }
-  }
-  return row[b.size()];
-}
-
-// The closest candidate when it is plausibly a typo of `word` (at most 2 edits, and at
-// most half the length), else nullopt.
-template <class Candidates>
-std::optional<std::string> closest(std::string_view word, const Candidates& candidates) {
-  std::optional<std::string> best;
-  std::size_t best_distance = 3;
-  for (std::string_view c : candidates) {
-    const std::size_t d = edit_distance(word, c);
-    if (d < best_distance && 2 * d <= std::max(word.size(), c.size())) {
-      best_distance = d;
-      best = std::string(c);
-    }
-  }
-  return best;
 }
 
 using Keys = std::initializer_list<std::string_view>;
 
 void check_known_keys(const json& obj, const std::string& path, Keys keys) {
-  for (auto it = obj.begin(); it != obj.end(); ++it) {
-    if (std::find(keys.begin(), keys.end(), it.key()) != keys.end()) continue;
-    std::string rule = "unknown key";
-    if (auto guess = closest(it.key(), keys)) rule += " (did you mean " + join(path, *guess) + "?)";
-    rule += "; allowed here: ";
-    for (std::string_view k : keys) rule += (k == *keys.begin() ? "" : ", ") + std::string(k);
-    fail(join(path, it.key()), json_excerpt(it.value()), rule);
-  }
+  input::check_known_keys(obj, path, keys);
 }
 
 // A JSON object with its dotted path.
@@ -354,9 +291,10 @@ E read_enum(const Obj& o, std::string_view key, const Names<E, N>& names, E fall
     rule += std::string(texts.empty() ? " \"" : ", \"") + std::string(entry.first) + "\"";
     texts.push_back(entry.first);
   }
-  if (j->is_string())
-    if (auto guess = closest(j->get<std::string>(), texts))
-      rule += " (did you mean \"" + *guess + "\"?)";
+  if (j->is_string()) {
+    const std::string guess = input::closest(j->get<std::string>(), texts);
+    if (!guess.empty()) rule += " (did you mean \"" + guess + "\"?)";
+  }
   fail(path, json_excerpt(*j), rule);
 }
 
@@ -383,8 +321,14 @@ std::string read_name(const Obj& root) {
 Circuit read_circuit(const Obj& root) {
   const Obj c = section(root, "circuit", {"L", "C", "Ro", "vin", "iload", "vo_ref"}, true);
   Circuit circuit;
-  circuit.L_H = read_number(c, "L", Unit::Henry, kPositive).value;
-  circuit.C_F = read_number(c, "C", Unit::Farad, kPositive).value;
+  const Number L = read_number(c, "L", Unit::Henry, kPositive);
+  if (L.value < limits::kMinInductance_H || L.value > limits::kMaxInductance_H)
+    fail(L.path, L.text, "must be from 1 nH to 1 H (the physical range of a boost inductor)");
+  circuit.L_H = L.value;
+  const Number C = read_number(c, "C", Unit::Farad, kPositive);
+  if (C.value < limits::kMinCapacitance_F || C.value > limits::kMaxCapacitance_F)
+    fail(C.path, C.text, "must be from 1 nF to 10 F (the physical range of an output capacitor)");
+  circuit.C_F = C.value;
   circuit.Ro_ohm = read_range(c, "Ro", Unit::Ohm, kPositive).range();
   const NumberRange vin = read_range(c, "vin", Unit::Volt, kPositive);
   circuit.vin_V = vin.range();
@@ -603,13 +547,6 @@ json matrix_json(const Eigen::MatrixXd& m) {
 
 json range_json(const Range& r) { return {{"nominal", r.nominal}, {"min", r.min}, {"max", r.max}}; }
 
-// nlohmann's parse_error text without its own "[json.exception...] parse error at ...:" prefix.
-std::string parse_error_detail(const std::string& what) {
-  const std::size_t at = what.find("parse error");
-  const std::size_t colon = what.find(": ", at == std::string::npos ? 0 : at);
-  return colon == std::string::npos ? what : what.substr(colon + 2);
-}
-
 }  // namespace
 
 Config parse_config(const json& j) {
@@ -630,40 +567,19 @@ Config parse_config(const json& j) {
   cfg.validation = read_validation(root);
   cfg.firmware = read_firmware(root, cfg.simulation);
   cfg.extra = json::object();
-  if (const json* scenarios = find(root, "scenarios"))
-    cfg.extra["scenarios"] = *scenarios;  // validated by `simulate`
+  if (const json* scenarios = find(root, "scenarios")) {
+    cfg.extra["scenarios"] = *scenarios;
+    custom_scenarios(cfg);  // checked now, not first when `simulate` runs one
+  }
   return cfg;
 }
 
 Config parse_config_text(const std::string& text, const std::string& source) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    // e.byte is the 1-based offset of the last byte read; count lines and columns up to it.
-    const std::size_t offset = std::min<std::size_t>(e.byte > 0 ? e.byte - 1 : 0, text.size());
-    const std::string_view before(text.data(), offset);
-    const auto line = 1 + std::count(before.begin(), before.end(), '\n');
-    const std::size_t newline = before.rfind('\n');
-    const std::size_t column = offset - (newline == std::string_view::npos ? 0 : newline + 1) + 1;
-    fail(source, "",
-         "line " + std::to_string(line) + ", column " + std::to_string(column) +
-             ": malformed JSON: " + parse_error_detail(e.what()));
-  }
-  return parse_config(j);
+  return parse_config(input::parse_json(text, source));
 }
 
 Config load_config(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) fail(path, "", "is a directory, not a config file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail(path, "", std::string("cannot open config file: ") + std::strerror(errno));
-  std::string text;
-  std::array<char, 4096> buf{};
-  while (in.read(buf.data(), buf.size()) || in.gcount() > 0)
-    text.append(buf.data(), static_cast<std::size_t>(in.gcount()));
-  if (in.bad()) fail(path, "", "cannot read config file");
-  return parse_config_text(text, path);
+  return parse_config_text(input::read_input_file(path, "config file"), path);
 }
 
 json resolved_config(const Config& cfg) {

@@ -20,6 +20,7 @@
 #include "boostdesign/simulate.hpp"
 #include "boostdesign/sweep.hpp"
 #include "boostdesign/validation.hpp"
+#include "cli_input.hpp"
 
 namespace bd = boostdesign;
 
@@ -253,7 +254,7 @@ int run_simulate(const SimulateArgs& a) {
 struct SweepArgs {
   std::string sweep_path;
   std::string out_dir = "outputs/sweep";
-  std::string shard;
+  unsigned shard_index = 1, shard_count = 1;  // from --shard, checked while parsing
   unsigned threads = 0;
   bool no_validate = false;
   bool quiet = false;
@@ -300,14 +301,12 @@ int run_sweep_cmd(const SweepArgs& a) {
   bd::SweepOptions options;
   try {
     spec = bd::load_sweep(a.sweep_path);
-    if (!a.shard.empty()) bd::parse_shard(a.shard, options.shard_index, options.shard_count);
   } catch (const bd::ConfigError& e) {
     std::cerr << "boostdesign: invalid sweep file " << a.sweep_path << ": " << e.what() << '\n';
     return kInvalidInput;
-  } catch (const std::invalid_argument& e) {
-    std::cerr << "boostdesign: --shard " << a.shard << ": " << e.what() << '\n';
-    return kInvalidInput;
   }
+  options.shard_index = a.shard_index;
+  options.shard_count = a.shard_count;
   options.threads = a.threads;
   options.validate = !a.no_validate;
   options.out_dir = a.out_dir;
@@ -368,24 +367,37 @@ int main(int argc, char** argv) {
   sim_cmd->add_option("config", sim.config_path, "Config JSON")->required();
   sim_cmd->add_option("-s,--scenario", sim.scenario, "S1, S2, S3 or a scenario named in the config")->capture_default_str();
   sim_cmd->add_option("-o,--out", sim.out_dir, "Output directory (default outputs/<name>/)");
-  sim_cmd->add_option("--t-end", sim.t_end, "Simulated horizon in s (default: the scenario's)");
-  sim_cmd->add_option("--seed", sim.seed, "Noise seed (default: simulation.noise.seed)");
-  sim_cmd->add_option("--decimation", sim.decimation, "Write every N-th step to the CSV (default: automatic)");
+  // Numeric options are read as text and checked by the input layer (cli_input.hpp).
+  sim_cmd->add_option_function<std::string>(
+      "--t-end", [&](const std::string& v) { sim.t_end = bd::cli_input::t_end_s(v); },
+      "Simulated horizon in s (default: the scenario's)");
+  sim_cmd->add_option_function<std::string>(
+      "--seed", [&](const std::string& v) { sim.seed = bd::cli_input::seed(v); },
+      "Noise seed (default: simulation.noise.seed)");
+  sim_cmd->add_option_function<std::string>(
+      "--decimation", [&](const std::string& v) { sim.decimation = bd::cli_input::decimation(v); },
+      "Write every N-th step to the CSV (default: automatic)");
   sim_cmd->add_flag("--event-located", sim.event_located, "Locate switching instants inside the step");
   sim_cmd->add_flag("--no-noise", sim.no_noise, "Disable measurement noise");
   sim_cmd->add_flag("--plot", sim.plot, "Draw PNG figures next to the CSV (python3-matplotlib)");
   sim_cmd->add_flag("-q,--quiet", sim.quiet, "Print nothing but errors");
   sim_cmd->add_option("--irradiance", sim.irradiance_csv,
                       "S3: irradiance CSV 'time in s,irradiance in W/m²' instead of the synthetic profile");
-  sim_cmd->add_option("--irradiance-time-scale", sim.irradiance_time_scale,
-                      "S3: multiply the CSV's times by this (e.g. 1e-3: 400 s of weather in 0.4 s)")
-      ->capture_default_str();
+  sim_cmd->add_option_function<std::string>(
+      "--irradiance-time-scale",
+      [&](const std::string& v) { sim.irradiance_time_scale = bd::cli_input::irradiance_time_scale(v); },
+      "S3: multiply the CSV's times by this (default 1; e.g. 1e-3: 400 s of weather in 0.4 s)");
 
   SweepArgs sweep;
   CLI::App* sweep_cmd = app.add_subcommand("sweep", "Synthesize and validate a grid / Monte Carlo set of designs");
   sweep_cmd->add_option("sweep", sweep.sweep_path, "Sweep JSON (see docs/sweeps.md)")->required();
-  sweep_cmd->add_option("-j,--jobs", sweep.threads, "Threads (default: all cores)");
-  sweep_cmd->add_option("--shard", sweep.shard, "Run shard K of N (K/N, 1-based)");
+  sweep_cmd->add_option_function<std::string>(
+      "-j,--jobs", [&](const std::string& v) { sweep.threads = bd::cli_input::jobs(v); },
+      "Worker processes (default: all cores)");
+  sweep_cmd->add_option_function<std::string>(
+      "--shard",
+      [&](const std::string& v) { bd::parse_shard(v, sweep.shard_index, sweep.shard_count); },
+      "Run shard K of N (K/N, 1-based)");
   sweep_cmd->add_option("-o,--out", sweep.out_dir, "Output directory")->capture_default_str();
   sweep_cmd->add_flag("--no-validate", sweep.no_validate, "Synthesis only");
   sweep_cmd->add_flag("-q,--quiet", sweep.quiet, "No progress, no summary");
@@ -408,6 +420,9 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     app.exit(e);
+    return kInvalidInput;
+  } catch (const bd::ConfigError& e) {  // a numeric option's rule (cli_input.hpp)
+    std::cerr << "boostdesign: invalid option " << e.what() << '\n';
     return kInvalidInput;
   }
   if (synth_cmd->parsed()) return run_synth(synth);

@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <fstream>
+#include <sstream>
 #include <set>
 #include <string>
+#include <string_view>
 
 #include "boostdesign/units.hpp"
+#include "json_reader.hpp"
 
 namespace boostdesign {
 
@@ -59,12 +61,12 @@ double operating_voltage(const PvArray& a, double G, double P) {
 }
 
 [[noreturn]] void bad(const std::string& path, const json& v, const std::string& rule) {
-  throw ConfigError(path, v.dump(), rule);
+  input::fail(path, v.is_null() ? "" : json_excerpt(v), rule);
 }
 
 double read_positive(const json& obj, const std::string& key, const std::string& path) {
   const auto it = obj.find(key);
-  if (it == obj.end()) bad(path + "." + key, json(nullptr), "is required");
+  if (it == obj.end()) bad(path + "." + key, json(nullptr), "required field is missing (a time in s)");
   if (!it->is_number() || !(it->get<double>() > 0.0) || !std::isfinite(it->get<double>()))
     bad(path + "." + key, *it, "must be a positive number (s)");
   return it->get<double>();
@@ -77,9 +79,7 @@ Profile read_profile(const json& arr, const std::string& path, double t_end, boo
     const std::string pi = path + "[" + std::to_string(i) + "]";
     const json& e = arr[i];
     if (!e.is_object()) bad(pi, e, "must be an object {\"t\": s, \"value\": number, \"ramp\": bool}");
-    for (auto it = e.begin(); it != e.end(); ++it)
-      if (it.key() != "t" && it.key() != "value" && it.key() != "ramp")
-        bad(pi + "." + it.key(), it.value(), "unknown key (allowed: t, value, ramp)");
+    input::check_known_keys(e, pi, {"t", "value", "ramp"});
     const auto t = e.find("t");
     const auto v = e.find("value");
     if (t == e.end() || !t->is_number()) bad(pi + ".t", t == e.end() ? json(nullptr) : *t, "must be a number (s)");
@@ -153,29 +153,52 @@ IrradianceProfile synthetic_irradiance() {
 
 Scenario scenario_s3(const Circuit& c) { return scenario_s3(c, synthetic_irradiance()); }
 
+namespace {
+
+// A header names the two columns: each field starts with a letter ("t,G", "time_s,G_W_m2").
+// A line that starts with a digit, a sign or a point is a data line however malformed, so a
+// broken first data line ("0,9OO") is reported, not skipped as a header.
+bool is_header(const std::string& line, std::size_t comma) {
+  if (comma == std::string::npos || line.find(',', comma + 1) != std::string::npos) return false;
+  auto starts_with_letter = [](std::string_view field) {
+    const auto b = field.find_first_not_of(" \t\"");
+    return b != std::string_view::npos &&
+           ((field[b] >= 'a' && field[b] <= 'z') || (field[b] >= 'A' && field[b] <= 'Z'));
+  };
+  const std::string_view v(line);
+  return starts_with_letter(v.substr(0, comma)) && starts_with_letter(v.substr(comma + 1));
+}
+
+}  // namespace
+
 IrradianceProfile load_irradiance_csv(const std::string& path, double time_scale) {
   if (!(time_scale > 0.0) || !std::isfinite(time_scale))
     throw ConfigError("irradiance time scale", format_number(time_scale), "must be a finite number > 0");
-  std::ifstream in(path);
-  if (!in) throw ConfigError("irradiance", path, "cannot be read");
+  std::istringstream in(input::read_input_file(path, "irradiance file"));
   IrradianceProfile p;
   std::string line;
   bool header_allowed = true;
-  for (int n = 1; std::getline(in, line); ++n) {
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     const auto first = line.find_first_not_of(" \t");
     if (first == std::string::npos || line[first] == '#') continue;
-    const std::string where = path + " line " + std::to_string(n) + ": '" + line + "'";
+    // The line as written, cut like a JSON value so that one message line stays short.
+    const std::string shown = line.size() <= 80 ? line : line.substr(0, 77) + "...";
+    const std::string where = path + " line " + std::to_string(n) + ": '" + shown + "'";
     const auto comma = line.find(',');
     double t = NAN, G = NAN;
     const bool numeric = comma != std::string::npos && parse_number(line.substr(0, comma), t) &&
                          parse_number(line.substr(comma + 1), G);
     if (!numeric) {
-      if (header_allowed) {  // a header row such as "t,G"
+      if (header_allowed && is_header(line, comma)) {
         header_allowed = false;
         continue;
       }
-      throw ConfigError("irradiance", where, "each line must be 'time in s,irradiance in W/m²' (two numbers)");
+      throw ConfigError("irradiance", where,
+                        "each line must be 'time in s,irradiance in W/m²' (two numbers); only the first "
+                        "line may be a header, two names starting with a letter");
     }
     header_allowed = false;
     t *= time_scale;
@@ -187,7 +210,9 @@ IrradianceProfile load_irradiance_csv(const std::string& path, double time_scale
     p.t_s.push_back(t);
     p.G_W_m2.push_back(G);
   }
-  if (p.t_s.empty()) throw ConfigError("irradiance", path, "holds no data line 'time,irradiance'");
+  if (p.t_s.empty())
+    throw ConfigError("irradiance", path + " (" + std::to_string(n) + " lines)",
+                      "holds no data line 'time,irradiance': every line is blank, a comment or the header");
   return p;
 }
 
@@ -275,16 +300,21 @@ std::vector<Scenario> custom_scenarios(const Config& cfg) {
   for (auto e = all.begin(); e != all.end(); ++e) {
     const std::string& name = e.key();
     const std::string path = "scenarios." + name;
-    if (name.empty() || name == "S1" || name == "S2" || name == "S3" ||
+    // A built-in name in any case would be shadowed by (or shadow) S1-S3 on a case-insensitive
+    // file system and in the user's mind: refused like the exact spelling.
+    const bool builtin = name.size() == 2 && (name[0] == 'S' || name[0] == 's') && name[1] >= '1' &&
+                         name[1] <= '3';
+    if (name.empty() || name.size() > static_cast<std::size_t>(limits::kNameMaxLength) || builtin ||
         !std::all_of(name.begin(), name.end(), [](char ch) {
-          return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-';
+          return (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') ||
+                 ch == '_' || ch == '-';
         }))
-      bad(path, json(name), "a scenario name must be letters, digits, '_' or '-' and not S1, S2, S3");
+      bad(path, json(name),
+          "a scenario name must be 1 to " + std::to_string(limits::kNameMaxLength) +
+              " letters, digits, '_' or '-', and not a built-in name (S1, S2, S3 in any case)");
     const json& o = e.value();
     if (!o.is_object()) bad(path, o, "must be an object {t_end, estimator, vin, iload}");
-    for (auto k = o.begin(); k != o.end(); ++k)
-      if (k.key() != "t_end" && k.key() != "estimator" && k.key() != "vin" && k.key() != "iload")
-        bad(path + "." + k.key(), k.value(), "unknown key (allowed: t_end, estimator, vin, iload)");
+    input::check_known_keys(o, path, {"t_end", "estimator", "vin", "iload"});
     Scenario s;
     s.name = name;
     s.t_end_s = read_positive(o, "t_end", path);

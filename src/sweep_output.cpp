@@ -13,6 +13,7 @@
 
 #include "boostdesign/io.hpp"
 #include "boostdesign/units.hpp"
+#include "json_reader.hpp"
 #include "sweep_detail.hpp"
 
 namespace boostdesign::sweep_detail {
@@ -325,33 +326,62 @@ OutputMeta read_shard_meta(const std::string& dir) {
   const std::string path = sweep_detail::output_path(dir, sweep_detail::kShard);
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(read_file(path));
+    j = input::parse_json(input::read_input_file(path, "shard manifest"), path);
   } catch (const std::exception& e) {
     merge_fail(dir + " is not a shard output directory (" + path + "): " + e.what());
   }
+  OutputMeta m;
   try {
-    if (j.at("format").get<int>() != 1) merge_fail(path + ": unknown format " + j.at("format").dump());
-    OutputMeta m;
+    // Counts as JSON unsigned integers only: get<unsigned>() would cast a float or a negative.
+    const auto count_at = [&](const nlohmann::json& v, const char* name) {
+      if (!v.is_number_unsigned()) merge_fail(path + ": " + name + " = " + json_excerpt(v) + ": must be an unsigned integer");
+      return v.get<std::uint64_t>();
+    };
+    if (j.at("format") != 1) merge_fail(path + ": unknown format " + json_excerpt(j.at("format")));
     m.sweep = j.at("sweep").get<std::string>();
     m.fingerprint = j.at("fingerprint").get<std::string>();
-    m.sweep_points = j.at("sweep_points").get<std::uint64_t>();
-    m.shard_index = j.at("shard").at("index").get<unsigned>();
-    m.shard_count = j.at("shard").at("count").get<unsigned>();
+    m.sweep_points = count_at(j.at("sweep_points"), "sweep_points");
+    const std::uint64_t index = count_at(j.at("shard").at("index"), "shard.index");
+    const std::uint64_t count = count_at(j.at("shard").at("count"), "shard.count");
+    if (count < 1 || count > kMaxShards || index < 1 || index > count)
+      merge_fail(path + ": shard = " + json_excerpt(j.at("shard")) + ": must have 1 \u2264 index \u2264 count \u2264 " +
+                 std::to_string(kMaxShards));
+    m.shard_index = static_cast<unsigned>(index);
+    m.shard_count = static_cast<unsigned>(count);
     m.validated = j.at("validated").get<bool>();
     m.columns = j.at("columns").get<std::vector<std::string>>();
-    return m;
   } catch (const nlohmann::json::exception& e) {
     merge_fail(path + ": " + e.what());
   }
+  // What the writers rely on: the fixed columns, each once.
+  const auto has = [&](const char* c) { return std::find(m.columns.begin(), m.columns.end(), c) != m.columns.end(); };
+  if (m.columns.empty() || m.columns.front() != "point" || !has("status") || !has("pass") || !has("reason"))
+    merge_fail(path + ": columns must start with \"point\" and hold \"status\", \"pass\" and \"reason\"");
+  for (std::size_t i = 0; i < m.columns.size(); ++i)
+    if (std::find(m.columns.begin(), m.columns.begin() + static_cast<std::ptrdiff_t>(i), m.columns[i]) !=
+        m.columns.begin() + static_cast<std::ptrdiff_t>(i))
+      merge_fail(path + ": column \"" + m.columns[i] + "\" is listed twice");
+  return m;
 }
 
-// The "point" of a results.jsonl line.
-std::uint64_t row_point(const std::string& line, const std::string& source) {
+// The "point" of a results.jsonl line: one strict JSON object (json_reader.hpp) holding every
+// column, with the types the writers read (point, status, reason, pass).
+std::uint64_t row_point(const std::string& line, const std::string& source, const std::vector<std::string>& columns) {
+  nlohmann::ordered_json row;
   try {
-    return nlohmann::json::parse(line).at("point").get<std::uint64_t>();
-  } catch (const nlohmann::json::exception& e) {
+    row = input::parse_ordered_json(line, source);
+  } catch (const ConfigError& e) {
     merge_fail(source + ": not a result row: " + e.what());
   }
+  if (!row.is_object()) merge_fail(source + ": not a result row: " + json_excerpt(row));
+  for (const std::string& c : columns)
+    if (!row.contains(c)) merge_fail(source + ": a result row lacks the column \"" + c + "\"");
+  if (row.size() != columns.size()) merge_fail(source + ": a result row has columns that shard.json does not list");
+  if (!row["point"].is_number_unsigned() || !row["status"].is_string() || !row["reason"].is_string() ||
+      !row["pass"].is_boolean())
+    merge_fail(source + ": a result row needs an unsigned \"point\", strings \"status\" and \"reason\", "
+               "and a boolean \"pass\"");
+  return row["point"].get<std::uint64_t>();
 }
 
 }  // namespace
@@ -393,13 +423,14 @@ SweepOutcome merge_shards(const std::vector<std::string>& shard_dirs, const std:
   std::string line;
   for (std::uint64_t p = 0; p < first.sweep_points; ++p) {
     const unsigned k = static_cast<unsigned>(p % n);
-    if (!std::getline(rows[k], line)) merge_fail(sources[k] + " ends before point " + std::to_string(p));
-    if (row_point(line, sources[k]) != p)
+    if (!input::read_line(rows[k], line, sources[k]))
+      merge_fail(sources[k] + " ends before point " + std::to_string(p));
+    if (row_point(line, sources[k], first.columns) != p)
       merge_fail(sources[k] + ": expected point " + std::to_string(p) + ", found another row");
     jsonl.write(line + "\n");
   }
   for (unsigned k = 0; k < n; ++k)
-    if (std::getline(rows[k], line)) merge_fail(sources[k] + " has rows beyond the sweep's points");
+    if (input::read_line(rows[k], line, sources[k])) merge_fail(sources[k] + " has rows beyond the sweep's points");
 
   OutputMeta merged = first;
   merged.shard_index = 1;

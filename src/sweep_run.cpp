@@ -240,22 +240,6 @@ std::runtime_error system_error(const std::string& what) {
 
 }  // namespace
 
-void parse_shard(const std::string& text, unsigned& shard_index, unsigned& shard_count) {
-  const std::string rule = "--shard must be K/N with integers 1 \u2264 K \u2264 N, e.g. 2/4";
-  const std::size_t slash = text.find('/');
-  auto parse = [&](const std::string& s) {
-    if (s.empty() || s.size() > 9 || s.find_first_not_of("0123456789") != std::string::npos)
-      throw std::invalid_argument(rule + " (got \"" + text + "\")");
-    return static_cast<unsigned>(std::stoul(s));
-  };
-  if (slash == std::string::npos) throw std::invalid_argument(rule + " (got \"" + text + "\")");
-  const unsigned k = parse(text.substr(0, slash));
-  const unsigned n = parse(text.substr(slash + 1));
-  if (k < 1 || k > n) throw std::invalid_argument(rule + " (got \"" + text + "\")");
-  shard_index = k;
-  shard_count = n;
-}
-
 SweepOutcome run_sweep(const SweepSpec& spec, const SweepOptions& options, const ProgressSink& progress) {
   if (options.shard_count < 1 || options.shard_index < 1 || options.shard_index > options.shard_count)
     throw std::invalid_argument("shard " + std::to_string(options.shard_index) + "/" +

@@ -7,9 +7,9 @@
 #include <limits>
 #include <string_view>
 
-#include "boostdesign/io.hpp"
 #include "boostdesign/sweep.hpp"
 #include "boostdesign/units.hpp"
+#include "json_reader.hpp"
 
 namespace boostdesign {
 
@@ -21,21 +21,11 @@ namespace {
 // More points than this is a typo in a sweep file, and ids stay exact in a double.
 constexpr std::uint64_t kMaxPoints = std::uint64_t{1} << 40;
 
-[[noreturn]] void fail(const std::string& path, const std::string& value, const std::string& rule) {
-  throw ConfigError(path, value, rule);
-}
-
-std::string join(const std::string& path, std::string_view key) {
-  return path.empty() ? std::string(key) : path + "." + std::string(key);
-}
+using input::fail;
+using input::join;
 
 void check_keys(const ojson& obj, const std::string& path, std::initializer_list<std::string_view> keys) {
-  for (auto it = obj.begin(); it != obj.end(); ++it) {
-    if (std::find(keys.begin(), keys.end(), it.key()) != keys.end()) continue;
-    std::string rule = "unknown key; allowed here:";
-    for (std::string_view k : keys) rule += " " + std::string(k);
-    fail(join(path, it.key()), json_excerpt(it.value()), rule);
-  }
+  input::check_known_keys(obj, path, keys);
 }
 
 const ojson* find(const ojson& obj, const char* key) {
@@ -262,30 +252,6 @@ MonteCarlo read_monte_carlo(const ojson& j, const json& base, const json& resolv
 
 // ---- base config ------------------------------------------------------------------------
 
-std::string json_error_position(const std::string& text, std::size_t byte) {
-  const std::size_t offset = std::min<std::size_t>(byte > 0 ? byte - 1 : 0, text.size());
-  const std::string_view before(text.data(), offset);
-  const auto line = 1 + std::count(before.begin(), before.end(), '\n');
-  const std::size_t newline = before.rfind('\n');
-  const std::size_t column = offset - (newline == std::string_view::npos ? 0 : newline + 1) + 1;
-  return "line " + std::to_string(line) + ", column " + std::to_string(column);
-}
-
-std::string parse_error_detail(const std::string& what) {
-  const std::size_t at = what.find("parse error");
-  const std::size_t colon = what.find(": ", at == std::string::npos ? 0 : at);
-  return colon == std::string::npos ? what : what.substr(colon + 2);
-}
-
-template <class J>
-J parse_json_text(const std::string& text, const std::string& source) {
-  try {
-    return J::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    fail(source, "", json_error_position(text, e.byte) + ": malformed JSON: " + parse_error_detail(e.what()));
-  }
-}
-
 json read_base(const ojson& j, const std::string& base_dir, std::string& base_source) {
   if (j.is_object()) {
     base_source = "";
@@ -298,12 +264,12 @@ json read_base(const ojson& j, const std::string& base_dir, std::string& base_so
   base_source = p.lexically_normal().string();
   std::string text;
   try {
-    text = read_file(base_source);
-  } catch (const std::runtime_error& e) {
+    text = input::read_input_file(base_source, "config file");
+  } catch (const ConfigError& e) {
     fail("base", json_excerpt(j), std::string("cannot read the base config: ") + e.what());
   }
   try {
-    return parse_json_text<json>(text, base_source);
+    return input::parse_json(text, base_source);
   } catch (const ConfigError& e) {
     fail("base", json_excerpt(j), e.what());
   }
@@ -475,13 +441,7 @@ SweepSpec parse_sweep(const ojson& doc, const std::string& base_dir, const std::
 }
 
 SweepSpec load_sweep(const std::string& path) {
-  std::string text;
-  try {
-    text = read_file(path);
-  } catch (const std::runtime_error& e) {
-    fail(path, "", std::string("cannot read the sweep file: ") + e.what());
-  }
-  const ojson doc = parse_json_text<ojson>(text, path);
+  const ojson doc = input::parse_ordered_json(input::read_input_file(path, "sweep file"), path);
   const std::filesystem::path p(path);
   return parse_sweep(doc, p.parent_path().string(), path, p.stem().string());
 }

@@ -274,7 +274,7 @@ TEST(SweepPoints, ShardParsing) {
   EXPECT_EQ(k, 2u);
   EXPECT_EQ(n, 5u);
   for (const char* bad : {"0/2", "3/2", "1", "a/b", "1/0", "-1/2", "1/2/3", ""})
-    EXPECT_THROW(parse_shard(bad, k, n), std::invalid_argument) << bad;
+    EXPECT_THROW(parse_shard(bad, k, n), ConfigError) << bad;
 }
 
 // ---- sweep-file rules: each rule fires with its path and message ------------------------
@@ -369,7 +369,7 @@ TEST(SweepFileRules, FileLevelErrors) {
     ADD_FAILURE() << "no error";
   } catch (const ConfigError& e) {
     EXPECT_EQ(e.path(), dir + "/missing.json");
-    EXPECT_NE(e.rule().find("cannot read the sweep file"), std::string::npos) << e.rule();
+    EXPECT_NE(e.rule().find("cannot open sweep file: No such file"), std::string::npos) << e.rule();
   }
   // Malformed JSON with line and column.
   std::ofstream(dir + "/bad.json") << "{\n  \"base\": \"x.json\",\n  \"grid\": {,}\n}\n";

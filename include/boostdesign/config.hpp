@@ -37,6 +37,13 @@ inline constexpr int kMaxExoStates = 12;       // m of a general A_p
 inline constexpr int kMaxFilterOrder = 8;      // estimator.r
 inline constexpr int kMaxGridPoints = 101;     // hysteresis.grid.vin / .iload
 inline constexpr int kNameMaxLength = 32;      // name: a C identifier of at most 32 characters
+// Physical ranges of the storage elements: outside them the model's 1/L, 1/C scales leave the
+// range where the estimator's rank test and the per-unit LMI are meaningful, and no boost
+// converter (GaN at MHz to line-frequency) has such parts.
+inline constexpr double kMinInductance_H = 1e-9;   // circuit.L
+inline constexpr double kMaxInductance_H = 1.0;
+inline constexpr double kMinCapacitance_F = 1e-9;  // circuit.C
+inline constexpr double kMaxCapacitance_F = 10.0;
 }  // namespace limits
 
 enum class LmiObjective {

@@ -45,7 +45,7 @@ enum class EstimatorForm {
 class SwitchingController {
  public:
   static constexpr int kMaxStates = limits::kMaxExoStates + 2 * limits::kMaxFilterOrder;  // m + 2r
-  static constexpr int kMaxGrid = 64;     // schedule nodes per axis
+  static constexpr int kMaxGrid = limits::kMaxGridPoints;  // schedule nodes per axis: the loader's limit
 
   // form None ignores the design's estimator; otherwise Filtered when the config says so
   // (estimator.r ≥ 1 is always filtered in Config), Basic when asked for explicitly.

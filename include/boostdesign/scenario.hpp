@@ -88,7 +88,9 @@ Scenario scenario_s3(const Circuit& c, const IrradianceProfile& irradiance);
 // cloud passages, time contracted so that the 0.4 s scenario spans them.
 IrradianceProfile synthetic_irradiance();
 // An irradiance profile from a CSV file of two columns, time (s) and irradiance (W/m²), one
-// point a line; an optional header line, blank lines and lines starting with '#' are skipped.
+// point a line; blank lines and lines starting with '#' are skipped, and the first other line
+// may be a header: two names that each start with a letter ("t,G"). Any other line that is
+// not two numbers is an error naming its line, so a malformed first data line is not skipped.
 // Times are multiplied by time_scale (> 0; e.g. 1e-3 contracts 400 s of weather into 0.4 s).
 // Rules: at least one point, times ≥ 0 and strictly increasing, 0 ≤ G ≤ 1500 W/m² (above the
 // solar constant at ground level). Throws ConfigError("irradiance", "FILE line N: ...", rule).

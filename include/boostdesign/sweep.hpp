@@ -111,7 +111,11 @@ struct SweepOptions {
   std::string out_dir;       // created if missing
 };
 
-// Parses "K/N" (1 ≤ K ≤ N). Throws std::invalid_argument with the rule.
+// Most shards a sweep may be split into (--shard K/N, shard.json of merge).
+inline constexpr unsigned kMaxShards = 100000;
+
+// Parses "K/N" (1 ≤ K ≤ N ≤ kMaxShards; the CLI's --shard). Throws ConfigError("--shard", ...)
+// with the rule.
 void parse_shard(const std::string& text, unsigned& shard_index, unsigned& shard_count);
 
 struct SweepProgress {
