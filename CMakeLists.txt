@@ -4,6 +4,11 @@ project(boostdesign VERSION 0.1.0 LANGUAGES C CXX)
 option(BOOSTDESIGN_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(BOOSTDESIGN_BUILD_BENCH "Build the Google Benchmark target" ON)
 option(BOOSTDESIGN_WERROR "Treat warnings as errors" OFF)
+# Sanitizers for the library, the CLI and the tests, e.g. "address,undefined" (preset
+# debug-asan-ubsan). Any finding aborts: no recovery, so a test cannot pass over one.
+set(BOOSTDESIGN_SANITIZE "" CACHE STRING "Comma-separated -fsanitize= list for our targets (empty: none)")
+# libFuzzer targets of the input layer (tests/fuzz/, preset fuzz); needs clang.
+option(BOOSTDESIGN_FUZZ "Build the libFuzzer targets (clang)" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -36,6 +41,12 @@ target_link_libraries(boostdesign
 get_target_property(_eigen_inc Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
 target_include_directories(boostdesign SYSTEM PUBLIC ${_eigen_inc})
 set_target_properties(boostdesign PROPERTIES POSITION_INDEPENDENT_CODE ON)
+if(BOOSTDESIGN_SANITIZE)
+  # PUBLIC: every executable linking the library (CLI, tests, bench) gets the runtime.
+  target_compile_options(boostdesign PUBLIC -fsanitize=${BOOSTDESIGN_SANITIZE}
+    -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  target_link_options(boostdesign PUBLIC -fsanitize=${BOOSTDESIGN_SANITIZE})
+endif()
 
 add_executable(boostdesign_cli src/main.cpp)
 set_target_properties(boostdesign_cli PROPERTIES OUTPUT_NAME boostdesign)
@@ -46,6 +57,9 @@ target_compile_definitions(boostdesign_cli PRIVATE BOOSTDESIGN_SCRIPTS_DIR="${PR
 if(BOOSTDESIGN_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(BOOSTDESIGN_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 if(BOOSTDESIGN_BUILD_BENCH)
   find_package(benchmark QUIET)
@@ -58,4 +72,5 @@ endif()
 
 message(STATUS "boostdesign ${PROJECT_VERSION}: build type ${CMAKE_BUILD_TYPE}, "
   "tests ${BOOSTDESIGN_BUILD_TESTS}, bench ${BOOSTDESIGN_BUILD_BENCH}, Werror ${BOOSTDESIGN_WERROR}, "
-  "Ipopt ${IPOPT_VERSION}, NLopt ${NLopt_VERSION}, Eigen ${Eigen3_VERSION}")
+  "Ipopt ${IPOPT_VERSION}, NLopt ${NLopt_VERSION}, Eigen ${Eigen3_VERSION}, "
+  "sanitize '${BOOSTDESIGN_SANITIZE}', fuzz ${BOOSTDESIGN_FUZZ}")

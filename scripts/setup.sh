@@ -11,6 +11,7 @@ packages=(
   libgtest-dev libbenchmark-dev
   gcc-arm-none-eabi libnewlib-arm-none-eabi cppcheck
   python3 python3-matplotlib parallel
+  clang libclang-rt-14-dev libfuzzer-14-dev
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -52,7 +52,8 @@ std::string read_input_file(const std::string& path, const std::string& kind) {
     fail(path, "", "cannot open " + kind + ": " + std::strerror(errno));
   // A device is refused before it is opened (opening some has side effects); a pipe is read.
   if (!S_ISREG(st.st_mode) && !S_ISFIFO(st.st_mode))
-    fail(path, "", std::string("is ") + file_kind(st.st_mode) + ", not a " + kind);
+    fail(path, "", std::string("is ") + file_kind(st.st_mode) + ", not " +
+                       (kind.find_first_of("aeiou") == 0 ? "an " : "a ") + kind);
   if (S_ISREG(st.st_mode) && static_cast<std::uintmax_t>(st.st_size) > kMaxInputBytes)
     fail(path, "", kSizeRule);
   const Fd f{::open(path.c_str(), O_RDONLY | O_CLOEXEC)};

@@ -20,6 +20,10 @@ namespace {
 
 // More points than this is a typo in a sweep file, and ids stay exact in a double.
 constexpr std::uint64_t kMaxPoints = std::uint64_t{1} << 40;
+// A linspace/logspace axis is materialised at load: its count is bounded like the file size.
+constexpr std::uint64_t kMaxAxisValues = 1000000;
+// κ's row count is found by loading every combination of the axes that shape the exo-model.
+constexpr std::uint64_t kMaxShapeCombinations = 100000;
 
 using input::fail;
 using input::join;
@@ -90,7 +94,8 @@ SpaceArgs space_args(const ojson& j, const std::string& path) {
   s.a = finite_number(j[0], path + "[0]");
   s.b = finite_number(j[1], path + "[1]");
   s.n = integer_at_least(j[2], path + "[2]", 2);
-  if (s.n > kMaxPoints) fail(path + "[2]", json_excerpt(j[2]), "must be \u2264 2^40");
+  if (s.n > kMaxAxisValues)
+    fail(path + "[2]", json_excerpt(j[2]), "must be \u2264 " + std::to_string(kMaxAxisValues) + " (values of one axis)");
   s.integers = j[0].is_number_integer() && j[1].is_number_integer();
   return s;
 }
@@ -303,18 +308,37 @@ void check_config_key(const std::string& key, const json& value, const json& bas
 
 int exo_rows(const Config& cfg) { return static_cast<int>(cfg.estimator.A_p.rows()); }
 
-// κ is m×2 with m set by the estimator model: reserve the largest m over the grid.
+// Axes that can change m, the exo-model's size: the model, its order and its matrices.
+bool shapes_exo_model(const std::string& key) {
+  for (const char* k : {"estimator", "estimator.model", "estimator.order", "estimator.A_p", "estimator.C_p"})
+    if (keys_overlap(key, k)) return true;
+  return false;
+}
+
+// κ is m×2 with m set by the estimator model: reserve the largest m over every combination of
+// the axes that shape it (the other axes cannot change m, so they are not enumerated).
 int kappa_rows_over_grid(const SweepSpec& spec, int base_rows) {
-  bool estimator_swept = false;
-  for (const GridAxis& a : spec.grid) estimator_swept |= a.key.compare(0, 10, "estimator.") == 0;
-  if (!estimator_swept) return base_rows;
-  std::uint64_t grid_points = 1;
-  for (const GridAxis& a : spec.grid) grid_points *= a.values.size();
-  const std::uint64_t stride = std::max<std::uint64_t>(spec.monte_carlo.samples, 1);
+  std::vector<const GridAxis*> axes;
+  std::uint64_t combinations = 1;
+  for (const GridAxis& a : spec.grid) {
+    if (!shapes_exo_model(a.key)) continue;
+    axes.push_back(&a);
+    if (a.values.size() > kMaxShapeCombinations / combinations)
+      fail(join("grid", a.key), "",
+           "the axes that shape the estimator (model, order, A_p, C_p) may have at most " +
+               std::to_string(kMaxShapeCombinations) + " combinations");
+    combinations *= a.values.size();
+  }
   int rows = base_rows;
-  for (std::uint64_t g = 0; g < grid_points; ++g) {
+  for (std::uint64_t c = 0; c < (axes.empty() ? 0 : combinations); ++c) {
+    json cfg = spec.base;
+    std::uint64_t rest = c;
+    for (const GridAxis* a : axes) {
+      set_dotted_key(cfg, a->key, a->values[static_cast<std::size_t>(rest % a->values.size())]);
+      rest /= a->values.size();
+    }
     try {
-      rows = std::max(rows, exo_rows(parse_config(point_config(spec, sweep_point(spec, g * stride)))));
+      rows = std::max(rows, exo_rows(parse_config(cfg)));
     } catch (const ConfigError&) {
       continue;  // such a point is recorded as invalid when it runs
     }

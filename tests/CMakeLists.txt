@@ -7,7 +7,8 @@ foreach(src ${BOOSTDESIGN_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE boostdesign GTest::gtest_main boostdesign_warnings)
-  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  # The private headers (src/) too: tests reach the input layer's json_reader and cli_input.
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
   target_compile_definitions(${name} PRIVATE
     BOOSTDESIGN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     BOOSTDESIGN_CLI="$<TARGET_FILE:boostdesign_cli>"

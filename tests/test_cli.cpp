@@ -1,7 +1,11 @@
 // The CLI as users run it: exit codes, messages, outputs, atomicity, determinism.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <fstream>
+#include <initializer_list>
+#include <vector>
 #include <utility>
 #include <cmath>
 #include <nlohmann/json.hpp>
@@ -219,4 +223,100 @@ TEST(Cli, FirmwareRateTooLowIsRefusedWithTheMinimum) {
   EXPECT_NE(r.err.find("firmware.f_ctrl"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("at least"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir + "/out"));
+}
+
+// ---- issue 11: hostile input ends in exit 2, one line naming the field, value and rule, and
+// nothing written into the output folder -------------------------------------------------------
+
+namespace {
+
+// Exit 2, exactly one line on stderr holding every `parts`, nothing on stdout, no output folder.
+void expect_refused(const CliRun& r, const std::string& dir, std::initializer_list<std::string> parts) {
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err.substr(0, 500);
+  for (const std::string& p : parts) EXPECT_NE(r.err.find(p), std::string::npos) << p << " not in " << r.err.substr(0, 500);
+  EXPECT_TRUE(r.out.empty()) << r.out.substr(0, 200);
+  EXPECT_TRUE(listing(dir + "/out").empty()) << "outputs were written";
+}
+
+std::string paper_text() { return slurp(source_dir() + "/configs/paper.json"); }
+
+}  // namespace
+
+TEST(CliInput, ConfigCrashClassesAreInvalidInput) {
+  const std::string dir = fresh_dir("cli_input_config");
+  std::string text = paper_text();
+  std::ofstream(dir + "/deep.json") << "{\"name\": \"x\", \"scenarios\": {\"s\": " << std::string(100000, '[')
+                                    << std::string(100000, ']') << "}}";
+  expect_refused(run_cli("synth deep.json --no-validate -o out", dir), dir,
+                 {"invalid config deep.json: scenarios.s[0]", "nested deeper than 64 levels"});
+  std::string huge = text;
+  huge.replace(huge.find("1e-3"), 4, "1e309");
+  std::ofstream(dir + "/huge.json") << huge;
+  expect_refused(run_cli("synth huge.json --no-validate -o out", dir), dir,
+                 {"circuit.L = 1e309: must be a finite number"});
+  expect_refused(run_cli("synth /dev/zero --no-validate -o out", dir), dir,
+                 {"/dev/zero: is a character device, not a config file"});
+  std::string dup = text;
+  dup.replace(dup.find("\"Ro\": 10"), 8, "\"Ro\": 10, \"Ro\": 12");
+  std::ofstream(dir + "/dup.json") << dup;
+  expect_refused(run_cli("synth dup.json --no-validate -o out", dir), dir, {"circuit.Ro: duplicate key"});
+  std::ofstream(dir + "/nul.json", std::ios::binary) << text << '\0' << "more";
+  expect_refused(run_cli("synth nul.json --no-validate -o out", dir), dir,
+                 {"nul.json: line 12, column 1: malformed JSON: a NUL byte"});
+  expect_refused(run_cli("synth '" + paper_with(dir, "circuit.L", 1e-12) + "' --no-validate -o out", dir), dir,
+                 {"circuit.L = 1e-12 H: must be from 1 nH to 1 H"});
+  expect_refused(run_cli("synth '" + paper_with(dir, "scenarios", {{"s2", {{"t_end", 0.1}}}}) + "' --no-validate -o out",
+                         dir),
+                 dir, {"scenarios.s2 = \"s2\"", "not a built-in name"});
+}
+
+TEST(CliInput, NumericOptionsAreCheckedBeforeAnyWork) {
+  const std::string dir = fresh_dir("cli_input_numbers");
+  const std::string sim = "simulate '" + source_dir() + "/configs/paper.json' -o out ";
+  struct Case {
+    std::string args, message;
+  };
+  for (const Case& c : std::vector<Case>{
+           {"--t-end -1", "--t-end = \"-1\": must be a finite number of seconds > 0"},
+           {"--t-end nan", "--t-end = \"nan\": must be a finite number of seconds > 0"},
+           {"--t-end inf", "--t-end = \"inf\": must be a finite number of seconds > 0"},
+           {"--decimation -5", "--decimation = \"-5\": must be an integer from 1 to 2147483647"},
+           {"--seed 4294967296", "--seed = \"4294967296\": must be an integer from 0 to 4294967295"},
+           {"--irradiance-time-scale 0", "--irradiance-time-scale = \"0\": must be a finite number > 0"}})
+    expect_refused(run_cli(sim + c.args, dir), dir, {"boostdesign: invalid option " + c.message});
+  const std::string sweep = "sweep '" + source_dir() + "/configs/sweeps/ci.json' --no-validate -o out ";
+  const std::string shard_rule = "must be K/N with integers 1 \u2264 K \u2264 N \u2264 100000, e.g. 2/4";
+  expect_refused(run_cli(sweep + "--shard ''", dir), dir, {"--shard = \"\": " + shard_rule});
+  expect_refused(run_cli(sweep + "--shard 1/4294967296", dir), dir, {"--shard = \"1/4294967296\": " + shard_rule});
+  expect_refused(run_cli(sweep + "-j 0", dir), dir, {"--jobs = \"0\": must be an integer from 1 to 1024"});
+}
+
+TEST(CliInput, MergeRefusesHostileShardFiles) {
+  const std::string dir = fresh_dir("cli_input_merge");
+  fs::create_directories(dir + "/s");
+  const std::string manifest =
+      R"({"format": 1, "sweep": "x", "fingerprint": "0", "sweep_points": 1, "shard": {"index": 1, "count": 1},)"
+      R"( "validated": false, "columns": ["point", "status", "pass", "reason"]})";
+  const auto merge_with = [&](const std::string& shard_json, const std::string& rows) {
+    std::ofstream(dir + "/s/shard.json", std::ios::binary) << shard_json;
+    std::ofstream(dir + "/s/results.jsonl", std::ios::binary) << rows;
+    return run_cli("merge s -o out", dir);
+  };
+  // A well-formed one merges (so the refusals below are about their one defect).
+  const CliRun ok = merge_with(manifest, R"({"point": 0, "status": "pass", "pass": true, "reason": ""})" "\n");
+  EXPECT_EQ(ok.exit_code, 0) << ok.err;
+  fs::remove_all(dir + "/out");
+  expect_refused(merge_with(manifest, "{\"point\": 0, \"status\": " + std::string(100000, '[') + "}\n"), dir,
+                 {"not a result row", "status[0]", "nested deeper than 64 levels"});
+  expect_refused(merge_with(manifest, R"({"point": 0, "point": 0, "status": "pass", "pass": true, "reason": ""})" "\n"),
+                 dir, {"point: duplicate key"});
+  std::string huge_count = manifest;
+  huge_count.replace(huge_count.find("\"count\": 1"), 10, "\"count\": 4294967296");
+  expect_refused(merge_with(huge_count, ""), dir, {"shard = {\"count\":4294967296,\"index\":1}", "\u2264 100000"});
+  expect_refused(merge_with(R"({"format": 1e999})", ""), dir, {"format = 1e999: must be a finite number"});
+  std::string no_columns = manifest;
+  const std::string columns = R"(["point", "status", "pass", "reason"])";
+  no_columns.replace(no_columns.find(columns), columns.size(), "[]");
+  expect_refused(merge_with(no_columns, ""), dir, {"columns must start with \"point\""});
 }
