@@ -14,7 +14,8 @@ targets=("$@")
 cmake --preset fuzz -S "$here" >/dev/null
 cmake --build "$here/build-fuzz" -j"$(nproc)" --target boostdesign_fuzzers
 
-# Leaks are findings too; an input above 2 GB RSS or 10 s is one (unbounded work).
+# Leaks are findings too; an input above 2 GB RSS or FUZZ_TIMEOUT s (default 10) is one
+# (unbounded work). On a loaded machine a starved process can pass 10 s: raise FUZZ_TIMEOUT.
 export ASAN_OPTIONS="halt_on_error=1:detect_leaks=1:${ASAN_OPTIONS:-}"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:${UBSAN_OPTIONS:-}"
 status=0
@@ -25,7 +26,7 @@ for t in "${targets[@]}"; do
   log="$here/build-fuzz/fuzz_$t.log"
   # -max_len: the inputs are text files; 64 KB leaves room for deep nesting and long lines.
   if "$here/build-fuzz/tests/fuzz/fuzz_$t" "$work" "$here/tests/fuzz/corpus/$t" \
-      -max_total_time="$seconds" -max_len=65536 -timeout=10 -rss_limit_mb=2048 \
+      -max_total_time="$seconds" -max_len=65536 -timeout="${FUZZ_TIMEOUT:-10}" -rss_limit_mb=2048 \
       -artifact_prefix="$artifacts/" -print_final_stats=1 >"$log" 2>&1; then
     result=ok
   else

@@ -1,6 +1,17 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# GCC 12 at -O1 with -fsanitize=address reports two false positives, silenced in sanitizer builds
+# only, in the files that trigger them (the Release build keeps both warnings):
+# -Wmaybe-uninitialized inside libstdc++'s <regex> (std::function in _State), and
+# -Wmismatched-new-delete on test_sim_alloc's replaced operator new/delete, which pair malloc
+# with free correctly.
+if(BOOSTDESIGN_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(test_codegen.cpp test_codegen_compile.cpp PROPERTIES
+    COMPILE_OPTIONS -Wno-maybe-uninitialized)
+  set_source_files_properties(test_sim_alloc.cpp PROPERTIES COMPILE_OPTIONS -Wno-mismatched-new-delete)
+endif()
+
 # One executable per tests/test_*.cpp, all linking the library directly.
 file(GLOB BOOSTDESIGN_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(src ${BOOSTDESIGN_TEST_SOURCES})

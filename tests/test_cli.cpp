@@ -271,6 +271,21 @@ TEST(CliInput, ConfigCrashClassesAreInvalidInput) {
                  dir, {"scenarios.s2 = \"s2\"", "not a built-in name"});
 }
 
+TEST(CliInput, SweepFilesAndIrradianceCsvsAreInvalidInput) {
+  const std::string dir = fresh_dir("cli_input_files");
+  std::ofstream(dir + "/big.json") << "{\"base\": " << paper_text() << ", \"grid\": {\"controller.alpha\": [40, -1e400]}}";
+  expect_refused(run_cli("sweep big.json --no-validate -o out", dir), dir,
+                 {"invalid sweep file big.json: grid.controller.alpha[1] = -1e400: must be a finite number"});
+  std::ofstream(dir + "/dup.json") << "{\"base\": " << paper_text() << ", \"name\": \"a\", \"name\": \"b\"}";
+  expect_refused(run_cli("sweep dup.json --no-validate -o out", dir), dir, {"name: duplicate key"});
+  std::ofstream(dir + "/g.csv") << "0,9OO\n0.1,900\n";
+  expect_refused(run_cli("simulate '" + source_dir() + "/configs/paper.json' -s S3 --irradiance g.csv -o out", dir), dir,
+                 {"irradiance = g.csv line 1: '0,9OO': each line must be 'time in s,irradiance in W/m²'"});
+  std::ofstream(dir + "/only_bad.csv") << "abc\n";
+  expect_refused(run_cli("simulate '" + source_dir() + "/configs/paper.json' -s S3 --irradiance only_bad.csv -o out", dir),
+                 dir, {"only_bad.csv line 1: 'abc'"});
+}
+
 TEST(CliInput, NumericOptionsAreCheckedBeforeAnyWork) {
   const std::string dir = fresh_dir("cli_input_numbers");
   const std::string sim = "simulate '" + source_dir() + "/configs/paper.json' -o out ";
