@@ -713,7 +713,7 @@ TEST(Config, ExplicitSettingsAreRead) {
       {"noise", {{"power", 0}, {"highpass", "50 kHz"}, {"seen_by", "estimator"}, {"seed", 42}}}};
   j["validation"] = {{"vo_tol", 0.001}, {"fs_tol", 0.05}, {"p_tol", 0.01}};
   j["firmware"] = {{"f_ctrl", "2 MHz"}, {"precision", "double"}};
-  j["scenarios"] = {{"ramp", {{"anything", "validated by simulate"}}}};
+  j["scenarios"] = {{"ramp", {{"t_end", 0.05}, {"vin", {{{"t", 0}, {"value", 350}}, {{"t", 0.02}, {"value", 320}, {"ramp", true}}}}}}};
   const Config cfg = parse_config(j);
   EXPECT_EQ(cfg.lmi.objective, LmiObjective::FastSliding);
   EXPECT_EQ(cfg.lmi.margin_rel, 1e-3);
@@ -1030,7 +1030,7 @@ json full_json() {
        {{"power", 2e-11}, {"highpass", "30 kHz"}, {"seen_by", "controller"}, {"seed", 7}}}};
   j["validation"] = {{"vo_tol", 0.004}, {"fs_tol", 0.2}, {"p_tol", 0.03}};
   j["firmware"] = {{"f_ctrl", "1.6 MHz"}, {"precision", "double"}};
-  j["scenarios"] = {{"my_steps", {{"t_end", 0.2}, {"vin", {{"steps", {{0, 350}, {0.1, 320}}}}}}}};
+  j["scenarios"] = {{"my_steps", {{"t_end", 0.2}, {"vin", {{{"t", 0}, {"value", 350}}, {{"t", 0.1}, {"value", 320}}}}}}};
   return j;
 }
 
