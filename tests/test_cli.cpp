@@ -329,6 +329,9 @@ TEST(CliInput, MergeRefusesHostileShardFiles) {
   std::string huge_count = manifest;
   huge_count.replace(huge_count.find("\"count\": 1"), 10, "\"count\": 4294967296");
   expect_refused(merge_with(huge_count, ""), dir, {"shard = {\"count\":4294967296,\"index\":1}", "\u2264 100000"});
+  std::string float_count = manifest;
+  float_count.replace(float_count.find("\"count\": 1"), 10, "\"count\": 2.5");
+  expect_refused(merge_with(float_count, ""), dir, {"shard.count = 2.5: must be an unsigned integer"});
   expect_refused(merge_with(R"({"format": 1e999})", ""), dir, {"format = 1e999: must be a finite number"});
   std::string no_columns = manifest;
   const std::string columns = R"(["point", "status", "pass", "reason"])";
