@@ -71,7 +71,8 @@ SwitchingController::SwitchingController(const Design& design, EstimatorForm for
     // A single node: inverse spacing 0, fraction always 0.
     inv_dvin_ = nv > 1 ? (nv - 1) / (sch.vin_V.back() - sch.vin_V.front()) : 0.0;
     inv_diload_ = ni > 1 ? (ni - 1) / (sch.iload_A.back() - sch.iload_A.front()) : 0.0;
-    auto bilinear_cells = [&](const std::vector<double>& table, std::array<double, 4 * kMaxGrid * kMaxGrid>& out) {
+    auto bilinear_cells = [&](const std::vector<double>& table, std::vector<double>& out) {
+      out.assign(static_cast<size_t>(4 * n_cell_vin_ * n_cell_iload_), 0.0);
       auto node = [&](int i, int j) {
         return table[static_cast<size_t>(std::min(i, nv - 1) * ni + std::min(j, ni - 1))];
       };

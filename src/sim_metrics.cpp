@@ -137,7 +137,7 @@ void MetricsAccumulator::close_segment(long k_stop, BlockSums& open, long switch
       }
     }
     const double window_std = window_blocks > 1 ? std::sqrt(window_sq / static_cast<double>(window_blocks)) : 0.0;
-    const double band = std::max({0.02 * max_dev, 1e-4 * vo_ref_, 3.0 * window_std});
+    const double band = std::max({0.02 * max_dev, 1e-4 * vo_ref_, std::min(3.0 * window_std, 0.1 * max_dev)});
     long last_out = seg_k0_;
     for (size_t i = 0; i < block_mean_.size(); ++i)
       if (std::fabs(block_mean_[i] - cur_.vo_mean) > band) last_out = block_end_[i];

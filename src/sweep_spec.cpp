@@ -7,9 +7,9 @@
 #include <limits>
 #include <string_view>
 
-#include "boostdesign/io.hpp"
 #include "boostdesign/sweep.hpp"
 #include "boostdesign/units.hpp"
+#include "json_reader.hpp"
 
 namespace boostdesign {
 
@@ -20,22 +20,16 @@ namespace {
 
 // More points than this is a typo in a sweep file, and ids stay exact in a double.
 constexpr std::uint64_t kMaxPoints = std::uint64_t{1} << 40;
+// A linspace/logspace axis is materialised at load: its count is bounded like the file size.
+constexpr std::uint64_t kMaxAxisValues = 1000000;
+// κ's row count is found by loading every combination of the axes that shape the exo-model.
+constexpr std::uint64_t kMaxShapeCombinations = 100000;
 
-[[noreturn]] void fail(const std::string& path, const std::string& value, const std::string& rule) {
-  throw ConfigError(path, value, rule);
-}
-
-std::string join(const std::string& path, std::string_view key) {
-  return path.empty() ? std::string(key) : path + "." + std::string(key);
-}
+using input::fail;
+using input::join;
 
 void check_keys(const ojson& obj, const std::string& path, std::initializer_list<std::string_view> keys) {
-  for (auto it = obj.begin(); it != obj.end(); ++it) {
-    if (std::find(keys.begin(), keys.end(), it.key()) != keys.end()) continue;
-    std::string rule = "unknown key; allowed here:";
-    for (std::string_view k : keys) rule += " " + std::string(k);
-    fail(join(path, it.key()), json_excerpt(it.value()), rule);
-  }
+  input::check_known_keys(obj, path, keys);
 }
 
 const ojson* find(const ojson& obj, const char* key) {
@@ -100,7 +94,8 @@ SpaceArgs space_args(const ojson& j, const std::string& path) {
   s.a = finite_number(j[0], path + "[0]");
   s.b = finite_number(j[1], path + "[1]");
   s.n = integer_at_least(j[2], path + "[2]", 2);
-  if (s.n > kMaxPoints) fail(path + "[2]", json_excerpt(j[2]), "must be \u2264 2^40");
+  if (s.n > kMaxAxisValues)
+    fail(path + "[2]", json_excerpt(j[2]), "must be \u2264 " + std::to_string(kMaxAxisValues) + " (values of one axis)");
   s.integers = j[0].is_number_integer() && j[1].is_number_integer();
   return s;
 }
@@ -262,30 +257,6 @@ MonteCarlo read_monte_carlo(const ojson& j, const json& base, const json& resolv
 
 // ---- base config ------------------------------------------------------------------------
 
-std::string json_error_position(const std::string& text, std::size_t byte) {
-  const std::size_t offset = std::min<std::size_t>(byte > 0 ? byte - 1 : 0, text.size());
-  const std::string_view before(text.data(), offset);
-  const auto line = 1 + std::count(before.begin(), before.end(), '\n');
-  const std::size_t newline = before.rfind('\n');
-  const std::size_t column = offset - (newline == std::string_view::npos ? 0 : newline + 1) + 1;
-  return "line " + std::to_string(line) + ", column " + std::to_string(column);
-}
-
-std::string parse_error_detail(const std::string& what) {
-  const std::size_t at = what.find("parse error");
-  const std::size_t colon = what.find(": ", at == std::string::npos ? 0 : at);
-  return colon == std::string::npos ? what : what.substr(colon + 2);
-}
-
-template <class J>
-J parse_json_text(const std::string& text, const std::string& source) {
-  try {
-    return J::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    fail(source, "", json_error_position(text, e.byte) + ": malformed JSON: " + parse_error_detail(e.what()));
-  }
-}
-
 json read_base(const ojson& j, const std::string& base_dir, std::string& base_source) {
   if (j.is_object()) {
     base_source = "";
@@ -298,12 +269,12 @@ json read_base(const ojson& j, const std::string& base_dir, std::string& base_so
   base_source = p.lexically_normal().string();
   std::string text;
   try {
-    text = read_file(base_source);
-  } catch (const std::runtime_error& e) {
+    text = input::read_input_file(base_source, "config file");
+  } catch (const ConfigError& e) {
     fail("base", json_excerpt(j), std::string("cannot read the base config: ") + e.what());
   }
   try {
-    return parse_json_text<json>(text, base_source);
+    return input::parse_json(text, base_source);
   } catch (const ConfigError& e) {
     fail("base", json_excerpt(j), e.what());
   }
@@ -337,18 +308,37 @@ void check_config_key(const std::string& key, const json& value, const json& bas
 
 int exo_rows(const Config& cfg) { return static_cast<int>(cfg.estimator.A_p.rows()); }
 
-// κ is m×2 with m set by the estimator model: reserve the largest m over the grid.
+// Axes that can change m, the exo-model's size: the model, its order and its matrices.
+bool shapes_exo_model(const std::string& key) {
+  for (const char* k : {"estimator", "estimator.model", "estimator.order", "estimator.A_p", "estimator.C_p"})
+    if (keys_overlap(key, k)) return true;
+  return false;
+}
+
+// κ is m×2 with m set by the estimator model: reserve the largest m over every combination of
+// the axes that shape it (the other axes cannot change m, so they are not enumerated).
 int kappa_rows_over_grid(const SweepSpec& spec, int base_rows) {
-  bool estimator_swept = false;
-  for (const GridAxis& a : spec.grid) estimator_swept |= a.key.compare(0, 10, "estimator.") == 0;
-  if (!estimator_swept) return base_rows;
-  std::uint64_t grid_points = 1;
-  for (const GridAxis& a : spec.grid) grid_points *= a.values.size();
-  const std::uint64_t stride = std::max<std::uint64_t>(spec.monte_carlo.samples, 1);
+  std::vector<const GridAxis*> axes;
+  std::uint64_t combinations = 1;
+  for (const GridAxis& a : spec.grid) {
+    if (!shapes_exo_model(a.key)) continue;
+    axes.push_back(&a);
+    if (a.values.size() > kMaxShapeCombinations / combinations)
+      fail(join("grid", a.key), "",
+           "the axes that shape the estimator (model, order, A_p, C_p) may have at most " +
+               std::to_string(kMaxShapeCombinations) + " combinations");
+    combinations *= a.values.size();
+  }
   int rows = base_rows;
-  for (std::uint64_t g = 0; g < grid_points; ++g) {
+  for (std::uint64_t c = 0; c < (axes.empty() ? 0 : combinations); ++c) {
+    json cfg = spec.base;
+    std::uint64_t rest = c;
+    for (const GridAxis* a : axes) {
+      set_dotted_key(cfg, a->key, a->values[static_cast<std::size_t>(rest % a->values.size())]);
+      rest /= a->values.size();
+    }
     try {
-      rows = std::max(rows, exo_rows(parse_config(point_config(spec, sweep_point(spec, g * stride)))));
+      rows = std::max(rows, exo_rows(parse_config(cfg)));
     } catch (const ConfigError&) {
       continue;  // such a point is recorded as invalid when it runs
     }
@@ -475,13 +465,7 @@ SweepSpec parse_sweep(const ojson& doc, const std::string& base_dir, const std::
 }
 
 SweepSpec load_sweep(const std::string& path) {
-  std::string text;
-  try {
-    text = read_file(path);
-  } catch (const std::runtime_error& e) {
-    fail(path, "", std::string("cannot read the sweep file: ") + e.what());
-  }
-  const ojson doc = parse_json_text<ojson>(text, path);
+  const ojson doc = input::parse_ordered_json(input::read_input_file(path, "sweep file"), path);
   const std::filesystem::path p(path);
   return parse_sweep(doc, p.parent_path().string(), path, p.stem().string());
 }

@@ -738,7 +738,7 @@ TEST(Config, ExplicitSettingsAreRead) {
       {"noise", {{"power", 0}, {"highpass", "50 kHz"}, {"seen_by", "estimator"}, {"seed", 42}}}};
   j["validation"] = {{"vo_tol", 0.001}, {"fs_tol", 0.05}, {"vo_tol_noisy", 0.002}, {"fs_tol_noisy", 0.08}, {"p_tol", 0.01}};
   j["firmware"] = {{"f_ctrl", "10 MHz"}, {"precision", "double"}};
-  j["scenarios"] = {{"ramp", {{"anything", "validated by simulate"}}}};
+  j["scenarios"] = {{"ramp", {{"t_end", 0.05}, {"vin", {{{"t", 0}, {"value", 350}}, {{"t", 0.02}, {"value", 320}, {"ramp", true}}}}}}};
   const Config cfg = parse_config(j);
   EXPECT_EQ(cfg.hysteresis.calibration, HysteresisCalibration::Formula);
   EXPECT_EQ(cfg.lmi.objective, LmiObjective::FastSliding);
@@ -1064,7 +1064,7 @@ json full_json() {
        {{"power", 2e-11}, {"highpass", "30 kHz"}, {"seen_by", "controller"}, {"seed", 7}}}};
   j["validation"] = {{"vo_tol", 0.004}, {"fs_tol", 0.2}, {"p_tol", 0.03}};
   j["firmware"] = {{"f_ctrl", "10 MHz"}, {"precision", "double"}};
-  j["scenarios"] = {{"my_steps", {{"t_end", 0.2}, {"vin", {{"steps", {{0, 350}, {0.1, 320}}}}}}}};
+  j["scenarios"] = {{"my_steps", {{"t_end", 0.2}, {"vin", {{{"t", 0}, {"value", 350}}, {{"t", 0.1}, {"value", 320}}}}}}};
   return j;
 }
 

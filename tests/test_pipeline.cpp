@@ -133,11 +133,11 @@ TEST(Pipeline, ControlRateRuleAppliesToEveryCaller) {
   const std::string dir = fresh_dir("pipeline_fctrl_sweep");
   json sweep = {{"name", "fctrl"}, {"base", j}, {"grid", {{"controller.alpha", {40}}}}};
   write_json(dir + "/sweep.json", sweep);
+  // The sweep file's base is a config like any other: refused at load, nothing written.
   const CliRun s = run_cli("sweep sweep.json -j 1 --no-validate -q -o out", dir);
-  EXPECT_EQ(s.exit_code, 1) << s.err;
-  const json row = json::parse(slurp(dir + "/out/results.jsonl"));
-  EXPECT_EQ(row["status"], "invalid_config");
-  EXPECT_NE(row["reason"].get<std::string>().find("firmware.f_ctrl"), std::string::npos);
+  EXPECT_EQ(s.exit_code, 2) << s.err;
+  EXPECT_NE(s.err.find("base.firmware.f_ctrl"), std::string::npos) << s.err;
+  EXPECT_FALSE(fs::exists(dir + "/out"));
 }
 
 // ---------------------------------------------------------------- wrong exit codes
@@ -184,6 +184,7 @@ TEST(PipelineExit, CodegenRefusalIsExitThreeAndWritesNothing) {
   const std::string dir = fresh_dir("pipeline_codegen_refusal");
   json j = paper_json();
   j["firmware"] = {{"f_ctrl", 1e39}};
+  j["hysteresis"] = {{"calibration", "formula"}};  // the calibration would refuse such a rate first
   write_json(dir + "/c.json", j);
   const CliRun r = run_cli("synth c.json --no-validate -o out", dir);
   EXPECT_EQ(r.exit_code, 3) << r.err;
@@ -264,21 +265,29 @@ TEST(PipelineBounds, WorkBeyondTheBoundIsRefusedAtOnce) {
     std::string command;
     const char* needle;
   };
+  // The formula's h (no calibration) reaches the validation and run bounds; the calibration has
+  // its own bound (the last config).
   json tiny_lambda = paper_json();
   tiny_lambda["estimator"]["lambda"] = 1e-9;
+  tiny_lambda["hysteresis"] = {{"calibration", "formula"}};
   write_json(dir + "/tiny_lambda.json", tiny_lambda);
   json huge_fs = paper_json();
   huge_fs["controller"]["fs"] = 1e14;
+  huge_fs["hysteresis"] = {{"calibration", "formula"}};
   write_json(dir + "/huge_fs.json", huge_fs);
   json tiny_ts = paper_json();
   tiny_ts["simulation"] = {{"Ts", 1e-15}, {"controller_period", 1e-15}};
   tiny_ts["firmware"] = {{"f_ctrl", 1e15}};
+  tiny_ts["hysteresis"] = {{"calibration", "formula"}};
   write_json(dir + "/tiny_ts.json", tiny_ts);
+  tiny_ts.erase("hysteresis");
+  write_json(dir + "/tiny_ts_calibrated.json", tiny_ts);
   const std::string paper = "'" + source_dir() + "/configs/paper.json'";
   const std::vector<Case> cases{
       {"tiny lambda, synth", "synth tiny_lambda.json -q -o out", "steps per validation"},
       {"huge fs, synth", "synth huge_fs.json -q -o out", "steps per validation"},
       {"tiny Ts, simulate", "simulate tiny_ts.json -q -o out", "steps per run"},
+      {"tiny Ts, calibration", "synth tiny_ts_calibrated.json -q -o out", "the calibration would simulate"},
       {"CSV rows", "simulate " + paper + " --decimation 1 -q -o out", "rows (raise the decimation)"},
   };
   for (const Case& c : cases) {

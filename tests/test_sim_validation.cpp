@@ -9,6 +9,10 @@
 #include "boostdesign/config.hpp"
 #include "boostdesign/design.hpp"
 #include "boostdesign/hysteresis.hpp"
+#include "boostdesign/io.hpp"
+#include "boostdesign/scenario.hpp"
+#include "boostdesign/simulate.hpp"
+#include "boostdesign/sliding.hpp"
 #include "boostdesign/validation.hpp"
 
 #include "paper_design.hpp"
@@ -88,7 +92,9 @@ TEST(SimValidation, TooShortAHorizonFailsAsNotSettled) {
   o.time_scale = 0.05;
   const bd::ValidationResult v = bd::validate_design(bd::testing::paper_design_noise_free(), o);
   EXPECT_FALSE(v.pass);
-  EXPECT_NE(v.reason.find("settled"), std::string::npos) << v.reason;
+  long unsettled = 0;
+  for (const bd::ValidationCheck& c : v.checks) unsettled += c.quantity == "settled" && !c.pass;
+  EXPECT_GT(unsettled, 0) << v.reason;
 }
 
 // Every design config shipped in configs/ passes the validation that `synth` runs by default
@@ -106,4 +112,66 @@ TEST_P(ShippedConfigValidation, PassesTheDefaultValidation) {
 }
 INSTANTIATE_TEST_SUITE_P(Configs, ShippedConfigValidation,
                          ::testing::Values("paper.json", "lv_12to24.json", "ev_400to800.json", "ro_range.json",
-                                           "polynomial.json"));
+                                           "polynomial.json", "usb_3v3to5.json", "auto_12to24.json",
+                                           "telecom_24to48.json", "led_5to12.json", "ev_500to800.json"));
+
+// Start-up (issue 9): every shipped design starts switching from the power-up state (iL = 0,
+// vo = vin) at every corner of its box, noise-free, and reaches vo* within the noise-free
+// criterion; designs whose mode-0 rest point lies inside the band at some node (reported as
+// rest_points_in_band) rely on the start-up/stall rule for it.
+class ShippedConfigStartUp : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(ShippedConfigStartUp, StartsSwitchingFromPowerUpAtEveryCorner) {
+  bd::Config cfg = bd::load_config(std::string(BOOSTDESIGN_SOURCE_DIR) + "/configs/" + GetParam());
+  const bd::DesignResult r = bd::synthesize(cfg);
+  ASSERT_EQ(r.status, bd::DesignStatus::Done) << r.message;
+  const bd::Design& d = r.design;
+  const bd::Circuit& c = d.config.circuit;
+  const double settle = std::max(4.0 / 150.0, 12.0 / std::fabs(d.sliding.front().pole_per_s));
+  for (const bd::Vector2& p : bd::report_points(c)) {
+    bd::Scenario sc;
+    sc.name = "power_up";
+    sc.t_end_s = settle;
+    sc.estimator = true;
+    sc.vin.points = {{0.0, p(0), false}};
+    sc.iload.points = {{0.0, p(1), false}};
+    sc.has_estimator_guess = true;  // the estimator starts at the nominal p, the plant at rest
+    sc.p1_guess_V = c.vin_V.nominal;
+    sc.p2_guess_A = c.iload_A.nominal;
+    bd::SimOptions o;
+    o.noise = false;
+    const bd::SimResult s = bd::simulate(d, sc, o);
+    ASSERT_EQ(s.status, bd::SimStatus::Completed) << GetParam() << ": " << s.message;
+    ASSERT_EQ(s.segments.size(), 1u);
+    EXPECT_GT(s.switch_count, 100) << GetParam() << " at " << p.transpose();
+    // Reached vo* (0.5 %; the steady-state precision is the validation's to judge).
+    EXPECT_LE(std::fabs(s.segments[0].vo_error), 5e-3 * c.vo_ref_V)
+        << GetParam() << " at " << p.transpose() << ": vo " << s.segments[0].vo_mean;
+  }
+  std::cout << "[figure] " << GetParam() << ": " << d.rest_points_in_band.size()
+            << " schedule nodes with the mode-0 rest point inside the band\n";
+}
+INSTANTIATE_TEST_SUITE_P(Configs, ShippedConfigStartUp,
+                         ::testing::Values("paper.json", "lv_12to24.json", "ev_400to800.json", "ro_range.json",
+                                           "polynomial.json", "usb_3v3to5.json", "auto_12to24.json",
+                                           "telecom_24to48.json", "led_5to12.json", "ev_500to800.json"));
+
+// The converter examples of issue 9 also pass the default validation with the controller at a
+// firmware rate of 50 fs (the estimator, comparator and calibration at that rate). usb_3v3to5 is
+// not listed: at 50 fs it misses one settling check (11.6 ms against 10.2 ms, S2 segment 5).
+class ConverterAtFirmwareRate : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(ConverterAtFirmwareRate, PassesTheDefaultValidationAtFiftyTimesFs) {
+  nlohmann::json j = nlohmann::json::parse(bd::read_file(std::string(BOOSTDESIGN_SOURCE_DIR) + "/configs/" + GetParam()));
+  const double fs = bd::parse_config(j).controller.fs_Hz;
+  j["firmware"] = {{"f_ctrl", 50.0 * fs}};
+  const bd::DesignResult r = bd::synthesize(bd::parse_config(j));
+  ASSERT_EQ(r.status, bd::DesignStatus::Done) << r.message;
+  EXPECT_NEAR(r.design.realization.period_s, 1.0 / (50.0 * fs), 1e-18);
+  const bd::ValidationResult v = bd::validate_design(r.design);
+  EXPECT_NEAR(v.control_period_s, 1.0 / (50.0 * fs), 1e-18);
+  EXPECT_TRUE(v.pass) << GetParam() << ": " << v.reason;
+}
+INSTANTIATE_TEST_SUITE_P(Converters, ConverterAtFirmwareRate,
+                         ::testing::Values("auto_12to24.json", "telecom_24to48.json", "led_5to12.json",
+                                           "ev_500to800.json"));

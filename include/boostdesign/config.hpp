@@ -49,6 +49,13 @@ inline constexpr int kNameMaxLength = 32;      // name: a C identifier of at mos
 // first-order correction only while one sample is a small part of the phase: with 4 samples the
 // shortest phase dithers by at most a quarter of itself from cycle to cycle.
 inline constexpr int kMinSamplesShortestPhase = 4;
+// Physical ranges of the storage elements: outside them the model's 1/L, 1/C scales leave the
+// range where the estimator's rank test and the per-unit LMI are meaningful, and no boost
+// converter (GaN at MHz to line-frequency) has such parts.
+inline constexpr double kMinInductance_H = 1e-9;   // circuit.L
+inline constexpr double kMaxInductance_H = 1.0;
+inline constexpr double kMinCapacitance_F = 1e-9;  // circuit.C
+inline constexpr double kMaxCapacitance_F = 10.0;
 }  // namespace limits
 
 enum class LmiObjective {

@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <vector>
 
 #include "boostdesign/config.hpp"
 #include "boostdesign/design.hpp"
@@ -43,7 +44,7 @@ enum class EstimatorForm {
 class SwitchingController {
  public:
   static constexpr int kMaxStates = limits::kMaxExoStates + 2 * limits::kMaxFilterOrder;  // m + 2r
-  static constexpr int kMaxGrid = 64;     // schedule nodes per axis
+  static constexpr int kMaxGrid = limits::kMaxGridPoints;  // schedule nodes per axis: the loader's limit
 
   // form None ignores the design's estimator; Filtered reads the design's realization (r ≥ 1);
   // Basic realizes the unfiltered estimator. A controller period other than the realization's
@@ -252,7 +253,9 @@ class SwitchingController {
   double vin_lo_ = 0, vin_hi_ = 0, iload_lo_ = 0, iload_hi_ = 0;  // the box
   double inv_dvin_ = 0, inv_diload_ = 0;
   std::array<double, kMaxGrid> vin_nodes_{}, iload_nodes_{};
-  std::array<double, 4 * kMaxGrid * kMaxGrid> cells_{}, offset_cells_{};
+  // Bilinear coefficients per cell, h and vo_offset (heap, sized once in the constructor: a
+  // 101 × 101 grid would be 650 kB on the stack; only select_cell reads them).
+  std::vector<double> cells_, offset_cells_;
   struct Cell {  // the cell of the last lookup (empty at first)
     double vin0 = HUGE_VAL, vin1 = -HUGE_VAL, iload0 = HUGE_VAL, iload1 = -HUGE_VAL;
     double c[4] = {0, 0, 0, 0};  // h
