@@ -430,14 +430,16 @@ CalibrationResult calibrate_hysteresis(const Design& d) {
         const double fs_part = h_frozen ? 0.0 : std::fabs(x.fs_Hz / fs_target - 1.0) / tol.fs_rel;
         return std::max(fs_part, std::fabs(x.vo_mean_V / vo_ref - 1.0) / tol.vo_rel);
       };
+      auto keep_best = [&] {
+        if (score(st) >= best_score) return;
+        best_score = score(st);
+        best_h = h;
+        best_off = off;
+        best = st;
+      };
       for (int it = 0; it < 16; ++it) {
         const Vector2 r(1.0 / st.fs_Hz - 1.0 / fs_target, st.vo_mean_V - vo_ref);
-        if (score(st) < best_score) {
-          best_score = score(st);
-          best_h = h;
-          best_off = off;
-          best = st;
-        }
+        keep_best();
         if (best_score <= 1.0) break;
         if (!h_frozen) {
           if (st.fs_Hz > fs_target) {
@@ -496,12 +498,7 @@ CalibrationResult calibrate_hysteresis(const Design& d) {
         off = off_new;
         st = st_new;
       }
-      if (score(st) < best_score) {
-        best_score = score(st);
-        best_h = h;
-        best_off = off;
-        best = st;
-      }
+      keep_best();
       h = best_h;
       off = best_off;
       st = best;
