@@ -449,7 +449,8 @@ CalibrationResult calibrate_hysteresis(const Design& d) {
             if (h <= h_hi) fs_at_hi = st.fs_Hz;
             h_hi = std::min(h_hi, h);
           }
-          if (h_hi < HUGE_VAL && h_hi - h_lo <= 1e-3 * h_hi) {  // on a step of the staircase
+          // On a step of the staircase (a simulated, sampled loop only: the orbit is smooth in h).
+          if (L.method() == SteadyStateMethod::Simulation && h_hi < HUGE_VAL && h_hi - h_lo <= 1e-3 * h_hi) {
             h_frozen = true;
             h = std::fabs(fs_at_lo / fs_target - 1.0) < std::fabs(fs_at_hi / fs_target - 1.0) ? h_lo : h_hi;
             best_score = HUGE_VAL;  // rescored without the fs part
@@ -459,7 +460,8 @@ CalibrationResult calibrate_hysteresis(const Design& d) {
         if (it == 0 && !res.nodes.empty())
           dz = Vector2(h_ratio_prev * node.h_formula - h, offset_prev - off);
         double h_new = h_frozen ? h : h + dz(0);
-        if (!h_frozen && (h_new <= h_lo || h_new >= h_hi)) {
+        const bool safeguard = L.method() == SteadyStateMethod::Simulation;  // the orbit is smooth: plain Newton
+        if (safeguard && !h_frozen && (h_new <= h_lo || h_new >= h_hi)) {
           if (h_lo > 0.0 && h_hi < HUGE_VAL) {
             h_new = 0.5 * (h_lo + h_hi);
           } else if (h_new >= h_hi) {
