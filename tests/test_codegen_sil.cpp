@@ -13,6 +13,8 @@
 
 #include <cmath>
 
+#include <unsupported/Eigen/MatrixFunctions>
+
 #include "boostdesign/controller.hpp"
 #include "boostdesign/sim_loop.hpp"
 #include "boostdesign/simulate.hpp"
@@ -198,4 +200,61 @@ TEST(CodegenSil, PolynomialEstimatorS2) {
   SwitchingController ref_ctrl(d, SwitchingController::configured_form(d));
   PolynomialC c_ctrl;
   expect_agreement(d, run(c_ctrl, d, sc), run(ref_ctrl, d, sc), "polynomial S2");
+}
+
+// SIL on a plant written here, independent of the project's simulator (issue 9): the exact flow of
+// each mode over one control period from Eigen's matrix exponential of [[A_σ, G p], [0, 0]] T,
+// the controller sampled at its own f_ctrl, σ held over the period. The generated float C and
+// the double C++ controller each close their own loop from the same start; noise-free, p at the
+// nominal point held for 40 ms (8000 switching periods). Compared over the last half: switch
+// counts within 0.1 %, mean vo within 0.05 % of each other and of vo*.
+namespace {
+
+template <class Controller>
+std::pair<long, double> closed_loop_on_own_plant(Controller& ctrl, const Design& d, double t_end_s) {
+  const Circuit& c = d.config.circuit;
+  const double T = 1.0 / d.config.firmware.f_ctrl_Hz;
+  const Eigen::Vector2d p(c.vin_V.nominal, c.iload_A.nominal);
+  Eigen::Matrix3d M[2];
+  for (int s = 0; s < 2; ++s) {
+    const double off = s ? 0.0 : 1.0;  // DESIGN.md §1 written out
+    M[s] << 0.0, -off / c.L_H, p(0) / c.L_H,
+        off / c.C_F, -1.0 / (c.Ro_ohm.nominal * c.C_F), -p(1) / c.C_F,
+        0.0, 0.0, 0.0;
+    M[s] = (M[s] * T).exp().eval();
+  }
+  Eigen::Vector3d z(c.vo_ref_V * (c.vo_ref_V / c.Ro_ohm.nominal + p(1)) / p(0), c.vo_ref_V, 1.0);
+  ctrl.init(p(0), p(1));
+  const long n = std::lround(t_end_s / T), half = n / 2;
+  long switches = 0;
+  int sigma = 0;
+  double vo_sum = 0.0;
+  for (long k = 0; k < n; ++k) {
+    const int next = ctrl.step(z(0), z(1));
+    if (k >= half) {
+      switches += next != sigma;
+      vo_sum += z(1);
+    }
+    sigma = next;
+    z = M[sigma] * z;
+  }
+  return {switches, vo_sum / static_cast<double>(n - half)};
+}
+
+}  // namespace
+
+TEST(CodegenSil, FloatCOnAnIndependentExactPlantAtItsOwnRate) {
+  const Design& d = design_from_config("paper.json");
+  PaperC c_ctrl;
+  SwitchingController ref_ctrl(d, SwitchingController::configured_form(d));
+  const auto [c_switches, c_vo] = closed_loop_on_own_plant(c_ctrl, d, 0.04);
+  const auto [r_switches, r_vo] = closed_loop_on_own_plant(ref_ctrl, d, 0.04);
+  const double vo_ref = d.config.circuit.vo_ref_V;
+  std::printf("[ sil      ] own plant at f_ctrl = %.6g Hz: switches C %ld ref %ld, mean vo C %.6f ref %.6f V\n",
+              d.config.firmware.f_ctrl_Hz, c_switches, r_switches, c_vo, r_vo);
+  EXPECT_GT(r_switches, 1000);
+  EXPECT_LE(std::fabs(static_cast<double>(c_switches - r_switches)), 1e-3 * static_cast<double>(r_switches));
+  EXPECT_LE(std::fabs(c_vo - r_vo), 5e-4 * vo_ref);
+  EXPECT_LE(std::fabs(c_vo - vo_ref), 5e-4 * vo_ref);
+  EXPECT_LE(std::fabs(r_vo - vo_ref), 5e-4 * vo_ref);
 }
