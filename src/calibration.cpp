@@ -23,6 +23,10 @@
 
 namespace boostdesign {
 
+Vector2 reference_equilibrium(const Circuit& c, const Vector2& p, double v_r) {
+  return {v_r * (v_r / c.Ro_ohm.nominal + p(1)) / p(0), v_r};
+}
+
 const char* to_string(SteadyStateMethod m) {
   return m == SteadyStateMethod::PeriodicOrbit ? "periodic-orbit" : "simulation";
 }
@@ -45,11 +49,6 @@ namespace {
 
 using Eigen::Matrix4d;
 using Eigen::Vector4d;
-
-// x*(p) for the reference v_r (DESIGN.md §2, the controller's form).
-Vector2 reference_equilibrium(const Circuit& c, const Vector2& p, double v_r) {
-  return {v_r * (v_r / c.Ro_ohm.nominal + p(1)) / p(0), v_r};
-}
 
 // ---------------------------------------------------------------- periodic orbit
 

@@ -172,7 +172,7 @@ std::vector<Design::RestPoint> rest_points_in_band(const Design& d) {
       const size_t k = iv * d.schedule.iload_A.size() + ii;
       const Vector2 p(d.schedule.vin_V[iv], d.schedule.iload_A[ii]);
       const double v_r = c.vo_ref_V + d.schedule.vo_offset[k];
-      const Vector2 x_star(v_r * (v_r / c.Ro_ohm.nominal + p(1)) / p(0), v_r);
+      const Vector2 x_star = reference_equilibrium(c, p, v_r);
       // Mode 0 rests where A_0 x + G p = 0: iL = vin/Ro + iLoad, vo = vin (mode 1 has no rest point).
       const Vector2 x_rest(p(0) / c.Ro_ohm.nominal + p(1), p(0));
       const double s = (x_rest - x_star).dot(PD * x_rest);

@@ -12,6 +12,10 @@ namespace boostdesign {
 
 struct Design;
 
+// x*(p) for the corrected reference v_r = vo* + vo_offset (DESIGN.md §2 in the controller's form):
+// [v_r (v_r/Ro + p2) / p1, v_r].
+Vector2 reference_equilibrium(const Circuit& c, const Vector2& p, double v_r);
+
 // The steady state of the closed loop at one operating point, for a given h and correction.
 struct SteadyState {
   bool ok = false;            // a periodic switching steady state was found
