@@ -13,7 +13,8 @@ add_library(boostdesign_input_fuzz STATIC
   ${PROJECT_SOURCE_DIR}/src/units.cpp ${PROJECT_SOURCE_DIR}/src/scenario.cpp
   ${PROJECT_SOURCE_DIR}/src/pv.cpp ${PROJECT_SOURCE_DIR}/src/battery.cpp
   ${PROJECT_SOURCE_DIR}/src/sweep_spec.cpp ${PROJECT_SOURCE_DIR}/src/sweep_output.cpp
-  ${PROJECT_SOURCE_DIR}/src/io.cpp ${PROJECT_SOURCE_DIR}/src/cli_input.cpp)
+  ${PROJECT_SOURCE_DIR}/src/io.cpp ${PROJECT_SOURCE_DIR}/src/cli_input.cpp
+  ${PROJECT_SOURCE_DIR}/src/model.cpp)
 target_include_directories(boostdesign_input_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(boostdesign_input_fuzz PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE boostdesign_warnings)
