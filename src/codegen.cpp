@@ -465,6 +465,7 @@ std::string controller_header(const Design& d, Precision precision) {
   const int nxi = static_cast<int>(rz.estimator.F.rows());
   const std::string guard = n.P + "_CONTROLLER_H";
   const bool scheduled = rz.h_scheduled;
+  const bool shaping = rz.dither_rel > 0.0;  // timing-error shaping of the sampled comparator
   std::ostringstream os;
   (void)precision;  // the scalar type is chosen by the params header this one includes
 
@@ -512,6 +513,9 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    BD_REAL h_scaled;          /* the threshold of the last decision, v h (1 + dither), 0 when stalled (V/s) */\n"
      << "    long since_switch;         /* control periods since the command last changed (saturates) */\n"
      << "    uint32_t dither;           /* xorshift32 state of the threshold dither */\n"
+     << "    BD_REAL center;            /* band centre c of the timing-error shaping (V/s) */\n"
+     << "    BD_REAL mean_error_up;     /* half the last off-switch's overshoot past c + v h (V/s) */\n"
+     << "    BD_REAL mean_error_down;   /* half the last on-switch's overshoot past c - v h (V/s) */\n"
      << "    int sigma;                 /* switch command held by the hysteresis: 1 on, 0 off */\n"
      << "    int primed;                /* 0 until the first step has initialised xi */\n"
      << "} " << p << "_state;\n\n";
@@ -596,6 +600,9 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    (void)vo_offset;\n"
      << "    st->since_switch = " << n.P << "_STALL_SAMPLES;\n"
      << "    st->dither = " << n.P << "_DITHER_SEED;\n"
+     << "    st->center = " << R << "(0.0);\n"
+     << "    st->mean_error_up = " << R << "(0.0);\n"
+     << "    st->mean_error_down = " << R << "(0.0);\n"
      << "    st->sigma = 0;\n"
      << "    st->primed = 0;\n"
      << "}\n\n";
@@ -684,7 +691,8 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    y1 = (" << p << "_PD[1][0] * iL_meas) + (" << p << "_PD[1][1] * vo_meas);\n"
      << "    s_scaled = (((v * iL_meas) - (v_r * ((v_r * " << p << "_inv_Ro) + iload_hat))) * y0)\n"
      << "             + ((v * (vo_meas - v_r)) * y1);\n"
-     << "    /* 5. hysteresis decision: switch on at s <= -h, off at s >= +h, else hold; no band after\n"
+     << "    /* 5. hysteresis decision: switch on at s <= c - h, off at s >= c + h, else hold (c: band\n"
+     << "     *    centre of the timing-error shaping, 0 without it); no band after\n"
      << "     *    STALL_SAMPLES periods without a change (start-up/stall rule) */\n"
      << "    if (st->since_switch <= " << n.P << "_STALL_SAMPLES) {\n"
      << "        st->since_switch += 1;\n"
@@ -697,17 +705,39 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    if (st->since_switch > " << n.P << "_STALL_SAMPLES) {\n"
      << "        h_scaled = " << R << "(0.0);\n"
      << "    }\n"
-     << "    before = st->sigma;\n"
-     << "    if (s_scaled <= -h_scaled) {\n"
-     << "        st->sigma = 1;\n"
-     << "    } else if (s_scaled >= h_scaled) {\n"
-     << "        st->sigma = 0;\n"
-     << "    } else {\n"
-     << "        /* inside the band: keep the previous command */\n"
-     << "    }\n"
-     << "    if (st->sigma != before) {\n"
-     << "        st->since_switch = 0;\n"
-     << "    }\n"
+     << "    before = st->sigma;\n";
+  if (shaping) {
+    os << "    if (s_scaled <= (st->center - h_scaled)) {\n"
+       << "        st->sigma = 1;\n"
+       << "    } else if (s_scaled >= (st->center + h_scaled)) {\n"
+       << "        st->sigma = 0;\n"
+       << "    } else {\n"
+       << "        /* inside the band: keep the previous command */\n"
+       << "    }\n"
+       << "    if (st->sigma != before) {\n"
+       << "        st->since_switch = 0;\n"
+       << "        /* timing-error shaping (docs/calibration.md section 5): half the overshoot past the\n"
+       << "         * undithered threshold moves the cycle's mean s; the next band is centred to cancel it */\n"
+       << "        if (st->sigma == 0) {\n"
+       << "            st->mean_error_up = " << R << "(0.5) * (s_scaled - (st->center + (h * v)));\n"
+       << "        } else {\n"
+       << "            st->mean_error_down = " << R << "(0.5) * (s_scaled - (st->center - (h * v)));\n"
+       << "        }\n"
+       << "        st->center = -(st->mean_error_up + st->mean_error_down);\n"
+       << "    }\n";
+  } else {
+    os << "    if (s_scaled <= -h_scaled) {\n"
+       << "        st->sigma = 1;\n"
+       << "    } else if (s_scaled >= h_scaled) {\n"
+       << "        st->sigma = 0;\n"
+       << "    } else {\n"
+       << "        /* inside the band: keep the previous command */\n"
+       << "    }\n"
+       << "    if (st->sigma != before) {\n"
+       << "        st->since_switch = 0;\n"
+       << "    }\n";
+  }
+  os
      << "    st->p_hat[0] = vin_hat;\n"
      << "    st->p_hat[1] = iload_hat;\n"
      << "    st->vin_used = v;\n"

@@ -51,6 +51,7 @@ SwitchingController::SwitchingController(const Design& design, EstimatorForm for
   vo_offset_nominal_ = rz.vo_offset_nominal_V;
   stall_samples_ = rz.stall_samples;
   dither_rel_ = rz.dither_rel;
+  shaping_ = rz.dither_rel > 0.0;  // the calibrated sampled comparator (realization.hpp)
 
   const HysteresisSchedule& sch = rz.schedule;
   if (h_scheduled_) {
@@ -168,6 +169,7 @@ void SwitchingController::init(double vin0_V, double iload0_A) {
   s_scaled_ = 0.0;
   since_switch_ = stall_samples_;  // full: the first decision has no band
   dither_ = controller_defaults::kDitherSeed;
+  center_ = mean_error_up_ = mean_error_down_ = 0.0;
   update_equilibrium();
   h_scaled_ = h_band_scaled_ = h_ * p1c_;
 }

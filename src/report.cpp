@@ -215,8 +215,9 @@ std::string design_summary(const DesignResult& result) {
   }
   if (!d.rest_points_in_band.empty())
     line("  start-up      %zu schedule nodes have the mode-0 rest point inside the band: the start-up rule "
-         "drops the band after %ld periods without a switch",
-         d.rest_points_in_band.size(), d.realization.stall_samples);
+         "drops the band after %ld control samples (%g target periods) without a switch",
+         d.rest_points_in_band.size(), d.realization.stall_samples,
+         static_cast<double>(d.realization.stall_samples) * d.realization.period_s * d.fs_target_Hz);
   line("  fixed h gives fs in [%.6g, %.6g] Hz over the operating box", d.fs_range_fixed_h.min_Hz,
        d.fs_range_fixed_h.max_Hz);
   return out.str();

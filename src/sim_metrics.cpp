@@ -18,9 +18,10 @@ const char* to_string(SimStatus s) {
 }
 
 MetricsAccumulator::MetricsAccumulator(std::vector<long> boundaries, long n_steps, double Ts,
-                                       double vo_ref, double fs_target_Hz, double steady_fraction)
+                                       double vo_ref, double fs_target_Hz, double steady_fraction,
+                                       double settling_floor_rel)
     : bounds_(std::move(boundaries)), n_steps_(n_steps), Ts_(Ts), vo_ref_(vo_ref),
-      steady_fraction_(steady_fraction) {
+      steady_fraction_(steady_fraction), settling_floor_rel_(settling_floor_rel) {
   if (bounds_.empty() || bounds_.front() != 0) bounds_.insert(bounds_.begin(), 0);
   period_steps_ = std::max(1L, std::lround(1.0 / (fs_target_Hz * Ts)));
   next_boundary_ = 0;
@@ -124,11 +125,15 @@ void MetricsAccumulator::close_segment(long k_stop, BlockSums& open, long switch
     cur_.vin_mean = window_.p1 / n;
     cur_.iload_mean = window_.p2 / n;
     // 2 % settling on the cycle-averaged vo: the last block outside ±2 % of the peak deviation
-    // from the final (steady-state) value; deviations below 1e-4 vo*, or within 3 standard
-    // deviations of the steady window's own cycle averages (noise, threshold dither), do not count.
+    // from the final (steady-state) value; deviations below settling_floor_rel vo*, or within 3
+    // standard deviations of the window's own cycle averages (noise, dither), do not count.
+    // The segment's last block is cut by the segment end: shorter than block_min it is part of
+    // a cycle, and its mean carries ripple, not the cycle average (judged only if it is alone).
+    size_t n_blocks = block_mean_.size();
+    if (n_blocks > 1 && block_len_[n_blocks - 1] < block_min_) --n_blocks;
     double max_dev = 0.0, window_sq = 0.0;
     long window_blocks = 0;
-    for (size_t i = 0; i < block_mean_.size(); ++i) {
+    for (size_t i = 0; i < n_blocks; ++i) {
       const double dev = std::fabs(block_mean_[i] - cur_.vo_mean);
       max_dev = std::max(max_dev, dev);
       if (block_end_[i] - block_len_[i] >= window_start_) {
@@ -137,9 +142,10 @@ void MetricsAccumulator::close_segment(long k_stop, BlockSums& open, long switch
       }
     }
     const double window_std = window_blocks > 1 ? std::sqrt(window_sq / static_cast<double>(window_blocks)) : 0.0;
-    const double band = std::max({0.02 * max_dev, 1e-4 * vo_ref_, std::min(3.0 * window_std, 0.1 * max_dev)});
+    const double band =
+        std::max({0.02 * max_dev, settling_floor_rel_ * vo_ref_, std::min(3.0 * window_std, 0.1 * max_dev)});
     long last_out = seg_k0_;
-    for (size_t i = 0; i < block_mean_.size(); ++i)
+    for (size_t i = 0; i < n_blocks; ++i)
       if (std::fabs(block_mean_[i] - cur_.vo_mean) > band) last_out = block_end_[i];
     cur_.settling_time = static_cast<double>(last_out - seg_k0_) * Ts_;
     cur_.settled = last_out <= window_start_;

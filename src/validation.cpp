@@ -72,6 +72,9 @@ ValidationResult validate_design(const Design& d, const ValidationOptions& opt) 
   const NoiseSettings& nz = d.config.simulation.noise;
   const bool noisy = so.noise.value_or(true) && nz.power > 0.0 && nz.seen_by != NoiseSeenBy::None;
   out.noisy = noisy;
+  // Settled = inside max(2 % of the peak deviation, the steady-state vo tolerance) before the
+  // window: the wander of a noisy or sampled loop below that tolerance is not a transient.
+  so.settling_floor_rel = noisy ? d.config.validation.vo_tol_noisy_rel : d.config.validation.vo_tol_rel;
 
   // S2 step test, time-scaled so that its shortest segment (0.05 s) can settle.
   out.s2_time_scale = std::max(0.1, 2.5 * settle / non_steady / 0.05) * opt.time_scale;

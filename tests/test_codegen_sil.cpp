@@ -159,10 +159,13 @@ TEST(CodegenSil, PaperS2FloatCAgreesWithDoubleReference) {
   PaperC c_ctrl;
   const Trace ref = run(ref_ctrl, d, sc);
   expect_agreement(d, run(c_ctrl, d, sc), ref, "paper S2");
-  // Why the raw (ripple-included) comparison is not the criterion: the sampled loop is not
-  // sensitive to small perturbations as such. The double reference started 1 µA away stays in
-  // lock-step, switch for switch; only a decision flipped at a threshold tie (as float rounding
-  // occasionally does) shifts the ripple phase by a sample for good.
+  // Why the raw (ripple-included) comparison is not the criterion: the double reference itself,
+  // started 1 µA away, does not stay in lock-step. The timing-error shaping (controller.hpp step
+  // 6) carries each decision's sample error into the next band, as a ΣΔ modulator does, so one
+  // decision flipped at a tie moves every later switch: measured raw vo RMS 0.49 V (the ripple
+  // phase) and 0.080 V cycle-averaged, as for the C (0.079 V). The nudged reference must agree
+  // with the reference as closely as the C must (the criteria above): the C's difference is the
+  // loop's own sensitivity, not a defect of the C.
   Scenario nudged = sc;
   nudged.has_initial_state = true;
   nudged.iL0_A = 1e-6;
@@ -170,10 +173,11 @@ TEST(CodegenSil, PaperS2FloatCAgreesWithDoubleReference) {
   SwitchingController ref2(d, SwitchingController::configured_form(d));
   const Trace nudged_run = run(ref2, d, nudged);
   const Agreement base = agreement(d, nudged_run, ref);
-  std::printf("[ sil      ] paper S2, double reference vs itself from iL0 = 1 uA: raw vo RMS diff %.3g V, switches %ld / %ld\n",
-              base.vo_rms_V, nudged_run.result.switch_count, ref.result.switch_count);
-  EXPECT_LE(base.vo_rms_V, 1e-3);
-  EXPECT_EQ(nudged_run.result.switch_count, ref.result.switch_count);
+  std::printf("[ sil      ] paper S2, double reference vs itself from iL0 = 1 uA: cycle-averaged vo RMS diff %.4g V, "
+              "raw %.3g V, switches %ld / %ld\n",
+              base.vo_avg_rms_V, base.vo_rms_V, nudged_run.result.switch_count, ref.result.switch_count);
+  EXPECT_LE(base.vo_avg_rms_V, 0.1);
+  EXPECT_LE(base.switch_rel, 1e-3);
 }
 
 TEST(CodegenSil, PaperCornerOfTheOperatingBox) {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include "boostdesign/config.hpp"
 #include "boostdesign/design.hpp"
@@ -156,9 +157,59 @@ INSTANTIATE_TEST_SUITE_P(Configs, ShippedConfigStartUp,
                                            "polynomial.json", "usb_3v3to5.json", "auto_12to24.json",
                                            "telecom_24to48.json", "led_5to12.json", "ev_500to800.json"));
 
+// Timing-error shaping of the sampled comparator (controller.hpp step 6): at 50 samples a period
+// each decision is up to a sample late, and without shaping those errors random-walk through the
+// sliding dynamics: a ±0.17 % wander of the 10-period averages of vo on usb_3v3to5 (std 2.5 mV,
+// measured). With it, the std of those averages in steady state is 0.14 mV (2.8e-5 vo*), so
+// the bound of 1e-4 vo* leaves 3.5× and fails without the shaping by 5×.
+TEST(SimValidation, SampledComparatorWanderIsShapedAway) {
+  nlohmann::json j = nlohmann::json::parse(bd::read_file(std::string(BOOSTDESIGN_SOURCE_DIR) + "/configs/usb_3v3to5.json"));
+  const double fs = bd::parse_config(j).controller.fs_Hz;
+  j["firmware"] = {{"f_ctrl", 50.0 * fs}};
+  const bd::DesignResult r = bd::synthesize(bd::parse_config(j));
+  ASSERT_EQ(r.status, bd::DesignStatus::Done) << r.message;
+  const bd::Design& d = r.design;
+  ASSERT_GT(d.realization.dither_rel, 0.0);  // the sampled comparator, shaped
+  const bd::Circuit& c = d.config.circuit;
+  const double settle = 12.0 / std::fabs(d.sliding.front().pole_per_s), window = 0.02;
+  bd::Scenario sc;
+  sc.name = "steady";
+  sc.t_end_s = settle + window;
+  sc.estimator = true;
+  sc.vin.points = {{0.0, c.vin_V.nominal, false}};
+  sc.iload.points = {{0.0, c.iload_A.nominal, false}};
+  bd::SimOptions o;
+  o.noise = false;
+  o.decimation = 1;
+  const double block = 10.0 / fs;
+  std::vector<double> sums, counts;
+  const bd::SimResult s = bd::simulate(d, sc, o, [&](const bd::Sample& x) {
+    if (x.t_s < settle) return;
+    const size_t b = static_cast<size_t>((x.t_s - settle) / block);
+    if (b >= sums.size()) {
+      sums.resize(b + 1, 0.0);
+      counts.resize(b + 1, 0.0);
+    }
+    sums[b] += x.vo_V;
+    counts[b] += 1.0;
+  });
+  ASSERT_EQ(s.status, bd::SimStatus::Completed) << s.message;
+  ASSERT_GE(sums.size(), 900u);
+  sums.pop_back();  // the last block may be partial
+  double mean = 0.0;
+  for (size_t b = 0; b < sums.size(); ++b) mean += sums[b] / counts[b];
+  mean /= static_cast<double>(sums.size());
+  double var = 0.0;
+  for (size_t b = 0; b < sums.size(); ++b) var += std::pow(sums[b] / counts[b] - mean, 2);
+  const double std_V = std::sqrt(var / static_cast<double>(sums.size() - 1));
+  std::cout << "[figure] usb_3v3to5 at 50 fs: std of 10-period vo averages " << std_V * 1e3 << " mV ("
+            << std_V / c.vo_ref_V << " vo*), mean error " << (mean / c.vo_ref_V - 1.0) * 100 << " %\n";
+  EXPECT_LE(std_V, 1e-4 * c.vo_ref_V);
+  EXPECT_LE(std::fabs(mean / c.vo_ref_V - 1.0), 5e-4);
+}
+
 // The converter examples of issue 9 also pass the default validation with the controller at a
-// firmware rate of 50 fs (the estimator, comparator and calibration at that rate). usb_3v3to5 is
-// not listed: at 50 fs it misses one settling check (11.6 ms against 10.2 ms, S2 segment 5).
+// firmware rate of 50 fs (the estimator, comparator and calibration at that rate).
 class ConverterAtFirmwareRate : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(ConverterAtFirmwareRate, PassesTheDefaultValidationAtFiftyTimesFs) {
@@ -173,5 +224,5 @@ TEST_P(ConverterAtFirmwareRate, PassesTheDefaultValidationAtFiftyTimesFs) {
   EXPECT_TRUE(v.pass) << GetParam() << ": " << v.reason;
 }
 INSTANTIATE_TEST_SUITE_P(Converters, ConverterAtFirmwareRate,
-                         ::testing::Values("auto_12to24.json", "telecom_24to48.json", "led_5to12.json",
+                         ::testing::Values("usb_3v3to5.json", "auto_12to24.json", "telecom_24to48.json", "led_5to12.json",
                                            "ev_500to800.json"));

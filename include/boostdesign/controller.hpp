@@ -39,8 +39,14 @@ enum class EstimatorForm {
 //   4. h = schedule(p̂) (bilinear, clamped) or h_nominal, dithered by h a (u_k - 1/2) for a
 //      sampled comparator (realization.hpp); the band is dropped (h = 0) while the command has
 //      not changed for stall_samples samples (start-up/stall rule, realization.hpp);
-//   5. s = (x_k - x*)' P D x_k; σ = 1 if s ≤ -h, σ = 0 if s ≥ +h, else held. Steps 3 and 5 are
-//      evaluated multiplied by max(p̂1, p1_floor) > 0, which leaves out the division.
+//   5. s = (x_k - x*)' P D x_k; σ = 1 if s ≤ c - h, σ = 0 if s ≥ c + h, else held. Steps 3 and 5
+//      are evaluated multiplied by max(p̂1, p1_floor) > 0, which leaves out the division.
+//   6. Timing-error shaping (sampled comparator, docs/calibration.md §5): a decision taken at
+//      the first sample past a threshold overshoots the undithered threshold c ± h by o, which
+//      moves the cycle's mean s by ±o/2. The band centre c is set to minus the last up- and
+//      down-switch's ±o/2, so the error of each cycle cancels the previous one's: the timing
+//      error reaches vo first-differenced (first-order noise shaping, as in a ΣΔ modulator),
+//      not as a random walk through the sliding dynamics. c = 0 with a continuous comparator.
 class SwitchingController {
  public:
   static constexpr int kMaxStates = limits::kMaxExoStates + 2 * limits::kMaxFilterOrder;  // m + 2r
@@ -68,9 +74,13 @@ class SwitchingController {
     vo_offset_nominal_ = vo_offset_V;
   }
 
-  // The comparator acts between samples (event-located simulation): no threshold dither, which
-  // only a sampled comparator needs.
-  void use_continuous_comparator() { dither_rel_ = 0.0; }
+  // The comparator acts between samples (event-located simulation): no threshold dither and no
+  // timing-error shaping, which only a sampled comparator needs.
+  void use_continuous_comparator() {
+    dither_rel_ = 0.0;
+    shaping_ = false;
+    center_ = 0.0;
+  }
 
   // One controller period with the same measurement for comparator and estimator. Returns σ.
   int step(double iL_meas_A, double vo_meas_V) { return step(iL_meas_A, vo_meas_V, iL_meas_A, vo_meas_V); }
@@ -87,9 +97,14 @@ class SwitchingController {
     h_scaled_ = since_switch_ > stall_samples_ ? 0.0 : h_band_scaled_;
     s_scaled_ = surface_scaled_at(iLc_A, voc_V);
     const int before = sigma_;
-    if (s_scaled_ <= -h_scaled_) sigma_ = 1;
-    else if (s_scaled_ >= h_scaled_) sigma_ = 0;
-    if (sigma_ != before) since_switch_ = 0;
+    sigma_before_ = before;
+    shaping_before_ = {center_, mean_error_up_, mean_error_down_};
+    if (s_scaled_ <= center_ - h_scaled_) sigma_ = 1;
+    else if (s_scaled_ >= center_ + h_scaled_) sigma_ = 0;
+    if (sigma_ != before) {
+      since_switch_ = 0;
+      if (shaping_) shape_timing_error();
+    }
     duty_ = sigma_;
     return sigma_;
   }
@@ -97,6 +112,7 @@ class SwitchingController {
   Vector2 estimate() const { return {p_hat_[0], p_hat_[1]}; }  // p̂ = [vin (V), iLoad (A)]
   double surface() const { return s_scaled_ / p1c_; }           // s at the last sample
   double width() const { return h_; }                          // h in use
+  double decision_center() const { return shaping_before_[0] / p1c_; }  // c of the last decision
   int mode() const { return sigma_; }
   Vector2 equilibrium_estimate() const { return {iL_num_ / p1c_, vo_r_}; }  // x*(p̂)
 
@@ -109,11 +125,20 @@ class SwitchingController {
     return sigma ? s - h_scaled_ : -s - h_scaled_;
   }
   // Event-located switching: the comparator fired between samples (the band is back at once).
+  // With a sampled comparator: the command imposed for this sample instead of the decision just
+  // taken (a test following another controller); the shaping then records what that decision
+  // would have.
   void set_mode(int sigma) {
     if (sigma == sigma_) return;
     sigma_ = sigma;
     since_switch_ = 0;
     h_scaled_ = h_band_scaled_;
+    if (shaping_) {
+      center_ = shaping_before_[0];
+      mean_error_up_ = shaping_before_[1];
+      mean_error_down_ = shaping_before_[2];
+      if (sigma_ != sigma_before_) shape_timing_error();
+    }
   }
   // Continue from a state held in mode σ as if it had just switched there (warm starts).
   void resume_in_mode(int sigma) {
@@ -163,6 +188,13 @@ class SwitchingController {
     }
   }
   void select_cell(double vin_V, double iload_A) const;  // the schedule cell holding (vin, iLoad)
+  // Step 6 after a switch at this sample: half the overshoot past the undithered threshold
+  // c ± h (the dither's share included), signed as it moves the mean s; c = -(last up + last down).
+  void shape_timing_error() {
+    const double threshold = sigma_ == 0 ? center_ + h_ * p1c_ : center_ - h_ * p1c_;
+    (sigma_ == 0 ? mean_error_up_ : mean_error_down_) = 0.5 * (s_scaled_ - threshold);
+    center_ = -(mean_error_up_ + mean_error_down_);
+  }
   // x*(p̂) = [iL_num / p1c, v_r] with p1c = max(p̂1, p1_floor) and iL_num = v_r (v_r/Ro + p̂2)
   // (DESIGN.md §2). The division is left out of the per-step path: the comparator works on
   // s·p1c (p1c > 0), as the firmware does.
@@ -247,6 +279,11 @@ class SwitchingController {
   double h_nominal_ = 0, vo_offset_nominal_ = 0;
   long stall_samples_ = 1, since_switch_ = 0;
   double dither_rel_ = 0;
+  bool shaping_ = false;  // step 6: with the threshold dither, for a sampled comparator
+  // Step 6, units of s·p1c: band centre c, the last up- and down-switch's mean-s error (±o/2).
+  double center_ = 0, mean_error_up_ = 0, mean_error_down_ = 0;
+  std::array<double, 3> shaping_before_{};  // the three before this sample's decision (set_mode)
+  int sigma_before_ = 0;
   std::uint32_t dither_ = 0;  // u_k = dither_ 2^-32
   // Uniform schedule grid as bilinear cells (an axis with one node counts as one cell).
   int n_cell_vin_ = 1, n_cell_iload_ = 1;

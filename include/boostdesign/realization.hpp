@@ -46,7 +46,7 @@ struct ControllerRealization {
   EstimatorRealization estimator;    // continuous ξ' = F ξ + B_σ x, p̂ = H ξ + J x
   SampledEstimator sampled;          // the same, exact at the samples (period_s)
   long stall_samples = 1;            // start-up/stall rule, samples (kStallPeriods / (fs T))
-  double dither_rel = 0.0;           // threshold dither amplitude a (0: none)
+  double dither_rel = 0.0;           // threshold dither amplitude a (0: none, and no timing-error shaping)
 };
 
 // The realization of a design's controller for the estimator form (filtered, or basic when

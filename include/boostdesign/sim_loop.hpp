@@ -243,7 +243,7 @@ class MetricsAccumulator {
  public:
   // boundaries: segment start steps, ascending, first 0; n_steps: end of the last segment.
   MetricsAccumulator(std::vector<long> boundaries, long n_steps, double Ts, double vo_ref,
-                     double fs_target_Hz, double steady_fraction);
+                     double fs_target_Hz, double steady_fraction, double settling_floor_rel = 1e-4);
   // The next step at which on_event must be called, before that step is added.
   long next_event() const { return next_event_; }
   // Segment start or window start at step k; switches: switch events in steps < k.
@@ -266,7 +266,7 @@ class MetricsAccumulator {
   static constexpr size_t kMaxBlocks = 8192;
   std::vector<long> bounds_;
   long n_steps_;
-  double Ts_, vo_ref_, steady_fraction_;
+  double Ts_, vo_ref_, steady_fraction_, settling_floor_rel_;
   long period_steps_;
   size_t seg_ = 0;
   long next_boundary_ = 0, seg_k0_ = 0, seg_k1_ = 0, window_start_ = 0, next_event_ = 0;
@@ -579,7 +579,8 @@ SimResult simulate_with(Controller& ctrl, const Design& design, const Scenario& 
                         const SimOptions& options, const SampleSink& sink) {
   const RunSetup setup = make_run_setup(design, scenario, options);
   MetricsAccumulator metrics(setup.boundaries, setup.loop.n_steps, setup.loop.Ts_s,
-                             design.config.circuit.vo_ref_V, design.fs_target_Hz, options.steady_fraction);
+                             design.config.circuit.vo_ref_V, design.fs_target_Hz, options.steady_fraction,
+                             options.settling_floor_rel);
   NoiseGenerator noise(setup.noise_power, setup.noise_highpass_Hz, setup.loop.Ts_s, setup.seed);
   NoiseGenerator* np = setup.noise_on ? &noise : nullptr;
   SimResult result;

@@ -86,6 +86,9 @@ struct SimOptions {
   std::optional<bool> event_located;  // overrides simulation.event_located
   int decimation = 0;               // > 0 overrides simulation.decimation
   double steady_fraction = 0.2;     // steady-state window = last fraction of each segment
+  // Settling band floor relative to vo*: deviations of the cycle-averaged vo below it never count
+  // in settling_time (validation sets its steady-state vo tolerance: settled into that band).
+  double settling_floor_rel = 1e-4;
   // Chattering guard: stop when the switch events in a window of guard_window_periods
   // target periods exceed guard_factor × 2 × (events per period at the target fs).
   double guard_window_periods = 100;

@@ -59,6 +59,9 @@ typedef struct bd_paper_state {
     BD_REAL h_scaled;          /* the threshold of the last decision, v h (1 + dither), 0 when stalled (V/s) */
     long since_switch;         /* control periods since the command last changed (saturates) */
     uint32_t dither;           /* xorshift32 state of the threshold dither */
+    BD_REAL center;            /* band centre c of the timing-error shaping (V/s) */
+    BD_REAL mean_error_up;     /* half the last off-switch's overshoot past c + v h (V/s) */
+    BD_REAL mean_error_down;   /* half the last on-switch's overshoot past c - v h (V/s) */
     int sigma;                 /* switch command held by the hysteresis: 1 on, 0 off */
     int primed;                /* 0 until the first step has initialised xi */
 } bd_paper_state;
@@ -120,6 +123,9 @@ static inline void bd_paper_init(bd_paper_state *st, BD_REAL vin0, BD_REAL iload
     (void)vo_offset;
     st->since_switch = BD_PAPER_STALL_SAMPLES;
     st->dither = BD_PAPER_DITHER_SEED;
+    st->center = BD_PAPER_LIT(0.0);
+    st->mean_error_up = BD_PAPER_LIT(0.0);
+    st->mean_error_down = BD_PAPER_LIT(0.0);
     st->sigma = 0;
     st->primed = 0;
 }
@@ -188,7 +194,8 @@ static inline int bd_paper_step(bd_paper_state *st, BD_REAL iL_meas, BD_REAL vo_
     y1 = (bd_paper_PD[1][0] * iL_meas) + (bd_paper_PD[1][1] * vo_meas);
     s_scaled = (((v * iL_meas) - (v_r * ((v_r * bd_paper_inv_Ro) + iload_hat))) * y0)
              + ((v * (vo_meas - v_r)) * y1);
-    /* 5. hysteresis decision: switch on at s <= -h, off at s >= +h, else hold; no band after
+    /* 5. hysteresis decision: switch on at s <= c - h, off at s >= c + h, else hold (c: band
+     *    centre of the timing-error shaping, 0 without it); no band after
      *    STALL_SAMPLES periods without a change (start-up/stall rule) */
     if (st->since_switch <= BD_PAPER_STALL_SAMPLES) {
         st->since_switch += 1;
@@ -201,15 +208,23 @@ static inline int bd_paper_step(bd_paper_state *st, BD_REAL iL_meas, BD_REAL vo_
         h_scaled = BD_PAPER_LIT(0.0);
     }
     before = st->sigma;
-    if (s_scaled <= -h_scaled) {
+    if (s_scaled <= (st->center - h_scaled)) {
         st->sigma = 1;
-    } else if (s_scaled >= h_scaled) {
+    } else if (s_scaled >= (st->center + h_scaled)) {
         st->sigma = 0;
     } else {
         /* inside the band: keep the previous command */
     }
     if (st->sigma != before) {
         st->since_switch = 0;
+        /* timing-error shaping (docs/calibration.md section 5): half the overshoot past the
+         * undithered threshold moves the cycle's mean s; the next band is centred to cancel it */
+        if (st->sigma == 0) {
+            st->mean_error_up = BD_PAPER_LIT(0.5) * (s_scaled - (st->center + (h * v)));
+        } else {
+            st->mean_error_down = BD_PAPER_LIT(0.5) * (s_scaled - (st->center - (h * v)));
+        }
+        st->center = -(st->mean_error_up + st->mean_error_down);
     }
     st->p_hat[0] = vin_hat;
     st->p_hat[1] = iload_hat;
