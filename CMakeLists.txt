@@ -32,7 +32,8 @@ target_compile_options(boostdesign_warnings INTERFACE -Wall -Wextra -Wpedantic -
 file(GLOB BOOSTDESIGN_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
 list(REMOVE_ITEM BOOSTDESIGN_SOURCES ${PROJECT_SOURCE_DIR}/src/main.cpp)
 add_library(boostdesign STATIC ${BOOSTDESIGN_SOURCES})
-target_include_directories(boostdesign PUBLIC ${PROJECT_SOURCE_DIR}/include)
+# include/: the public API (README "Library API"); src/: private headers, never installed.
+target_include_directories(boostdesign PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(boostdesign PUBLIC BOOSTDESIGN_VERSION="${PROJECT_VERSION}")
 target_link_libraries(boostdesign
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
@@ -51,6 +52,9 @@ endif()
 add_executable(boostdesign_cli src/main.cpp)
 set_target_properties(boostdesign_cli PROPERTIES OUTPUT_NAME boostdesign)
 target_link_libraries(boostdesign_cli PRIVATE boostdesign CLI11::CLI11 boostdesign_warnings)
+# The CLI is part of the tool, not a library user: like the tests it uses private headers
+# (cli_input, interrupt, io).
+target_include_directories(boostdesign_cli PRIVATE ${PROJECT_SOURCE_DIR}/src)
 # `simulate --plot` runs the plotting script from the source tree it was built from.
 target_compile_definitions(boostdesign_cli PRIVATE BOOSTDESIGN_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")
 

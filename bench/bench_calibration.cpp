@@ -6,9 +6,9 @@
 // Run: boostdesign_bench --benchmark_filter=Calibration
 #include <benchmark/benchmark.h>
 
-#include "boostdesign/calibration.hpp"
 #include "boostdesign/config.hpp"
 #include "boostdesign/design.hpp"
+#include "calibration.hpp"
 
 namespace {
 

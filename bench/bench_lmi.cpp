@@ -4,11 +4,11 @@
 // Run: boostdesign_bench --benchmark_filter=Lmi
 #include <benchmark/benchmark.h>
 
-#include "boostdesign/boost_lmi.hpp"
-#include "boostdesign/fast_sliding.hpp"
-#include "boostdesign/lmi.hpp"
-#include "boostdesign/sliding.hpp"
+#include "boost_lmi.hpp"
+#include "fast_sliding.hpp"
+#include "lmi.hpp"
 #include "paper_circuit.hpp"
+#include "sliding.hpp"
 
 namespace {
 

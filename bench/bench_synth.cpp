@@ -7,8 +7,8 @@
 #include "boostdesign/codegen.hpp"
 #include "boostdesign/config.hpp"
 #include "boostdesign/design.hpp"
-#include "boostdesign/io.hpp"
 #include "boostdesign/report.hpp"
+#include "io.hpp"
 
 namespace {
 

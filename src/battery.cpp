@@ -1,4 +1,4 @@
-#include "boostdesign/battery.hpp"
+#include "battery.hpp"
 
 #include <Eigen/Dense>
 #include <cmath>

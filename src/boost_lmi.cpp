@@ -1,4 +1,4 @@
-#include "boostdesign/boost_lmi.hpp"
+#include "boost_lmi.hpp"
 
 #include <cmath>
 

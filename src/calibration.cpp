@@ -6,20 +6,20 @@
 //   samples and dither between neighbours to realise the exact duty), so it is a long-run
 //   average; a seeded exact simulation of the loop (exact per-mode propagation, the controller
 //   as implemented, the same noise process as the simulator) measures it over whole cycles.
-#include "boostdesign/calibration.hpp"
+#include "calibration.hpp"
 
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <sstream>
 
-#include "boostdesign/controller.hpp"
 #include "boostdesign/design.hpp"
-#include "boostdesign/hysteresis.hpp"
-#include "boostdesign/noise.hpp"
-#include "boostdesign/sim_loop.hpp"
-#include "boostdesign/sliding.hpp"
-#include "boostdesign/units.hpp"
+#include "controller.hpp"
+#include "hysteresis.hpp"
+#include "noise.hpp"
+#include "sim_loop.hpp"
+#include "sliding.hpp"
+#include "units.hpp"
 
 namespace boostdesign {
 

@@ -14,8 +14,8 @@
 #include <stdexcept>
 #include <vector>
 
-#include "boostdesign/controller.hpp"
 #include "boostdesign/model.hpp"
+#include "controller.hpp"
 
 #ifndef BOOSTDESIGN_VERSION
 #error "BOOSTDESIGN_VERSION must be defined by the build (CMakeLists.txt)"

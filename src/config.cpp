@@ -21,8 +21,8 @@
 #include <vector>
 
 #include "boostdesign/scenario.hpp"
-#include "boostdesign/units.hpp"
 #include "json_reader.hpp"
+#include "units.hpp"
 
 namespace boostdesign {
 

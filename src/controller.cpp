@@ -1,4 +1,4 @@
-#include "boostdesign/controller.hpp"
+#include "controller.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -5,8 +5,8 @@
 #include <cmath>
 #include <sstream>
 
-#include "boostdesign/fast_sliding.hpp"
-#include "boostdesign/sliding.hpp"
+#include "fast_sliding.hpp"
+#include "sliding.hpp"
 
 namespace boostdesign {
 namespace {

@@ -1,4 +1,4 @@
-#include "boostdesign/estimator.hpp"
+#include "estimator.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>

@@ -1,13 +1,13 @@
 // "fast-sliding" P objective (DESIGN.md §4b); the method is described in fast_sliding.hpp.
-#include "boostdesign/fast_sliding.hpp"
+#include "fast_sliding.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
-#include "boostdesign/sliding.hpp"
 #include "lmi_barrier.hpp"
 #include "lmi_nlopt.hpp"
+#include "sliding.hpp"
 
 namespace boostdesign {
 

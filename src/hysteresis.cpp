@@ -1,9 +1,9 @@
-#include "boostdesign/hysteresis.hpp"
+#include "hysteresis.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-#include "boostdesign/sliding.hpp"
+#include "sliding.hpp"
 
 namespace boostdesign {
 

@@ -1,4 +1,4 @@
-#include "boostdesign/interrupt.hpp"
+#include "interrupt.hpp"
 
 #include <signal.h>
 

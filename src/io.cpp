@@ -1,4 +1,4 @@
-#include "boostdesign/io.hpp"
+#include "io.hpp"
 
 #include <cerrno>
 #include <csignal>

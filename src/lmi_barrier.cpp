@@ -5,7 +5,7 @@
 #include <limits>
 #include <string>
 
-#include "boostdesign/units.hpp"
+#include "units.hpp"
 
 namespace boostdesign::detail {
 

@@ -12,7 +12,7 @@
 #include <Eigen/Dense>
 #include <vector>
 
-#include "boostdesign/lmi.hpp"
+#include "lmi.hpp"
 
 namespace boostdesign::detail {
 

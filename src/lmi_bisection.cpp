@@ -6,7 +6,7 @@
 #include <limits>
 #include <string>
 
-#include "boostdesign/lmi.hpp"
+#include "lmi.hpp"
 #include "lmi_barrier.hpp"
 
 namespace boostdesign {

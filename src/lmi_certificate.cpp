@@ -3,7 +3,7 @@
 #include <cmath>
 #include <limits>
 
-#include "boostdesign/lmi.hpp"
+#include "lmi.hpp"
 #include "lmi_barrier.hpp"
 
 namespace boostdesign {

@@ -7,7 +7,7 @@
 #include "IpIpoptApplication.hpp"
 #include "IpSolveStatistics.hpp"
 #include "IpTNLP.hpp"
-#include "boostdesign/lmi.hpp"
+#include "lmi.hpp"
 #include "lmi_barrier.hpp"
 
 namespace boostdesign {

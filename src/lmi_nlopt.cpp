@@ -8,7 +8,7 @@
 #include <cmath>
 #include <vector>
 
-#include "boostdesign/lmi.hpp"
+#include "lmi.hpp"
 #include "lmi_barrier.hpp"
 #include "lmi_nlopt.hpp"
 

@@ -20,8 +20,6 @@
 #include "boostdesign/codegen.hpp"
 #include "boostdesign/config.hpp"
 #include "boostdesign/design.hpp"
-#include "boostdesign/interrupt.hpp"
-#include "boostdesign/io.hpp"
 #include "boostdesign/pipeline.hpp"
 #include "boostdesign/report.hpp"
 #include "boostdesign/scenario.hpp"
@@ -29,6 +27,8 @@
 #include "boostdesign/sweep.hpp"
 #include "boostdesign/validation.hpp"
 #include "cli_input.hpp"
+#include "interrupt.hpp"
+#include "io.hpp"
 
 namespace bd = boostdesign;
 

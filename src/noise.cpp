@@ -1,4 +1,4 @@
-#include "boostdesign/noise.hpp"
+#include "noise.hpp"
 
 #include <cmath>
 #include <stdexcept>

@@ -5,8 +5,8 @@
 #include <stdexcept>
 
 #include "boostdesign/codegen.hpp"
-#include "boostdesign/interrupt.hpp"
-#include "boostdesign/io.hpp"
+#include "interrupt.hpp"
+#include "io.hpp"
 
 namespace boostdesign {
 

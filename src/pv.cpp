@@ -1,4 +1,4 @@
-#include "boostdesign/pv.hpp"
+#include "pv.hpp"
 
 #include <cmath>
 #include <stdexcept>

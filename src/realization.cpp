@@ -1,4 +1,4 @@
-#include "boostdesign/realization.hpp"
+#include "realization.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -8,8 +8,8 @@
 #include <string>
 #include <string_view>
 
-#include "boostdesign/units.hpp"
 #include "json_reader.hpp"
+#include "units.hpp"
 
 namespace boostdesign {
 

@@ -2,7 +2,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "boostdesign/sim_loop.hpp"
+#include "sim_loop.hpp"
 
 namespace boostdesign {
 

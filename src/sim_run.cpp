@@ -4,8 +4,8 @@
 #include <ostream>
 #include <set>
 
-#include "boostdesign/sim_loop.hpp"
-#include "boostdesign/units.hpp"
+#include "sim_loop.hpp"
+#include "units.hpp"
 
 namespace boostdesign {
 

@@ -1,4 +1,4 @@
-#include "boostdesign/sliding.hpp"
+#include "sliding.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -8,8 +8,8 @@
 #include <string_view>
 #include <vector>
 
-#include "boostdesign/io.hpp"
 #include "boostdesign/sweep.hpp"
+#include "io.hpp"
 
 namespace boostdesign::sweep_detail {
 

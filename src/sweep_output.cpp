@@ -11,11 +11,11 @@
 
 #include <unistd.h>
 
-#include "boostdesign/interrupt.hpp"
-#include "boostdesign/io.hpp"
-#include "boostdesign/units.hpp"
+#include "interrupt.hpp"
+#include "io.hpp"
 #include "json_reader.hpp"
 #include "sweep_detail.hpp"
+#include "units.hpp"
 
 namespace boostdesign::sweep_detail {
 

@@ -23,10 +23,10 @@
 #include <thread>
 
 #include "boostdesign/design.hpp"
-#include "boostdesign/interrupt.hpp"
-#include "boostdesign/io.hpp"
 #include "boostdesign/pipeline.hpp"
 #include "boostdesign/validation.hpp"
+#include "interrupt.hpp"
+#include "io.hpp"
 #include "sweep_detail.hpp"
 
 namespace boostdesign {

@@ -1,4 +1,4 @@
-#include "boostdesign/units.hpp"
+#include "units.hpp"
 
 #include <array>
 #include <charconv>

@@ -4,10 +4,10 @@
 #include <charconv>
 #include <cmath>
 
-#include "boostdesign/interrupt.hpp"
 #include "boostdesign/scenario.hpp"
-#include "boostdesign/units.hpp"
-#include "boostdesign/sliding.hpp"
+#include "interrupt.hpp"
+#include "sliding.hpp"
+#include "units.hpp"
 
 namespace boostdesign {
 

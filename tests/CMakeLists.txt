@@ -18,7 +18,8 @@ foreach(src ${BOOSTDESIGN_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE boostdesign GTest::gtest_main boostdesign_warnings)
-  # The private headers (src/) too: tests reach the input layer's json_reader and cli_input.
+  # The private headers (src/) too: tests reach the simulator loop, the solvers, the controller
+  # and the input layer directly.
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
   target_compile_definitions(${name} PRIVATE
     BOOSTDESIGN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -7,10 +7,10 @@
 #include <iostream>
 #include <string>
 
-#include "boostdesign/calibration.hpp"
 #include "boostdesign/config.hpp"
 #include "boostdesign/design.hpp"
-#include "boostdesign/hysteresis.hpp"
+#include "calibration.hpp"
+#include "hysteresis.hpp"
 
 namespace bd = boostdesign;
 

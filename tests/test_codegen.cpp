@@ -13,10 +13,10 @@
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "boostdesign/codegen.hpp"
-#include "boostdesign/controller.hpp"
-#include "boostdesign/io.hpp"
 #include "boostdesign/model.hpp"
 #include "codegen/support.hpp"
+#include "controller.hpp"
+#include "io.hpp"
 #include "tolerances.hpp"
 
 using namespace boostdesign;

@@ -21,10 +21,10 @@
 #include <cmath>
 #include <random>
 
-#include "boostdesign/controller.hpp"
-#include "boostdesign/sim_loop.hpp"
-#include "boostdesign/sliding.hpp"
 #include "codegen/support.hpp"
+#include "controller.hpp"
+#include "sim_loop.hpp"
+#include "sliding.hpp"
 #include "tolerances.hpp"
 
 using namespace boostdesign;

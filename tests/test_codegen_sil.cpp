@@ -15,12 +15,12 @@
 
 #include <unsupported/Eigen/MatrixFunctions>
 
-#include "boostdesign/controller.hpp"
-#include "boostdesign/sim_loop.hpp"
 #include "boostdesign/simulate.hpp"
 #include "codegen/golden/paper_controller.h"
 #include "codegen/golden/polynomial_controller.h"
 #include "codegen/support.hpp"
+#include "controller.hpp"
+#include "sim_loop.hpp"
 #include "tolerances.hpp"
 
 using namespace boostdesign;

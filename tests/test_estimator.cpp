@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include "boostdesign/estimator.hpp"
 #include "boostdesign/model.hpp"
+#include "estimator.hpp"
 #include "paper_circuit.hpp"
 #include "tolerances.hpp"
 

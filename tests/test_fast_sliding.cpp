@@ -11,11 +11,11 @@
 #include <limits>
 #include <vector>
 
-#include "boostdesign/boost_lmi.hpp"
-#include "boostdesign/fast_sliding.hpp"
-#include "boostdesign/lmi.hpp"
-#include "boostdesign/sliding.hpp"
+#include "boost_lmi.hpp"
+#include "fast_sliding.hpp"
+#include "lmi.hpp"
 #include "paper_circuit.hpp"
+#include "sliding.hpp"
 #include "tolerances.hpp"
 
 namespace boostdesign {

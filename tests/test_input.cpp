@@ -12,12 +12,12 @@
 #include <thread>
 
 #include "boostdesign/config.hpp"
-#include "boostdesign/controller.hpp"
 #include "boostdesign/design.hpp"
 #include "boostdesign/scenario.hpp"
 #include "boostdesign/sweep.hpp"
 #include "cli_input.hpp"
 #include "cli_runner.hpp"
+#include "controller.hpp"
 #include "json_reader.hpp"
 
 namespace bd = boostdesign;

@@ -13,8 +13,8 @@
 #include <thread>
 #include <vector>
 
-#include "boostdesign/boost_lmi.hpp"
-#include "boostdesign/lmi.hpp"
+#include "boost_lmi.hpp"
+#include "lmi.hpp"
 #include "paper_circuit.hpp"
 #include "tolerances.hpp"
 

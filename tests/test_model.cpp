@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include "boostdesign/boost_lmi.hpp"
 #include "boostdesign/model.hpp"
+#include "boost_lmi.hpp"
 #include "paper_circuit.hpp"
 #include "tolerances.hpp"
 

@@ -18,10 +18,10 @@
 #include <thread>
 
 #include "boostdesign/config.hpp"
-#include "boostdesign/io.hpp"
 #include "boostdesign/pipeline.hpp"
 #include "cli_runner.hpp"
 #include "environment.hpp"
+#include "io.hpp"
 
 using namespace boostdesign;
 using namespace boostdesign::testing;

@@ -9,11 +9,11 @@
 #include <vector>
 
 #include "boostdesign/config.hpp"
-#include "boostdesign/controller.hpp"
 #include "boostdesign/design.hpp"
-#include "boostdesign/noise.hpp"
-#include "boostdesign/sim_loop.hpp"
-#include "boostdesign/sliding.hpp"
+#include "controller.hpp"
+#include "noise.hpp"
+#include "sim_loop.hpp"
+#include "sliding.hpp"
 #include "tolerances.hpp"
 
 namespace bd = boostdesign;

@@ -9,11 +9,11 @@
 #include <unsupported/Eigen/FFT>
 #include <vector>
 
-#include "boostdesign/battery.hpp"
-#include "boostdesign/noise.hpp"
-#include "boostdesign/pv.hpp"
 #include "boostdesign/scenario.hpp"
-#include "boostdesign/sim_loop.hpp"
+#include "battery.hpp"
+#include "noise.hpp"
+#include "pv.hpp"
+#include "sim_loop.hpp"
 #include "tolerances.hpp"
 
 #include "paper_circuit.hpp"

@@ -7,10 +7,10 @@
 
 #include "boostdesign/config.hpp"
 #include "boostdesign/design.hpp"
-#include "boostdesign/hysteresis.hpp"
 #include "boostdesign/scenario.hpp"
 #include "boostdesign/simulate.hpp"
-#include "boostdesign/sliding.hpp"
+#include "hysteresis.hpp"
+#include "sliding.hpp"
 
 #include "paper_design.hpp"
 

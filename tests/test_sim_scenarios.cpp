@@ -14,8 +14,8 @@
 #include "boostdesign/config.hpp"
 #include "boostdesign/design.hpp"
 #include "boostdesign/scenario.hpp"
-#include "boostdesign/sim_loop.hpp"
 #include "boostdesign/simulate.hpp"
+#include "sim_loop.hpp"
 
 #include "paper_design.hpp"
 

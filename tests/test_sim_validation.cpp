@@ -8,12 +8,12 @@
 
 #include "boostdesign/config.hpp"
 #include "boostdesign/design.hpp"
-#include "boostdesign/hysteresis.hpp"
-#include "boostdesign/io.hpp"
 #include "boostdesign/scenario.hpp"
 #include "boostdesign/simulate.hpp"
-#include "boostdesign/sliding.hpp"
 #include "boostdesign/validation.hpp"
+#include "hysteresis.hpp"
+#include "io.hpp"
+#include "sliding.hpp"
 
 #include "paper_design.hpp"
 

@@ -3,9 +3,9 @@
 #include <Eigen/Eigenvalues>
 #include <cmath>
 
-#include "boostdesign/hysteresis.hpp"
-#include "boostdesign/sliding.hpp"
+#include "hysteresis.hpp"
 #include "paper_circuit.hpp"
+#include "sliding.hpp"
 #include "tolerances.hpp"
 
 using namespace boostdesign;

@@ -8,8 +8,8 @@
 #include "boostdesign/config.hpp"
 #include "boostdesign/design.hpp"
 #include "boostdesign/report.hpp"
-#include "boostdesign/sliding.hpp"
 #include "cli_runner.hpp"
+#include "sliding.hpp"
 #include "tolerances.hpp"
 
 using namespace boostdesign;

@@ -6,8 +6,8 @@
 #include <cstdlib>
 #include <string>
 
-#include "boostdesign/units.hpp"
 #include "tolerances.hpp"
+#include "units.hpp"
 
 using namespace boostdesign;
 

@@ -6,13 +6,13 @@
 #include <vector>
 
 #include "boostdesign/config.hpp"
-#include "boostdesign/estimator.hpp"
-#include "boostdesign/hysteresis.hpp"
-#include "boostdesign/boost_lmi.hpp"
-#include "boostdesign/calibration.hpp"
-#include "boostdesign/lmi.hpp"
 #include "boostdesign/model.hpp"
-#include "boostdesign/realization.hpp"
+#include "boost_lmi.hpp"
+#include "calibration.hpp"
+#include "estimator.hpp"
+#include "hysteresis.hpp"
+#include "lmi.hpp"
+#include "realization.hpp"
 
 namespace boostdesign {
 

@@ -5,9 +5,9 @@
 #include <string>
 #include <vector>
 
-#include "boostdesign/battery.hpp"
 #include "boostdesign/config.hpp"
-#include "boostdesign/pv.hpp"
+#include "battery.hpp"
+#include "pv.hpp"
 
 namespace boostdesign {
 

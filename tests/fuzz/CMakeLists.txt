@@ -15,7 +15,7 @@ add_library(boostdesign_input_fuzz STATIC
   ${PROJECT_SOURCE_DIR}/src/sweep_spec.cpp ${PROJECT_SOURCE_DIR}/src/sweep_output.cpp
   ${PROJECT_SOURCE_DIR}/src/io.cpp ${PROJECT_SOURCE_DIR}/src/cli_input.cpp
   ${PROJECT_SOURCE_DIR}/src/model.cpp)
-target_include_directories(boostdesign_input_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src)
+target_include_directories(boostdesign_input_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(boostdesign_input_fuzz PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE boostdesign_warnings)
 target_compile_options(boostdesign_input_fuzz PUBLIC ${_fuzz_flags})
@@ -24,6 +24,8 @@ add_custom_target(boostdesign_fuzzers)
 foreach(target config sweep irradiance merge units)
   add_executable(fuzz_${target} fuzz_${target}.cpp)
   target_link_libraries(fuzz_${target} PRIVATE boostdesign_input_fuzz boostdesign_warnings)
+  # The fuzzers call private entry points (json_reader, units) of the input layer.
+  target_include_directories(fuzz_${target} PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer,address,undefined)
   add_dependencies(boostdesign_fuzzers fuzz_${target})
 endforeach()

@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <string_view>
 
-#include "boostdesign/units.hpp"
+#include "units.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   namespace bd = boostdesign;

@@ -16,8 +16,8 @@
 #include <string>
 #include <vector>
 
-#include "boostdesign/lmi.hpp"
 #include "boostdesign/model.hpp"
+#include "lmi.hpp"
 
 namespace boostdesign {
 

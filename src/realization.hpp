@@ -3,9 +3,9 @@
 // SwitchingController and the generated C both read these tables; neither recomputes them.
 #pragma once
 
-#include "boostdesign/estimator.hpp"
-#include "boostdesign/hysteresis.hpp"
 #include "boostdesign/model.hpp"
+#include "estimator.hpp"
+#include "hysteresis.hpp"
 
 namespace boostdesign {
 

@@ -3,8 +3,8 @@
 
 #include <vector>
 
-#include "boostdesign/lmi.hpp"
 #include "boostdesign/model.hpp"
+#include "lmi.hpp"
 
 namespace boostdesign {
 

@@ -14,7 +14,7 @@
 #include "boostdesign/config.hpp"
 #include "boostdesign/design.hpp"
 #include "boostdesign/model.hpp"
-#include "boostdesign/realization.hpp"
+#include "realization.hpp"
 
 namespace boostdesign {
 

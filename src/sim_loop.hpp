@@ -26,11 +26,11 @@
 #include <utility>
 #include <vector>
 
-#include "boostdesign/controller.hpp"
-#include "boostdesign/interrupt.hpp"
-#include "boostdesign/noise.hpp"
 #include "boostdesign/scenario.hpp"
 #include "boostdesign/simulate.hpp"
+#include "controller.hpp"
+#include "interrupt.hpp"
+#include "noise.hpp"
 
 namespace boostdesign {
 
