@@ -9,6 +9,7 @@
 #include "boostdesign/config.hpp"
 #include "boostdesign/design.hpp"
 #include "calibration.hpp"
+#include "realization.hpp"
 
 namespace {
 

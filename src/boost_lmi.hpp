@@ -8,11 +8,6 @@
 
 namespace boostdesign {
 
-struct LmiVertex {
-  double sigma = 0.0;   // duty-cycle vertex σ*
-  double Ro_ohm = 0.0;  // load-resistance vertex
-};
-
 // σ* ∈ {σ*min, σ*max} × Ro ∈ {Ro.min, Ro.max} (2 vertices when Ro is known, 4 when it is a
 // range: A is affine in (σ, 1/Ro), Remark 2 of the paper).
 std::vector<LmiVertex> lmi_vertices(const Circuit& c);

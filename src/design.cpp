@@ -5,7 +5,14 @@
 #include <cmath>
 #include <sstream>
 
+#include "boost_lmi.hpp"
+#include "calibration.hpp"
+#include "design_detail.hpp"
+#include "estimator.hpp"
 #include "fast_sliding.hpp"
+#include "hysteresis.hpp"
+#include "lmi.hpp"
+#include "realization.hpp"
 #include "sliding.hpp"
 
 namespace boostdesign {

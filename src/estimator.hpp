@@ -6,14 +6,9 @@
 #include <vector>
 
 #include "boostdesign/config.hpp"
+#include "boostdesign/design_types.hpp"
 
 namespace boostdesign {
-
-// Exo-system ζ' = A_p ζ, p = C_p ζ.
-struct ExoModel {
-  Eigen::MatrixXd A_p;  // m×m
-  Eigen::MatrixXd C_p;  // 2×m
-};
 
 // A_p = 0, C_p = I2.
 ExoModel constant_exo_model();
@@ -51,16 +46,6 @@ std::vector<std::complex<double>> estimator_poles(const ExoModel& exo, const Eig
 // with A_σ at the nominal Ro; ξ_0 = init_p p̂_0 + init_x x_0 starts at ζ̂ = C_p⁺ p̂_0, z_1 = 0.
 // F's eigenvalues are the estimator's whole error dynamics. The C++ controller and the
 // generated C both discretise this one system.
-struct EstimatorRealization {
-  int m = 0;  // exo-state dimension
-  int r = 0;  // number of first-order filters
-  Eigen::MatrixXd F;       // n×n, 1/s
-  Eigen::MatrixXd B0, B1;  // n×2, mode σ = 0 and σ = 1
-  Eigen::MatrixXd H;       // 2×n
-  Eigen::MatrixXd J;       // 2×2
-  Eigen::MatrixXd init_p;  // n×2
-  Eigen::MatrixXd init_x;  // n×2
-};
 EstimatorRealization filtered_estimator_realization(const Circuit& c, const ExoModel& exo,
                                                     const Eigen::MatrixXd& kappa, const Eigen::Matrix2d& theta,
                                                     int r);
@@ -81,12 +66,6 @@ EstimatorRealization basic_estimator_realization(const Circuit& c, const ExoMode
 // (zero-order hold, whose p̂ bias is G⁻¹(T/2) Σ d_σ A_σ b_σ, first order in T), the sampled
 // estimator then equals the continuous one at every sample: no bias beyond rounding when σ is
 // constant over each period, O(T²) when a period holds a switch (blended by its duty).
-struct SampledEstimator {
-  double period_s = 0.0;
-  Eigen::MatrixXd Phi_minus_I;  // n×n, Fd - I = e^{FT} - I
-  Eigen::MatrixXd E_prev[2];    // n×2 per mode σ held over the period: weight of x_{k-1}
-  Eigen::MatrixXd E_curr[2];    // n×2: weight of x_k
-};
 // A_σ and B_σ at the nominal Ro (as the estimator itself). Throws std::invalid_argument when
 // Γ_σ is singular (T beyond any practical control period).
 SampledEstimator sample_estimator(const Circuit& c, const EstimatorRealization& est, double period_s);

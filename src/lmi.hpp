@@ -19,52 +19,12 @@
 #include <string>
 #include <vector>
 
+#include "boostdesign/design_types.hpp"
+
 namespace boostdesign {
 
-using Eigen::MatrixXd;
-using Eigen::VectorXd;
-
-struct LmiProblem {
-  std::vector<MatrixXd> vertices;  // A_v, n×n, physical units (1/s)
-  double alpha_per_s = 0.0;        // required decay rate α, 1/s
-  VectorXd state_scale;            // T = diag(state_scale): per-unit bases (n), e.g. [I_base A, V_base V]
-  double time_scale_per_s = 1.0;   // ω_base, 1/s: the scaled problem uses (A + αI)/ω_base
-};
-
-enum class LmiStatus {
-  Solved,          // analytic center found and certified
-  Infeasible,      // no P exists for this α (phase 1 proved it: min max-eig ≥ 0)
-  SolverFailure,   // the solver stopped without an answer (iterations, numerical trouble)
-};
-const char* to_string(LmiStatus s);
-
 // Independent check in physical units (Eigen's self-adjoint eigen solver).
-struct Certificate {
-  double min_eig_P = 0.0;             // λ_min(P) (> 0 required), units of P
-  std::vector<double> max_eig_lmi;    // λ_max(A_v'P + P A_v + 2αP), one per vertex (< 0 required)
-  bool valid = false;                 // P symmetric, finite, every condition strictly satisfied
-};
 Certificate certify(const MatrixXd& P, const std::vector<MatrixXd>& vertices, double alpha_per_s);
-
-struct SolverInfo {
-  std::string name;       // "ipopt", "nlopt:LD_LBFGS", "nlopt:LN_COBYLA", ...
-  std::string status;     // solver's own status text
-  int iterations = 0;     // Ipopt iterations / NLopt objective evaluations
-  int phase1_iterations = 0;  // Newton steps of the phase-1 start
-  double time_s = 0.0;    // wall time of the solve (report only, never in outputs that must be byte-stable)
-};
-
-struct LmiSolution {
-  LmiStatus status = LmiStatus::SolverFailure;
-  MatrixXd P;             // physical units (n×n, state order of the vertices)
-  MatrixXd P_scaled;      // P̃ = T' P T, per-unit coordinates, trace 1
-  std::string normalization;   // e.g. "trace(T' P T) = 1, T = diag(100.6, 450)"
-  Certificate certificate;     // of P in physical units
-  SolverInfo solver;
-  double barrier_value = 0.0;  // -log det P̃ - Σ_v log det(-(Â_v'P̃ + P̃Â_v)) at the solution
-  double centrality = 0.0;     // squared Newton decrement of that barrier on trace P̃ = 1 (0 at the center)
-  std::string message;         // human explanation (always set)
-};
 
 // Analytic center with Ipopt (TNLP, exact gradient and Hessian), started from phase 1.
 LmiSolution solve_analytic_center_ipopt(const LmiProblem& problem);
@@ -91,16 +51,6 @@ FeasibilityResult find_feasible_point(const LmiProblem& problem);
 // above the smallest single-vertex bound min_v(-max Re λ(A_v)): for α at or beyond it
 // some A_v + αI has an eigenvalue with Re ≥ 0, so no P exists (Lyapunov). The bisection
 // stops when (upper - lower) ≤ rel_tol · upper.
-struct DecayRateBound {
-  double alpha_max_per_s = 0.0;    // largest α proven feasible (a strictly feasible P found)
-  double alpha_upper_per_s = 0.0;  // smallest α proven infeasible
-  double alpha_single_vertex_per_s = 0.0;  // min_v(-max Re λ(A_v)), the initial upper bracket
-  bool feasible_at_zero = false;   // a common P exists for α = 0
-  bool conclusive = true;          // every phase-1 test was conclusive
-  int bisection_steps = 0;         // feasibility tests after the bracket
-  int newton_steps = 0;            // phase-1 Newton steps in total
-  std::string message;
-};
 inline constexpr double kDecayRateRelTolDefault = 1e-5;
 DecayRateBound max_decay_rate(const LmiProblem& problem, double rel_tol = kDecayRateRelTolDefault);
 

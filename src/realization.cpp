@@ -6,6 +6,7 @@
 
 #include "boostdesign/config.hpp"
 #include "boostdesign/design.hpp"
+#include "design_detail.hpp"
 
 namespace boostdesign {
 

@@ -1,8 +1,8 @@
-// The controller realization (ARCHITECTURE.md "A realization printed, never re-derived"): every
-// table the switching controller uses, computed once by the design. The simulator's
-// SwitchingController and the generated C both read these tables; neither recomputes them.
+// The controller realization (ControllerRealization, design_types.hpp): the start-up and dither
+// constants it is built with and realize_controller, which computes it.
 #pragma once
 
+#include "boostdesign/design_types.hpp"
 #include "boostdesign/model.hpp"
 #include "estimator.hpp"
 #include "hysteresis.hpp"
@@ -29,25 +29,6 @@ inline constexpr double kDitherSamples = 1.0;
 inline constexpr double kDitherMax = 0.5;
 inline constexpr unsigned kDitherSeed = 2463534242u;  // xorshift32 state at init (Marsaglia's example seed)
 }  // namespace controller_defaults
-
-struct ControllerRealization {
-  double period_s = 0.0;             // control period T = 1/f_ctrl, s
-  bool continuous_comparator = false;  // comparator acts between samples (simulation.event_located)
-  Matrix2 PD = Matrix2::Zero();      // P D: s(x) = (x - x*)' P D x (DESIGN.md §4)
-  // x*(p̂) = [v_r (v_r/Ro + p̂2) / max(p̂1, p1_floor), v_r], v_r = vo* + vo_offset(p̂) (DESIGN.md §2
-  // with the reference correction of the calibration).
-  double vo_ref_V = 0.0;
-  double inv_Ro_per_ohm = 0.0;       // 1 / Ro nominal
-  double p1_floor_V = 0.0;
-  bool h_scheduled = true;           // h and vo_offset from the tables (else the nominal values)
-  HysteresisSchedule schedule;       // h (1/s) and vo_offset (V) on the uniform (vin, iLoad) grid
-  double h_nominal = 0.0;            // at the nominal p, 1/s
-  double vo_offset_nominal_V = 0.0;  // at the nominal p, V
-  EstimatorRealization estimator;    // continuous ξ' = F ξ + B_σ x, p̂ = H ξ + J x
-  SampledEstimator sampled;          // the same, exact at the samples (period_s)
-  long stall_samples = 1;            // start-up/stall rule, samples (kStallPeriods / (fs T))
-  double dither_rel = 0.0;           // threshold dither amplitude a (0: none)
-};
 
 // The realization of a design's controller for the estimator form (filtered, or basic when
 // `basic`) at the control period T, with the design's hysteresis tables (schedule, h_nominal,

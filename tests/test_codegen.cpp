@@ -165,8 +165,8 @@ TEST(CodegenRate, ControlRateRule) {
   EXPECT_NEAR(min_control_rate_Hz(d.config.circuit, 200e3), 4.0 * 200e3 * 9.0, 1e-6);
   const Design& v = design_from_json(variant_configs()[3]);
   EXPECT_DOUBLE_EQ(control_rate_Hz(v), 8e6);
-  // The floor of p̂1 in x*(p̂): 1 % of vin.min = 300 V (design.hpp EquilibriumCoefficients), in
-  // the generated C and in the reference controller alike.
+  // The floor of p̂1 in x*(p̂): 1 % of vin.min = 300 V (EquilibriumCoefficients, design_detail.hpp),
+  // in the generated C and in the reference controller alike.
   EXPECT_DOUBLE_EQ(p1_floor_V(d), 3.0);
   EXPECT_DOUBLE_EQ(SwitchingController(d, EstimatorForm::Filtered).p1_floor_V(), 3.0);
 }

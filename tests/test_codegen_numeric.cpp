@@ -23,6 +23,7 @@
 
 #include "codegen/support.hpp"
 #include "controller.hpp"
+#include "design_detail.hpp"
 #include "sim_loop.hpp"
 #include "sliding.hpp"
 #include "tolerances.hpp"

@@ -9,6 +9,7 @@
 #include "boostdesign/design.hpp"
 #include "boostdesign/report.hpp"
 #include "cli_runner.hpp"
+#include "estimator.hpp"
 #include "sliding.hpp"
 #include "tolerances.hpp"
 

@@ -6,13 +6,8 @@
 #include <vector>
 
 #include "boostdesign/config.hpp"
+#include "boostdesign/design_types.hpp"
 #include "boostdesign/model.hpp"
-#include "boost_lmi.hpp"
-#include "calibration.hpp"
-#include "estimator.hpp"
-#include "hysteresis.hpp"
-#include "lmi.hpp"
-#include "realization.hpp"
 
 namespace boostdesign {
 
@@ -83,19 +78,5 @@ struct DesignResult {
 // Runs the pipeline. Throws ConfigError only for configs that parse but cannot be
 // designed for structural reasons (e.g. an unobservable exo-model).
 DesignResult synthesize(const Config& cfg);
-
-// x*(p) in the form firmware evaluates without division by a variable other than p1:
-//   iL* = (c0 + c1 p2) / p1,  vo* = vo_ref   (DESIGN.md §2 expanded).
-struct EquilibriumCoefficients {
-  double c0 = 0.0;  // vo*^2 / Ro, W
-  double c1 = 0.0;  // vo*, V
-  // p1 is clamped below at this floor, V: keeps x*(p̂) finite while p̂1 converges (the C++ and
-  // the generated C controllers both use it).
-  double p1_floor_V = 0.0;
-};
-EquilibriumCoefficients equilibrium_coefficients(const Circuit& c);
-
-// Mode-0 rest points inside the hysteresis band at the schedule nodes (Design::rest_points_in_band).
-std::vector<Design::RestPoint> rest_points_in_band(const Design& d);
 
 }  // namespace boostdesign
