@@ -1,23 +1,12 @@
 // Li-ion battery for scenario S3 (DESIGN.md §7): the Tremblay–Dessaint model (modified
 // Shepherd), "Experimental validation of a battery dynamic model for EV applications",
 // World Electric Vehicle Journal 3, 2009. Parameters: docs/simulator.md.
+// BatteryParams is declared in scenario.hpp, public because a Scenario holds it.
 #pragma once
 
-namespace boostdesign {
+#include "boostdesign/scenario.hpp"
 
-// Discharge current positive (Tremblay's convention). it = extracted charge (Ah), i* =
-// current through a first-order filter (A), Q = capacity (Ah):
-//   discharge (i* ≥ 0): V = E0 - R i - K Q/(Q - it) (it + i*) + A exp(-B it)
-//   charge    (i* < 0): V = E0 - R i - K Q/(Q - it) it - K Q/(it + 0.1 Q) i* + A exp(-B it)
-struct BatteryParams {
-  double E0_V = 0;      // constant voltage
-  double R_ohm = 0;     // internal resistance
-  double K = 0;         // polarisation constant, V/Ah (= polarisation resistance, Ω)
-  double A_V = 0;       // exponential zone amplitude
-  double B_per_Ah = 0;  // exponential zone time constant inverse
-  double Q_Ah = 0;      // maximum capacity
-  double tau_s = 0;     // response time of the current filter i*
-};
+namespace boostdesign {
 
 // Pack-level points from which Tremblay's extraction computes (E0, K, A, B): fully charged
 // voltage, end of the exponential zone, end of the nominal zone, all at the nominal current.

@@ -8,7 +8,9 @@
 #include <string>
 #include <string_view>
 
+#include "battery.hpp"
 #include "json_reader.hpp"
+#include "pv.hpp"
 #include "units.hpp"
 
 namespace boostdesign {

@@ -28,6 +28,7 @@
 
 #include "boostdesign/scenario.hpp"
 #include "boostdesign/simulate.hpp"
+#include "battery.hpp"
 #include "controller.hpp"
 #include "interrupt.hpp"
 #include "noise.hpp"

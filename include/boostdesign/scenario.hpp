@@ -6,8 +6,6 @@
 #include <vector>
 
 #include "boostdesign/config.hpp"
-#include "battery.hpp"
-#include "pv.hpp"
 
 namespace boostdesign {
 
@@ -43,6 +41,73 @@ struct ChargingProfile {
   double efficiency = 0.95;
 };
 
+// S3's plant parts, public because PvBatterySetup holds them: the PV array (the single-diode
+// model; the KC200GT module in src/pv.hpp) and the battery's parameters (the Tremblay–Dessaint
+// model; the battery itself and the 300 V pack in src/battery.hpp). Sources: docs/simulator.md.
+
+// One module. Datasheet values at STC (1000 W/m², 25 °C cell temperature) and the
+// single-diode parameters fitted to them by the cited source.
+struct PvModuleParams {
+  std::string name;
+  // Datasheet, STC.
+  double Isc_A = 0, Voc_V = 0, Imp_A = 0, Vmp_V = 0;
+  int cells_series = 0;
+  // Single-diode model I = Ipv - I0 (exp((V + I Rs) / (a Ns Vt)) - 1) - (V + I Rs) / Rp.
+  double Ipv_A = 0;    // light-generated current at STC
+  double I0_A = 0;     // diode saturation current
+  double a = 0;        // diode ideality factor
+  double Rs_ohm = 0;   // series resistance
+  double Rp_ohm = 0;   // shunt resistance
+  double T_K = 298.15; // cell temperature (held at STC)
+};
+
+struct PvPoint {
+  double v_V = 0, i_A = 0, p_W = 0;
+};
+
+// n_series modules per string, n_parallel strings; Ipv scales with irradiance G/1000 W/m².
+class PvArray {
+ public:
+  PvArray() = default;
+  PvArray(PvModuleParams module, int n_series, int n_parallel);
+
+  // Array current at terminal voltage v and irradiance G (W/m²): the implicit single-diode
+  // equation solved by Newton's method safeguarded by bisection on a bracket where the
+  // residual changes sign (the residual is strictly decreasing in I, so the root is unique).
+  double current(double v_V, double G_W_m2) const;
+  // Same, starting Newton from a previous solution (array current) for speed.
+  double current(double v_V, double G_W_m2, double i_guess_A) const;
+  // dI/dV at (v, G) from the implicit function theorem (A/V, negative).
+  double conductance(double v_V, double G_W_m2, double i_A) const;
+
+  double open_circuit_voltage(double G_W_m2) const;   // I = 0
+  double short_circuit_current(double G_W_m2) const;  // V = 0
+  PvPoint max_power_point(double G_W_m2) const;       // golden-section search on V·I(V)
+
+  const PvModuleParams& module() const { return module_; }
+  int n_series() const { return ns_; }
+  int n_parallel() const { return np_; }
+
+ private:
+  double module_current(double v_mod, double ipv, double i_guess, bool have_guess) const;
+  PvModuleParams module_;
+  int ns_ = 1, np_ = 1;
+  double vta_ = 0;  // a Ns k T / q, V
+};
+
+// Discharge current positive (Tremblay's convention). it = extracted charge (Ah), i* =
+// current through a first-order filter (A), Q = capacity (Ah):
+//   discharge (i* ≥ 0): V = E0 - R i - K Q/(Q - it) (it + i*) + A exp(-B it)
+//   charge    (i* < 0): V = E0 - R i - K Q/(Q - it) it - K Q/(it + 0.1 Q) i* + A exp(-B it)
+struct BatteryParams {
+  double E0_V = 0;      // constant voltage
+  double R_ohm = 0;     // internal resistance
+  double K = 0;         // polarisation constant, V/Ah (= polarisation resistance, Ω)
+  double A_V = 0;       // exponential zone amplitude
+  double B_per_Ah = 0;  // exponential zone time constant inverse
+  double Q_Ah = 0;      // maximum capacity
+  double tau_s = 0;     // response time of the current filter i*
+};
 struct PvBatterySetup {
   PvArray array;
   double vin0_V = 0;  // initial PV voltage (steady operating point at the initial irradiance)
