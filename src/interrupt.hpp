@@ -4,8 +4,8 @@
 #pragma once
 
 #include <csignal>
-#include <stdexcept>
-#include <string>
+
+#include "boostdesign/errors.hpp"
 
 namespace boostdesign {
 
@@ -23,13 +23,6 @@ void install_interrupt_handlers();
 
 // Clears the flag (tests).
 void clear_interrupt();
-
-// Thrown by the loops that cannot return a status of their own (the sweep) when a signal asked
-// them to stop.
-struct Interrupted : std::runtime_error {
-  int signal;
-  explicit Interrupted(int sig) : std::runtime_error("interrupted by signal " + std::to_string(sig)), signal(sig) {}
-};
 
 // Throws Interrupted when a signal was received.
 inline void throw_if_interrupted() {

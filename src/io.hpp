@@ -1,17 +1,12 @@
 // File output that never leaves a half-written file or a mixed output set behind.
 #pragma once
 
-#include <stdexcept>
 #include <string>
 #include <vector>
 
-namespace boostdesign {
+#include "boostdesign/errors.hpp"
 
-// An output could not be written (exit 5 in the CLI). Thrown by everything in this header
-// that writes; the message names the path and the reason.
-struct OutputError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
+namespace boostdesign {
 
 // The temporary beside `path` that this process stages it in: path.tmp.<pid>.
 std::string temp_path_for(const std::string& path);

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "boostdesign/config.hpp"
+#include "boostdesign/errors.hpp"
 
 namespace boostdesign {
 
@@ -151,7 +152,7 @@ struct SweepOutcome {
 // Runs the sweep (or one shard of it) and writes, atomically and byte-deterministically,
 // results.csv, results.jsonl, summary.json and junit.xml into options.out_dir (a shard also
 // writes shard.json for merge_shards). A failing point is a row, never an exception; I/O
-// errors throw OutputError and a SIGINT/SIGTERM throws Interrupted (interrupt.hpp), both
+// errors throw OutputError and a SIGINT/SIGTERM throws Interrupted (errors.hpp), both
 // leaving the earlier outputs as they were and no temporary behind.
 SweepOutcome run_sweep(const SweepSpec& spec, const SweepOptions& options,
                        const ProgressSink& progress = {});

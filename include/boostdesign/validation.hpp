@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "boostdesign/design.hpp"
+#include "boostdesign/errors.hpp"
 #include "boostdesign/simulate.hpp"
 
 namespace boostdesign {
@@ -60,7 +61,7 @@ struct ValidationResult {
 // non-steady fraction (0.8), at least 0.1 of the paper's; each corner run lasts
 // max(5 ms, 3 × slowest settling time) / 0.8. Both × options.time_scale. Throws ConfigError
 // before the first step when the runs together would exceed sim_limits::kMaxValidationSteps
-// (a tiny estimator.lambda, a huge fs or a tiny Ts), and Interrupted (interrupt.hpp) after a run
+// (a tiny estimator.lambda, a huge fs or a tiny Ts), and Interrupted (errors.hpp) after a run
 // that a signal stopped.
 ValidationResult validate_design(const Design& design, const ValidationOptions& options = {});
 
