@@ -29,3 +29,35 @@ foreach(src ${BOOSTDESIGN_TEST_SOURCES})
   add_dependencies(${name} boostdesign_cli)
   gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} DISCOVERY_TIMEOUT 60)
 endforeach()
+
+# The public/private header split (README "Library API"): each public header compiles alone in its
+# own translation unit with only include/, Eigen and nlohmann-json on the include path, so a public
+# header that includes a private one (src/) fails the build. One-line TUs, rebuilt only when a
+# header changes. The probe is the control: a private header must not be reachable that way.
+file(GLOB BOOSTDESIGN_PUBLIC_HEADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/include/boostdesign/*.hpp)
+set(_header_tus "")
+foreach(header ${BOOSTDESIGN_PUBLIC_HEADERS})
+  get_filename_component(name ${header} NAME)
+  file(CONFIGURE OUTPUT public_headers/${name}.cpp CONTENT "#include \"boostdesign/${name}\"\n")
+  list(APPEND _header_tus ${CMAKE_CURRENT_BINARY_DIR}/public_headers/${name}.cpp)
+endforeach()
+file(CONFIGURE OUTPUT public_headers/private_probe.cpp CONTENT "#include \"sim_loop.hpp\"\n")
+add_library(boostdesign_public_headers OBJECT ${_header_tus})
+add_library(boostdesign_private_header_probe OBJECT EXCLUDE_FROM_ALL
+  ${CMAKE_CURRENT_BINARY_DIR}/public_headers/private_probe.cpp)
+foreach(target boostdesign_public_headers boostdesign_private_header_probe)
+  # Not the library target: its include directories are what is under test.
+  target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/include)
+  target_include_directories(${target} SYSTEM PRIVATE ${_eigen_inc})
+  target_link_libraries(${target} PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json boostdesign_warnings)
+endforeach()
+# The same checks as tests, for a test-only run; both drive the build tree, so never together.
+add_test(NAME public_headers_standalone
+  COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --config $<CONFIG> --target boostdesign_public_headers)
+add_test(NAME public_headers_private_unreachable
+  COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --config $<CONFIG> --target boostdesign_private_header_probe)
+set_tests_properties(public_headers_standalone public_headers_private_unreachable PROPERTIES
+  RESOURCE_LOCK build_tree)
+# Passes only on the compiler's "not found" for the probe's include (gcc and clang wordings).
+set_tests_properties(public_headers_private_unreachable PROPERTIES
+  PASS_REGULAR_EXPRESSION "sim_loop\\.hpp.*(No such file or directory|file not found)")
