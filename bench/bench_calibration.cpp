@@ -6,9 +6,10 @@
 // Run: boostdesign_bench --benchmark_filter=Calibration
 #include <benchmark/benchmark.h>
 
-#include "boostdesign/calibration.hpp"
 #include "boostdesign/config.hpp"
 #include "boostdesign/design.hpp"
+#include "calibration.hpp"
+#include "realization.hpp"
 
 namespace {
 

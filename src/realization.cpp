@@ -1,4 +1,4 @@
-#include "boostdesign/realization.hpp"
+#include "realization.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,6 +6,7 @@
 
 #include "boostdesign/config.hpp"
 #include "boostdesign/design.hpp"
+#include "design_detail.hpp"
 
 namespace boostdesign {
 

@@ -8,8 +8,10 @@
 #include <string>
 #include <string_view>
 
-#include "boostdesign/units.hpp"
+#include "battery.hpp"
 #include "json_reader.hpp"
+#include "pv.hpp"
+#include "units.hpp"
 
 namespace boostdesign {
 
