@@ -452,6 +452,25 @@ std::string params_header(const Design& d, Precision precision) {
   e.matrix("est_init_x", n.P + "_NXI", n.P + "_NX", rz.estimator.init_x,
            "first-sample state from the first measurement (eta = -theta x, so z_1 = 0)");
 
+  const SlowPath& sp = rz.slow;
+  os << "/* ---- Multi-rate controller (docs/firmware.md \"Multi-rate controller\") ----\n"
+     << " * step_fast() every 1/f_ctrl accumulates per block of SLOW_DIVIDER samples j = 1..N (x_0 the\n"
+     << " * last sample of the previous block) S_s = sum of x_j over the periods held in mode s and the\n"
+     << " * on-time rise R; step_slow() then advances the estimator over the whole block:\n"
+     << " *   xi += est_slow_PhiN_minus_I xi + W_all (S_0 + S_1) + W_ends (x_0 - x_N)\n"
+     << " *         + W_prev1 (S_1 - R) + W_curr1 S_1,\n"
+     << " * with W = mean of Phi^i (i < N) applied to the fast tables: exact for a constant input and at\n"
+     << " * a fixed point, Phi^N exact for any N. */\n\n"
+     << "#define " << n.P << "_SLOW_DIVIDER " << sp.divider << "L /* fast samples per slow period */\n"
+     << "#define " << n.P << "_STALL_BLOCKS " << sp.stall_blocks
+     << "L /* slow periods without a switch before the band is dropped */\n\n";
+  e.scalar("f_slow_Hz", pr.f_ctrl_Hz / sp.divider, "slow-path rate f_ctrl / SLOW_DIVIDER (Hz)");
+  e.matrix("est_slow_PhiN_minus_I", n.P + "_NXI", n.P + "_NXI", sp.PhiN_minus_I, "expm(F N T) - I (NXI x NXI)");
+  e.matrix("est_slow_W_all", n.P + "_NXI", n.P + "_NX", sp.W_all, "weight of S_0 + S_1 (NXI x 2)");
+  e.matrix("est_slow_W_ends", n.P + "_NXI", n.P + "_NX", sp.W_ends, "weight of x_0 - x_N (NXI x 2)");
+  e.matrix("est_slow_W_prev1", n.P + "_NXI", n.P + "_NX", sp.W_prev1, "weight of S_1 - R (NXI x 2)");
+  e.matrix("est_slow_W_curr1", n.P + "_NXI", n.P + "_NX", sp.W_curr1, "weight of S_1 (NXI x 2)");
+
   os << "#endif /* " << guard << " */\n";
   return e.str();
 }
@@ -498,8 +517,43 @@ std::string controller_header(const Design& d, Precision precision) {
      << " */\n"
      << "#ifndef " << guard << "\n#define " << guard << "\n\n"
      << "#include <stdint.h>\n"
-     << "#include \"" << params_header_name(d) << "\"\n\n";
+     << "#include \"" << params_header_name(d) << "\"\n\n"
+     << "/* Multi-rate hand-over (docs/firmware.md): a compiler barrier orders the tables before their\n"
+     << " * flag (step_fast preempts step_slow on one core, so no hardware barrier is needed). Other\n"
+     << " * compilers: define " << n.P << "_BARRIER() before the include. Rarely run parts of step_fast\n"
+     << " * are kept out of line so that its common path stays short. */\n"
+     << "#ifndef " << n.P << "_BARRIER\n"
+     << "#if defined(__GNUC__)\n"
+     << "#define " << n.P << "_BARRIER() __asm__ __volatile__(\"\" : : : \"memory\")\n"
+     << "#else\n"
+     << "#error \"define " << n.P << "_BARRIER() (a compiler memory barrier) for this compiler\"\n"
+     << "#endif\n"
+     << "#endif\n"
+     << "#if defined(__GNUC__)\n"
+     << "#define " << n.P << "_RARE static __attribute__((noinline, unused))\n"
+     << "#else\n"
+     << "#define " << n.P << "_RARE static inline\n"
+     << "#endif\n\n";
 
+  os << "/* The fast path's coefficients: v s(x) = x' A x - b' x with A = v sym(PD) and\n"
+     << " * b = PD' (v_r (v_r inv_Ro + p_hat[1]), v v_r), compared with +-h (all V/s). */\n"
+     << "typedef struct " << p << "_coef {\n"
+     << "    BD_REAL a_iL2;   /* v PD[0][0] */\n"
+     << "    BD_REAL a_iLvo;  /* v (PD[0][1] + PD[1][0]) */\n"
+     << "    BD_REAL a_vo2;   /* v PD[1][1] */\n"
+     << "    BD_REAL b_iL;    /* (b)[0] */\n"
+     << "    BD_REAL b_vo;    /* (b)[1] */\n"
+     << "    BD_REAL h;       /* threshold in use: h_band, 0 while stalled */\n"
+     << "    BD_REAL h_band;  /* v h(p_hat) (1 + dither) */\n"
+     << "} " << p << "_coef;\n\n"
+     << "/* What step_fast accumulates over one block for step_slow (" << params_header_name(d) << "). */\n"
+     << "typedef struct " << p << "_block {\n"
+     << "    BD_REAL sum[2][" << n.P << "_NX]; /* sum[s]: x at the samples ending a period held in mode s */\n"
+     << "    BD_REAL rise[" << n.P << "_NX];   /* -x at each switch on, +x at each switch off */\n"
+     << "    BD_REAL x_end[" << n.P << "_NX];  /* the block's last sample */\n"
+     << "    int sigma_end;            /* the command decided at x_end */\n"
+     << "    int switched;             /* 1: a switch inside the block */\n"
+     << "} " << p << "_block;\n\n";
   os << "/* Controller state. Initialise with " << p << "_init() before the first " << p << "_step(). */\n"
      << "typedef struct " << p << "_state {\n"
      << "    BD_REAL xi[" << n.P << "_NXI];      /* estimator state [zeta_hat; eta; z_2..z_r] (see " << params_header_name(d) << ") */\n"
@@ -514,6 +568,19 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    uint32_t dither;           /* xorshift32 state of the threshold dither */\n"
      << "    int sigma;                 /* switch command held by the hysteresis: 1 on, 0 off */\n"
      << "    int primed;                /* 0 until the first step has initialised xi */\n"
+     << "    /* multi-rate controller (step_fast / step_slow) */\n"
+     << "    " << p << "_coef live;          /* read by step_fast */\n"
+     << "    " << p << "_coef next;          /* written by step_slow, taken into use at the next block end */\n"
+     << "    " << p << "_block acc;          /* accumulated by step_fast */\n"
+     << "    " << p << "_block done;         /* the completed block step_slow reads */\n"
+     << "    BD_REAL x_first[" << n.P << "_NX];  /* the last sample of the block before done */\n"
+     << "    long count;                /* fast samples left in the open block */\n"
+     << "    long idle_blocks;          /* slow periods without a switch (saturates at STALL_BLOCKS) */\n"
+     << "    unsigned long overruns;    /* blocks dropped because step_slow had not finished the last */\n"
+     << "    uint32_t dither_slow;      /* xorshift32 state of the slow path's threshold dither */\n"
+     << "    int sigma_first;           /* the command decided at x_first */\n"
+     << "    volatile int slow_pending; /* set by step_fast at a block end, cleared by step_slow when done */\n"
+     << "    volatile int published;    /* set by step_slow, cleared when step_fast takes next into use */\n"
      << "} " << p << "_state;\n\n";
 
   os << "static inline BD_REAL " << p << "_clamp(BD_REAL v, BD_REAL lo, BD_REAL hi)\n"
@@ -576,6 +643,93 @@ std::string controller_header(const Design& d, Precision precision) {
   auto h_expr = [&](const std::string& vin, const std::string& iload, const std::string& offset) {
     return scheduled ? p + "_h_lookup(" + vin + ", " + iload + ", " + offset + ")" : p + "_h_nominal";
   };
+  const std::string C = "st->next.";
+  os << "/* Multi-rate controller (docs/firmware.md \"Multi-rate controller\"): x*(p_hat), h(p_hat), the\n"
+     << " * threshold dither and the stall rule as the fast path's coefficients, into st->next. */\n"
+     << "static inline void " << p << "_publish(" << p << "_state *st, BD_REAL vin_hat, BD_REAL iload_hat)\n"
+     << "{\n"
+     << "    BD_REAL vo_offset = " << p << "_vo_offset_nominal_V;\n"
+     << "    BD_REAL h;      /* h(p_hat) (1/s) */\n"
+     << "    BD_REAL v_r;    /* corrected reference (V) */\n"
+     << "    BD_REAL v;      /* max(p_hat[0], p1_floor_V) (V) */\n"
+     << "    BD_REAL iL_num; /* v iL* (V A) */\n"
+     << "    BD_REAL vrp;    /* v v_r (V^2) */\n"
+     << "    BD_REAL h_band; /* v h (1 + dither) (V/s) */\n"
+     << "    h = " << h_expr("vin_hat", "iload_hat", "&vo_offset") << ";\n"
+     << "    v_r = " << p << "_vo_ref_V + vo_offset;\n"
+     << "    v = (vin_hat > " << p << "_p1_floor_V) ? vin_hat : " << p << "_p1_floor_V;\n"
+     << "    iL_num = v_r * ((v_r * " << p << "_inv_Ro) + iload_hat);\n"
+     << "    vrp = v_r * v;\n"
+     << "    st->dither_slow ^= st->dither_slow << 13; /* xorshift32, one word per slow period */\n"
+     << "    st->dither_slow ^= st->dither_slow >> 17;\n"
+     << "    st->dither_slow ^= st->dither_slow << 5;\n"
+     << "    h_band = (h * (" << R << "(1.0) + (" << p << "_dither_rel * (((BD_REAL)st->dither_slow * "
+     << lit(n, 0x1p-32) << ") - " << R << "(0.5))))) * v;\n"
+     << "    " << C << "a_iL2 = v * " << p << "_PD[0][0];\n"
+     << "    " << C << "a_iLvo = v * (" << p << "_PD[0][1] + " << p << "_PD[1][0]);\n"
+     << "    " << C << "a_vo2 = v * " << p << "_PD[1][1];\n"
+     << "    " << C << "b_iL = (iL_num * " << p << "_PD[0][0]) + (vrp * " << p << "_PD[1][0]);\n"
+     << "    " << C << "b_vo = (iL_num * " << p << "_PD[0][1]) + (vrp * " << p << "_PD[1][1]);\n"
+     << "    " << C << "h_band = h_band;\n"
+     << "    " << C << "h = (st->idle_blocks >= " << n.P << "_STALL_BLOCKS) ? " << R << "(0.0) : h_band;\n"
+     << "    st->p_hat[0] = vin_hat;\n"
+     << "    st->p_hat[1] = iload_hat;\n"
+     << "    st->vin_used = v;\n"
+     << "    st->h = h;\n"
+     << "}\n\n";
+  os << "/* An empty block. */\n"
+     << "static inline void " << p << "_block_clear(" << p << "_block *b)\n"
+     << "{\n"
+     << "    int j;\n"
+     << "    for (j = 0; j < " << n.P << "_NX; ++j) {\n"
+     << "        b->sum[0][j] = " << R << "(0.0);\n"
+     << "        b->sum[1][j] = " << R << "(0.0);\n"
+     << "        b->rise[j] = " << R << "(0.0);\n"
+     << "        b->x_end[j] = " << R << "(0.0);\n"
+     << "    }\n"
+     << "    b->sigma_end = 0;\n"
+     << "    b->switched = 0;\n"
+     << "}\n\n";
+  os << "/* step_fast at a switch (two a switching period: out of the common path): the on-time rise\n"
+     << " * of the block and the band back at once (start-up/stall rule). */\n"
+     << n.P << "_RARE void " << p << "_on_switch(" << p << "_state *st, BD_REAL iL_meas, BD_REAL vo_meas)\n"
+     << "{\n"
+     << "    if (st->sigma != 0) {\n"
+     << "        st->acc.rise[0] -= iL_meas;\n"
+     << "        st->acc.rise[1] -= vo_meas;\n"
+     << "    } else {\n"
+     << "        st->acc.rise[0] += iL_meas;\n"
+     << "        st->acc.rise[1] += vo_meas;\n"
+     << "    }\n"
+     << "    st->acc.switched = 1;\n"
+     << "    st->live.h = st->live.h_band;\n"
+     << "}\n\n";
+  os << "/* step_fast at a block end (once every SLOW_DIVIDER samples): takes the slow path's last result\n"
+     << " * into use and hands the block over to it. If step_slow has not finished the previous block\n"
+     << " * (a missed deadline) this block is dropped and counted in st->overruns. */\n"
+     << n.P << "_RARE void " << p << "_block_end(" << p << "_state *st, BD_REAL iL_meas, BD_REAL vo_meas)\n"
+     << "{\n"
+     << "    st->count = " << n.P << "_SLOW_DIVIDER;\n"
+     << "    if (st->slow_pending != 0) {\n"
+     << "        st->overruns += 1UL;\n"
+     << "    } else {\n"
+     << "        if (st->published != 0) {\n"
+     << "            " << n.P << "_BARRIER(); /* next is complete before it is read */\n"
+     << "            st->live = st->next;\n"
+     << "            if (st->acc.switched != 0) {\n"
+     << "                st->live.h = st->live.h_band; /* the loop is running: no stall on old news */\n"
+     << "            }\n"
+     << "            st->published = 0;\n"
+     << "        }\n"
+     << "        st->done = st->acc;\n"
+     << "        st->done.x_end[0] = iL_meas;\n"
+     << "        st->done.x_end[1] = vo_meas;\n"
+     << "        st->done.sigma_end = st->sigma;\n"
+     << "        " << n.P << "_BARRIER(); /* done is complete before the slow path may read it */\n"
+     << "        st->slow_pending = 1;\n"
+     << "    }\n"
+     << "    " << p << "_block_clear(&st->acc);\n"
+     << "}\n\n";
   os << "/* Starts the controller from a guess of p = [vin0 (V), iload0 (A)], switch off. */\n"
      << "static inline void " << p << "_init(" << p << "_state *st, BD_REAL vin0, BD_REAL iload0)\n"
      << "{\n"
@@ -598,6 +752,20 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    st->dither = " << n.P << "_DITHER_SEED;\n"
      << "    st->sigma = 0;\n"
      << "    st->primed = 0;\n"
+     << "    /* multi-rate: the first sample ends a block of its own and primes xi */\n"
+     << "    " << p << "_block_clear(&st->acc);\n"
+     << "    " << p << "_block_clear(&st->done);\n"
+     << "    st->x_first[0] = " << R << "(0.0);\n"
+     << "    st->x_first[1] = " << R << "(0.0);\n"
+     << "    st->count = 1L;\n"
+     << "    st->idle_blocks = " << n.P << "_STALL_BLOCKS; /* full: no band until the first switch */\n"
+     << "    st->overruns = 0UL;\n"
+     << "    st->dither_slow = " << n.P << "_DITHER_SEED;\n"
+     << "    st->sigma_first = 0;\n"
+     << "    st->slow_pending = 0;\n"
+     << "    " << p << "_publish(st, vin0, iload0);\n"
+     << "    st->live = st->next;\n"
+     << "    st->published = 0;\n"
      << "}\n\n";
 
   const std::vector<std::string> x_vars = {"iL_meas", "vo_meas"};
@@ -629,6 +797,7 @@ std::string controller_header(const Design& d, Precision precision) {
     }
   };
 
+  const std::streampos single_rate_begin = os.tellp();
   os << "/* One control period: returns the switch command sigma (0 or 1) for the coming period. */\n"
      << "static inline int " << p << "_step(" << p << "_state *st, BD_REAL iL_meas, BD_REAL vo_meas)\n"
      << "{\n"
@@ -726,6 +895,118 @@ std::string controller_header(const Design& d, Precision precision) {
   compensated_add("    ");
   os << "    return st->sigma;\n"
      << "}\n\n";
+  const std::streampos single_rate_end = os.tellp();
+
+  const SlowPath& sp = rz.slow;
+  os << "/* Fast path, every 1/f_ctrl (the ADC interrupt): the hysteresis decision on the coefficients\n"
+     << " * of the last slow period and the block's sums. Returns sigma for the coming period. */\n"
+     << "static inline int " << p << "_step_fast(" << p << "_state *st, BD_REAL iL_meas, BD_REAL vo_meas)\n"
+     << "{\n"
+     << "    const int before = st->sigma; /* the command held over the period just ended */\n"
+     << "    const BD_REAL s_scaled = (iL_meas * (((st->live.a_iL2 * iL_meas) + (st->live.a_iLvo * vo_meas)) - st->live.b_iL))\n"
+     << "                           + (vo_meas * ((st->live.a_vo2 * vo_meas) - st->live.b_vo));\n"
+     << "    st->acc.sum[before][0] += iL_meas;\n"
+     << "    st->acc.sum[before][1] += vo_meas;\n"
+     << "    if (s_scaled <= -st->live.h) {\n"
+     << "        st->sigma = 1;\n"
+     << "    } else if (s_scaled >= st->live.h) {\n"
+     << "        st->sigma = 0;\n"
+     << "    } else {\n"
+     << "        /* inside the band: keep the previous command */\n"
+     << "    }\n"
+     << "    if (st->sigma != before) {\n"
+     << "        " << p << "_on_switch(st, iL_meas, vo_meas);\n"
+     << "    }\n"
+     << "    st->count -= 1L;\n"
+     << "    if (st->count == 0L) {\n"
+     << "        " << p << "_block_end(st, iL_meas, vo_meas);\n"
+     << "    }\n"
+     << "    return st->sigma;\n"
+     << "}\n\n";
+
+  const std::vector<std::string> end_vars = {"st->done.x_end[0]", "st->done.x_end[1]"};
+  os << "/* Slow path, at f_slow = f_ctrl / SLOW_DIVIDER (a lower-priority task, deadline one slow period):\n"
+     << " * the estimator over the block step_fast completed, p_hat, x*(p_hat) and h(p_hat) into st->next.\n"
+     << " * Returns 1 if there was a block to process, 0 if not (call it again later). */\n"
+     << "static inline int " << p << "_step_slow(" << p << "_state *st)\n"
+     << "{\n"
+     << "    BD_REAL s_all[" << n.P << "_NX]; /* S_0 + S_1 */\n"
+     << "    BD_REAL ends[" << n.P << "_NX];  /* x_0 - x_N */\n"
+     << "    BD_REAL prev1[" << n.P << "_NX]; /* S_1 - R */\n"
+     << "    BD_REAL curr1[" << n.P << "_NX]; /* S_1 */\n"
+     << "    BD_REAL rise;\n"
+     << "    BD_REAL vin_hat;\n"
+     << "    BD_REAL iload_hat;\n";
+  for (int k = 0; k < nxi; ++k) os << "    BD_REAL d" << k << ";\n";
+  os << "    BD_REAL y;\n"
+     << "    BD_REAL sum;\n"
+     << "    int j;\n"
+     << "    int ran = 0;\n"
+     << "    if (st->slow_pending != 0) {\n"
+     << "        " << n.P << "_BARRIER(); /* done is read after the flag */\n"
+     << "        if (st->primed == 0) {\n";
+  for (int k = 0; k < nxi; ++k) {
+    std::vector<Term> t;
+    for (int j = 0; j < 2; ++j) t.push_back({est.init_p(k, j), idx(p + "_est_init_p", k, j), pinit_vars[static_cast<size_t>(j)]});
+    for (int j = 0; j < 2; ++j) t.push_back({est.init_x(k, j), idx(p + "_est_init_x", k, j), end_vars[static_cast<size_t>(j)]});
+    os << "            " << xi_var(k) << " = " << linear_combination(t, R + "(0.0)") << ";\n";
+  }
+  os << "            st->primed = 1;\n"
+     << "        } else {\n"
+     << "            for (j = 0; j < " << n.P << "_NX; ++j) {\n"
+     << "                s_all[j] = st->done.sum[0][j] + st->done.sum[1][j];\n"
+     << "                ends[j] = st->x_first[j] - st->done.x_end[j];\n"
+     << "                rise = (st->done.rise[j] + ((st->done.sigma_end != 0) ? st->done.x_end[j] : " << R << "(0.0)))\n"
+     << "                       - ((st->sigma_first != 0) ? st->x_first[j] : " << R << "(0.0));\n"
+     << "                curr1[j] = st->done.sum[1][j];\n"
+     << "                prev1[j] = curr1[j] - rise;\n"
+     << "            }\n";
+  const char* sums[4] = {"s_all", "ends", "prev1", "curr1"};
+  const Eigen::MatrixXd* weights[4] = {&sp.W_all, &sp.W_ends, &sp.W_prev1, &sp.W_curr1};
+  const char* weight_names[4] = {"_est_slow_W_all", "_est_slow_W_ends", "_est_slow_W_prev1", "_est_slow_W_curr1"};
+  for (int k = 0; k < nxi; ++k) {
+    std::vector<Term> t;
+    for (int l = 0; l < nxi; ++l) t.push_back({sp.PhiN_minus_I(k, l), idx(p + "_est_slow_PhiN_minus_I", k, l), xi_var(l)});
+    for (int w = 0; w < 4; ++w)
+      for (int j = 0; j < 2; ++j)
+        t.push_back({(*weights[w])(k, j), idx(p + weight_names[w], k, j), std::string(sums[w]) + "[" + std::to_string(j) + "]"});
+    os << "            d" << k << " = " << linear_combination(t, R + "(0.0)") << ";\n";
+  }
+  compensated_add("            ");
+  os << "        }\n"
+     << "        st->x_first[0] = st->done.x_end[0];\n"
+     << "        st->x_first[1] = st->done.x_end[1];\n"
+     << "        st->sigma_first = st->done.sigma_end;\n";
+  for (int i = 0; i < 2; ++i) {
+    std::vector<Term> t;
+    for (int k = 0; k < nxi; ++k) t.push_back({est.H(i, k), idx(p + "_est_H", i, k), xi_var(k)});
+    for (int j = 0; j < 2; ++j) t.push_back({est.J(i, j), "", end_vars[static_cast<size_t>(j)]});
+    os << "        " << p_hat_vars[i] << " = " << linear_combination(t, R + "(0.0)") << ";\n";
+  }
+  os << "        if (st->done.switched != 0) {\n"
+     << "            st->idle_blocks = 0L;\n"
+     << "        } else if (st->idle_blocks < " << n.P << "_STALL_BLOCKS) {\n"
+     << "            st->idle_blocks += 1L;\n"
+     << "        } else {\n"
+     << "            /* saturated */\n"
+     << "        }\n"
+     << "        " << p << "_publish(st, vin_hat, iload_hat);\n"
+     << "        " << n.P << "_BARRIER(); /* next is complete before the flag */\n"
+     << "        st->published = 1;\n"
+     << "        st->slow_pending = 0;\n"
+     << "        ran = 1;\n"
+     << "    }\n"
+     << "    return ran;\n"
+     << "}\n\n";
+  if (sp.divider > 1) {
+    os << "/* Both paths in one call, the slow one at once after a block end (as the simulator runs them). */\n"
+       << "static inline int " << p << "_step(" << p << "_state *st, BD_REAL iL_meas, BD_REAL vo_meas)\n"
+       << "{\n"
+       << "    const int sigma = " << p << "_step_fast(st, iL_meas, vo_meas);\n"
+       << "    (void)" << p << "_step_slow(st);\n"
+       << "    return sigma;\n"
+       << "}\n\n";
+  }
 
   os << "/* The estimate [vin (V), iLoad (A)] used by the last step (the init() guess before it). */\n"
      << "static inline void " << p << "_estimate(const " << p << "_state *st, BD_REAL *vin_hat, BD_REAL *iload_hat)\n"
@@ -734,7 +1015,11 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    *iload_hat = st->p_hat[1];\n"
      << "}\n\n"
      << "#endif /* " << guard << " */\n";
-  return os.str();
+  std::string text = os.str();
+  // slow_divider > 1: step() is the split, so the single-rate step is not emitted.
+  if (sp.divider > 1)
+    text.erase(static_cast<size_t>(single_rate_begin), static_cast<size_t>(single_rate_end - single_rate_begin));
+  return text;
 }
 
 std::string example_main(const Design& d) {

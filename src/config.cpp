@@ -270,6 +270,10 @@ constexpr Names<HysteresisCalibration, 2> kCalibrationNames{
     {{"implementation", HysteresisCalibration::Implementation}, {"formula", HysteresisCalibration::Formula}}};
 constexpr Names<Precision, 2> kPrecisionNames{
     {{"float", Precision::Float}, {"double", Precision::Double}}};
+constexpr Names<Core, 3> kCoreNames{
+    {{"cortex-m4f", Core::CortexM4F}, {"cortex-m7", Core::CortexM7}, {"c28x", Core::C28x}}};
+const std::initializer_list<std::string_view> kFirmwareKeys = {
+    "f_ctrl", "precision", "slow_divider", "f_slow", "core", "core_clock", "load_limit"};
 
 template <class E, std::size_t N>
 std::string name_of(const Names<E, N>& names, E value) {
@@ -486,7 +490,7 @@ SimulationSettings read_simulation(const Obj& root, const Config& cfg) {
                           {"Ts", "controller_period", "event_located", "h_scheduled",
                            "initial_state", "decimation", "noise"},
                           false);
-  const Obj fw = section(root, "firmware", {"f_ctrl", "precision"}, false);
+  const Obj fw = section(root, "firmware", kFirmwareKeys, false);
   SimulationSettings s;
   const double fs = cfg.controller.fs_Hz;
   // One control rate for the firmware and the simulated controller: firmware.f_ctrl, or
@@ -562,11 +566,35 @@ ValidationSettings read_validation(const Obj& root) {
 }
 
 FirmwareSettings read_firmware(const Obj& root, const SimulationSettings& sim) {
-  const Obj f = section(root, "firmware", {"f_ctrl", "precision"}, false);
+  const Obj f = section(root, "firmware", kFirmwareKeys, false);
   FirmwareSettings s;
   // Read and checked with the simulation (one rate); as written when given.
   s.f_ctrl_Hz = find(f, "f_ctrl") ? read_number(f, "f_ctrl", Unit::Hertz, kPositive).value : 1.0 / sim.controller_period_s;
   s.precision = read_enum(f, "precision", kPrecisionNames, Precision::Float);
+  // The slow rate: a divider of the control rate, given as the divider or as a rate (both: they agree).
+  const bool has_divider = find(f, "slow_divider") != nullptr;
+  s.slow_divider = static_cast<int>(read_int(f, "slow_divider", 1, limits::kMaxSlowDivider, defaults::kSlowDivider));
+  if (find(f, "f_slow")) {
+    const Number f_slow = read_number(f, "f_slow", Unit::Hertz, kPositive);
+    const double ratio = s.f_ctrl_Hz / f_slow.value;
+    const double whole = std::round(ratio);
+    if (!(whole >= 1.0 && whole <= limits::kMaxSlowDivider) || std::fabs(ratio - whole) > 1e-9 * ratio)
+      fail(f_slow.path, f_slow.text,
+           "must be f_ctrl / N for a whole N from 1 to " + std::to_string(limits::kMaxSlowDivider) + " (f_ctrl = " +
+               readable(s.f_ctrl_Hz) + " Hz)");
+    if (has_divider && static_cast<int>(whole) != s.slow_divider)
+      fail(f_slow.path, f_slow.text,
+           "must equal f_ctrl / firmware.slow_divider = " + readable(s.f_ctrl_Hz / s.slow_divider) +
+               " Hz (one slow rate)");
+    s.slow_divider = static_cast<int>(whole);
+  }
+  // The split controller is firmware with a sampled comparator; the continuous one is not split.
+  if (s.slow_divider > 1 && sim.event_located)
+    fail("firmware.slow_divider", std::to_string(s.slow_divider),
+         "must be 1 with simulation.event_located = true (the multi-rate controller samples its comparator)");
+  s.core = read_enum(f, "core", kCoreNames, Core::CortexM4F);
+  if (find(f, "core_clock")) s.core_clock_Hz = read_number(f, "core_clock", Unit::Hertz, kPositive).value;
+  s.load_limit = read_number(f, "load_limit", Unit::None, Bounds{0.0, true, 1.0, false}, defaults::kFirmwareLoadLimit).value;
   return s;
 }
 
@@ -673,8 +701,12 @@ json resolved_config(const Config& cfg) {
         {"p_tol", cfg.validation.p_tol_rel}}},
       {"firmware",
        {{"f_ctrl", cfg.firmware.f_ctrl_Hz},
-        {"precision", name_of(kPrecisionNames, cfg.firmware.precision)}}},
+        {"precision", name_of(kPrecisionNames, cfg.firmware.precision)},
+        {"slow_divider", cfg.firmware.slow_divider},
+        {"core", name_of(kCoreNames, cfg.firmware.core)},
+        {"load_limit", cfg.firmware.load_limit}}},
   };
+  if (cfg.firmware.core_clock_Hz > 0.0) out["firmware"]["core_clock"] = cfg.firmware.core_clock_Hz;
   if (cfg.extra.is_object())
     for (auto it = cfg.extra.begin(); it != cfg.extra.end(); ++it) out[it.key()] = it.value();
   return out;

@@ -132,7 +132,124 @@ SwitchingController::SwitchingController(const Design& design, EstimatorForm for
     select_[r2] = (nonzero == 1 && idx >= 0) ? idx : -1;
   }
   if (select_[0] < 0 || select_[1] < 0) select_[0] = select_[1] = -1;
+  if (rz.slow.split) {
+    use_multirate(rz.slow);
+    return;
+  }
   init(p_known_(0), p_known_(1));
+}
+
+void SwitchingController::use_multirate(const SlowPath& slow) {
+  if (slow.divider < 1) throw std::invalid_argument("SwitchingController: the slow divider must be at least 1");
+  if (form_ != EstimatorForm::None) {
+    const Eigen::Index n = n_;
+    if (slow.PhiN_minus_I.rows() != n || slow.W_all.rows() != n)
+      throw std::invalid_argument("SwitchingController: slow-path tables of another estimator");
+    for (Eigen::Index i = 0; i < n; ++i) {
+      for (Eigen::Index j = 0; j < n; ++j) FdN_[static_cast<size_t>(i * n + j)] = slow.PhiN_minus_I(i, j);
+      for (Eigen::Index j = 0; j < 2; ++j) {
+        const size_t k = static_cast<size_t>(2 * i + j);
+        W_all_[k] = slow.W_all(i, j);
+        W_ends_[k] = slow.W_ends(i, j);
+        W_prev1_[k] = slow.W_prev1(i, j);
+        W_curr1_[k] = slow.W_curr1(i, j);
+      }
+    }
+  }
+  split_ = true;
+  divider_ = slow.divider;
+  stall_blocks_ = slow.stall_blocks;
+  init(p_known_(0), p_known_(1));
+}
+
+void SwitchingController::publish() {
+  double offset = vo_offset_nominal_;
+  const double h = h_scheduled_ ? lookup_h(p_hat_[0], p_hat_[1], offset) : h_nominal_;
+  const double vo_r = vo_ref_ + offset;
+  const double p1c = p_hat_[0] > p1_floor_ ? p_hat_[0] : p1_floor_;
+  const double iL_num = vo_r * (vo_r * inv_Ro_ + p_hat_[1]);
+  dither_ ^= dither_ << 13;  // xorshift32, one word per slow period
+  dither_ ^= dither_ >> 17;
+  dither_ ^= dither_ << 5;
+  const double h_band = h * (1.0 + dither_rel_ * (static_cast<double>(dither_) * 0x1p-32 - 0.5)) * p1c;
+  const double vrp = vo_r * p1c;
+  next_.a_iL2 = p1c * M_[0];
+  next_.a_iLvo = p1c * (M_[1] + M_[2]);
+  next_.a_vo2 = p1c * M_[3];
+  next_.b_iL = iL_num * M_[0] + vrp * M_[2];
+  next_.b_vo = iL_num * M_[1] + vrp * M_[3];
+  next_.h_band = h_band;
+  next_.h = idle_blocks_ >= stall_blocks_ ? 0.0 : h_band;
+  next_.p1c = p1c;
+  next_.iL_num = iL_num;
+  next_.vo_r = vo_r;
+  next_.h_unscaled = h;
+  published_ = true;
+}
+
+void SwitchingController::block_end(double iL_A, double vo_V) {
+  count_ = divider_;
+  if (published_) {
+    live_ = next_;
+    if (acc_.switched) live_.h = live_.h_band;  // the loop is running: no stall on old news
+    published_ = false;
+    p1c_ = live_.p1c;
+    iL_num_ = live_.iL_num;
+    vo_r_ = live_.vo_r;
+    h_ = live_.h_unscaled;
+  }
+  done_ = acc_;
+  done_.x_end[0] = iL_A;
+  done_.x_end[1] = vo_V;
+  done_.sigma_end = sigma_;
+  acc_ = Block{};
+}
+
+void SwitchingController::slow_update() {
+  const Block& b = done_;
+  if (form_ != EstimatorForm::None) {
+    const int n = n_;
+    if (!started_) {
+      start(b.x_end[0], b.x_end[1]);
+    } else {
+      // The block's sums as SlowPath (realization.hpp) weighs them.
+      double S_all[2], ends[2], S_prev1[2], S_curr1[2];
+      for (int j = 0; j < 2; ++j) {
+        S_all[j] = b.sum[0][j] + b.sum[1][j];
+        ends[j] = x_first_[j] - b.x_end[j];
+        const double rise = b.rise[j] + (b.sigma_end ? b.x_end[j] : 0.0) - (sigma_first_ ? x_first_[j] : 0.0);
+        S_curr1[j] = b.sum[1][j];
+        S_prev1[j] = S_curr1[j] - rise;
+      }
+      double next[kMaxStates];
+      for (int i = 0; i < n; ++i) {
+        double acc = 0.0;
+        for (int j = 0; j < 2; ++j) {
+          const size_t k = static_cast<size_t>(2 * i + j);
+          acc += W_all_[k] * S_all[j] + W_ends_[k] * ends[j] + W_prev1_[k] * S_prev1[j] + W_curr1_[k] * S_curr1[j];
+        }
+        for (int l = 0; l < n; ++l) acc += FdN_[static_cast<size_t>(i * n + l)] * xi_[static_cast<size_t>(l)];
+        next[i] = xi_[static_cast<size_t>(i)] + acc;
+      }
+      for (int i = 0; i < n; ++i) xi_[static_cast<size_t>(i)] = next[i];
+    }
+    double p0 = 0.0, p1 = 0.0;
+    for (int j = 0; j < n; ++j) {
+      p0 += Cxi_[static_cast<size_t>(j)] * xi_[static_cast<size_t>(j)];
+      p1 += Cxi_[static_cast<size_t>(kMaxStates + j)] * xi_[static_cast<size_t>(j)];
+    }
+    if (feedthrough_) {
+      p0 += Dxi_[0] * b.x_end[0] + Dxi_[1] * b.x_end[1];
+      p1 += Dxi_[2] * b.x_end[0] + Dxi_[3] * b.x_end[1];
+    }
+    p_hat_[0] = p0;
+    p_hat_[1] = p1;
+  }
+  x_first_[0] = b.x_end[0];
+  x_first_[1] = b.x_end[1];
+  sigma_first_ = b.sigma_end;
+  idle_blocks_ = b.switched ? 0 : std::min(idle_blocks_ + 1, stall_blocks_);
+  publish();
 }
 
 void SwitchingController::select_cell(double vin_V, double iload_A) const {
@@ -170,6 +287,18 @@ void SwitchingController::init(double vin0_V, double iload0_A) {
   dither_ = controller_defaults::kDitherSeed;
   update_equilibrium();
   h_scaled_ = h_band_scaled_ = h_ * p1c_;
+  if (split_) {
+    // The first sample ends a block of its own: it primes the estimator (one sample, no period).
+    acc_ = Block{};
+    done_ = Block{};
+    count_ = 1;
+    idle_blocks_ = stall_blocks_;  // full: the first decisions have no band
+    x_first_[0] = x_first_[1] = 0.0;
+    sigma_first_ = 0;
+    publish();
+    live_ = next_;
+    published_ = false;
+  }
 }
 
 }  // namespace boostdesign

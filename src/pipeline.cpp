@@ -7,6 +7,7 @@
 #include "boostdesign/codegen.hpp"
 #include "boostdesign/interrupt.hpp"
 #include "boostdesign/io.hpp"
+#include "cycle_model.hpp"
 
 namespace boostdesign {
 
@@ -45,6 +46,13 @@ void finish(PipelineResult& r, const PipelineOptions& o) {
     r.status = RunStatus::SolverFailure;
     r.message = "the emitted P fails its certificate (DESIGN.md \u00a73)";
     return;
+  }
+  // The fit check (docs/firmware.md "Does it fit"): before validation, which would be wasted.
+  const FitCheck fit = check_fit(d, cycle_budget(d));
+  if (fit.checked && !fit.fits) {
+    char clock[48];
+    std::snprintf(clock, sizeof clock, "%.6g Hz", d.config.firmware.core_clock_Hz);
+    throw ConfigError("firmware.core_clock", clock, fit.message);
   }
   bool validated_ok = true;
   if (o.validate) {

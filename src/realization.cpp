@@ -37,7 +37,43 @@ ControllerRealization realize_controller(const Design& d, double period_s, bool 
     r.dither_rel = std::min(controller_defaults::kDitherMax,
                             controller_defaults::kDitherSamples * 2.0 * cfg.controller.fs_Hz * period_s / shortest);
   }
+  r.slow = realize_slow_path(r, cfg.firmware.slow_divider, cfg.firmware.slow_divider > 1);
   return r;
+}
+
+SlowPath realize_slow_path(const ControllerRealization& rz, int divider, bool split) {
+  if (divider < 1) throw std::invalid_argument("controller: the slow divider must be at least 1");
+  SlowPath s;
+  s.split = split;
+  s.divider = divider;
+  s.stall_blocks = std::max(1L, (rz.stall_samples + divider - 1) / divider);
+  const SampledEstimator& sd = rz.sampled;
+  const Eigen::Index n = sd.Phi_minus_I.rows();
+  // D_k = Φ^k - I and S_k = Σ_{i<k} D_i by binary powering over the bits of N, in increment form
+  // (Φ ≈ I at firmware rates: the small entries stay relatively exact, as in the fast table):
+  // D_{2k} = 2 D_k + D_k², S_{2k} = 2 S_k + k D_k + D_k S_k; D_{k+1} = D_k + D + D_k D, S_{k+1} = S_k + D_k.
+  const Eigen::MatrixXd& D = sd.Phi_minus_I;
+  Eigen::MatrixXd Dk = Eigen::MatrixXd::Zero(n, n), Sk = Eigen::MatrixXd::Zero(n, n);
+  long k = 0;
+  for (int bit = 30; bit >= 0; --bit) {
+    if (k > 0) {
+      Sk = (2.0 * Sk + static_cast<double>(k) * Dk + Dk * Sk).eval();
+      Dk = (2.0 * Dk + Dk * Dk).eval();
+      k *= 2;
+    }
+    if ((divider >> bit) & 1) {
+      Sk += Dk;
+      Dk = (Dk + D + Dk * D).eval();
+      ++k;
+    }
+  }
+  s.PhiN_minus_I = Dk;
+  const Eigen::MatrixXd W = Eigen::MatrixXd::Identity(n, n) + Sk / static_cast<double>(divider);
+  s.W_all = W * (sd.E_prev[0] + sd.E_curr[0]);
+  s.W_ends = W * sd.E_prev[0];
+  s.W_prev1 = W * (sd.E_prev[1] - sd.E_prev[0]);
+  s.W_curr1 = W * (sd.E_curr[1] - sd.E_curr[0]);
+  return s;
 }
 
 }  // namespace boostdesign

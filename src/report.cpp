@@ -3,10 +3,54 @@
 #include <cstdio>
 #include <sstream>
 
+#include "cycle_model.hpp"
+
 namespace boostdesign {
 namespace {
 
 using nlohmann::json;
+
+json ops_json(const OpCount& o) {
+  return {{"load", o.load}, {"store", o.store}, {"fmul", o.fmul}, {"fadd", o.fadd}, {"fcmp", o.fcmp},
+          {"cvt", o.cvt},   {"alu", o.alu},     {"branch", o.branch}, {"call", o.call},
+          {"instructions", o.instructions()}};
+}
+
+// report.json "firmware" (docs/firmware.md "Cycle budget"): rates, operation counts per path,
+// cycles per core, and the load on the configured core when its clock is given.
+json firmware_json(const Design& d) {
+  const FirmwareSettings& fw = d.config.firmware;
+  const CycleBudget b = cycle_budget(d);
+  json per_core = json::object();
+  for (const Core c : {Core::CortexM4F, Core::CortexM7, Core::C28x}) {
+    const CoreTiming& t = core_timing(c);
+    per_core[t.name] = {{"fast", b.fast_cycles(t, d.fs_target_Hz)},
+                        {"slow", b.slow_cycles(t)},
+                        {"cycles_per_s", b.cycles_per_second(t, d.fs_target_Hz)},
+                        {"source", t.source}};
+  }
+  const CoreTiming& t = core_timing(fw.core);
+  json out = {{"f_ctrl", b.f_fast_Hz},
+              {"f_slow", b.f_slow_Hz},
+              {"slow_divider", b.slow_divider},
+              {"core", t.name},
+              {"cycles", {{"fast", b.fast_cycles(t, d.fs_target_Hz)}, {"slow", b.slow_cycles(t)}}},
+              {"ops", {{"fast", ops_json(b.fast)}, {"fast_switch", ops_json(b.fast_switch)},
+                       {"fast_block_end", ops_json(b.fast_block)}, {"slow", ops_json(b.slow)}}},
+              {"cores", per_core},
+              {"load_limit", fw.load_limit}};
+  const FitCheck fc = check_fit(d, b);
+  if (fc.checked) {
+    out["core_clock"] = fw.core_clock_Hz;
+    out["load"] = fc.load;
+    out["fits"] = fc.fits;
+  } else {
+    out["core_clock"] = nullptr;
+    out["load"] = nullptr;
+    out["fits"] = nullptr;
+  }
+  return out;
+}
 
 json matrix_json(const Eigen::MatrixXd& M) {
   json rows = json::array();
@@ -164,6 +208,7 @@ json design_report(const DesignResult& result, const ReportOptions& o) {
                     {"stall_samples", d.realization.stall_samples},
                     {"control_period", d.realization.period_s},
                     {"rest_points_in_band", rest}};
+    r["firmware"] = firmware_json(d);
   }
   return r;
 }
@@ -219,6 +264,17 @@ std::string design_summary(const DesignResult& result) {
          d.rest_points_in_band.size(), d.realization.stall_samples);
   line("  fixed h gives fs in [%.6g, %.6g] Hz over the operating box", d.fs_range_fixed_h.min_Hz,
        d.fs_range_fixed_h.max_Hz);
+  const CycleBudget b = cycle_budget(d);
+  const CoreTiming& t = core_timing(d.config.firmware.core);
+  line("  firmware      f_ctrl %.6g Hz, slow path every %d samples (%.6g Hz); %s: fast %.1f, slow %.1f cycles",
+       b.f_fast_Hz, b.slow_divider, b.f_slow_Hz, t.name, b.fast_cycles(t, d.fs_target_Hz), b.slow_cycles(t));
+  const FitCheck fc = check_fit(d, b);
+  if (fc.checked)
+    line("  fits          yes: %.1f %% of the %.6g Hz core clock (limit %.0f %%)", 100.0 * fc.load,
+         d.config.firmware.core_clock_Hz, 100.0 * d.config.firmware.load_limit);
+  else
+    line("  fits          not checked: %.4g cycles/s needed (give firmware.core_clock)",
+         b.cycles_per_second(t, d.fs_target_Hz));
   return out.str();
 }
 

@@ -111,7 +111,16 @@ SimResult simulate(const Design& design, const Scenario& scenario, const SimOpti
                    const SampleSink& sink) {
   SwitchingController ctrl(design, scenario.estimator ? SwitchingController::configured_form(design)
                                                       : EstimatorForm::None);
-  if (options.event_located.value_or(design.config.simulation.event_located)) ctrl.use_continuous_comparator();
+  if (options.event_located.value_or(design.config.simulation.event_located)) {
+    if (ctrl.multirate()) {  // the config refuses the pair; a CLI override must too
+      SimResult r;
+      r.status = SimStatus::Unsupported;
+      r.message = "event-located switching needs the single-rate controller (firmware.slow_divider = 1): the "
+                  "multi-rate controller samples its comparator";
+      return r;
+    }
+    ctrl.use_continuous_comparator();
+  }
   return simulate_with(ctrl, design, scenario, options, sink);
 }
 

@@ -382,8 +382,17 @@ TEST(CodegenHeader, RejectsWhatItCannotRepresent) {
 TEST(CodegenGolden, HeadersMatchTheCheckedInFiles) {
   const bool update = std::getenv("BOOSTDESIGN_UPDATE_GOLDEN") != nullptr;
   std::vector<std::string> written;
-  for (const char* config : {"paper.json", "polynomial.json"}) {
-    const Design& d = design_from_config(config);
+  // The bundled configs, and the multi-rate variants the multi-rate SIL test compiles
+  // (tests/codegen/configs: the paper's and led_5to12's designs at slow dividers 1, 10, 100).
+  const std::vector<std::string> configs = {"configs/paper.json",
+                                            "configs/polynomial.json",
+                                            "tests/codegen/configs/paper_n10.json",
+                                            "tests/codegen/configs/paper_n100.json",
+                                            "tests/codegen/configs/led_n1.json",
+                                            "tests/codegen/configs/led_n10.json",
+                                            "tests/codegen/configs/led_n100.json"};
+  for (const std::string& config : configs) {
+    const Design& d = design_from_json(slurp(source_path(config)));
     const std::pair<std::string, std::string> files[] = {
         {params_header_name(d), params_header(d, Precision::Float)},
         {controller_header_name(d), controller_header(d, Precision::Float)},

@@ -59,6 +59,11 @@ inline constexpr double kCodegenFloatWidthRel = 1e-5;
 // those) on purpose while the estimator's sampled form is being replaced (issue 9): its float
 // error will move; tighten to ~3× the new measured figures once that lands.
 inline constexpr double kSilParamRel = 1e-3;
+// Multi-rate controller (test_codegen_multirate.cpp), the issue's criteria: the split's switch
+// count within 0.5 % of the single-rate controller's on the same scenario and noise, the steady
+// vo of every segment within 0.05 % of vo*.
+inline constexpr double kMultirateSwitchRel = 5e-3;
+inline constexpr double kMultirateVoRel = 5e-4;
 }  // namespace boostdesign::tol
 
 // Simulator (tests/test_sim_*.cpp).

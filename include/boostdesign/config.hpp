@@ -34,6 +34,10 @@ inline constexpr double kValidationFsTolRel = 0.02;         // |fs - fs_target| 
 inline constexpr double kValidationVoTolRelNoisy = 0.001;   // with noise
 inline constexpr double kValidationFsTolRelNoisy = 0.05;    // with noise
 inline constexpr double kValidationPTolRel = 0.02;          // |p̂ - p| relative
+// Firmware timing (docs/firmware.md "Cycle budget"): the share of the core clock the controller
+// may take; the rest is the firmware's (ADC handling, communication, protection).
+inline constexpr double kFirmwareLoadLimit = 0.7;
+inline constexpr int kSlowDivider = 1;  // one rate: the slow path runs at every sample
 }  // namespace defaults
 
 // Bounds the validator enforces beyond signs (docs/config-reference.md).
@@ -43,6 +47,7 @@ inline constexpr int kMaxExoStates = 12;       // m of a general A_p
 inline constexpr int kMaxFilterOrder = 8;      // estimator.r
 inline constexpr int kMaxGridPoints = 101;     // hysteresis.grid.vin / .iload
 inline constexpr int kNameMaxLength = 32;      // name: a C identifier of at most 32 characters
+inline constexpr int kMaxSlowDivider = 100000; // firmware.slow_divider
 // Control rate (docs/config-reference.md "firmware"): at least this many control samples in the
 // shortest on- or off-time of the box, min(σ*min, 1 - σ*max)/fs. A sampled comparator decides up
 // to one sample late; the calibration corrects the mean lateness (half a sample), which is a
@@ -132,9 +137,22 @@ struct ValidationSettings {
 
 enum class Precision { Float, Double };
 
+// The core whose cycle table prices the generated code (docs/firmware.md "Cycle budget").
+enum class Core {
+  CortexM4F,  // ARM Cortex-M4 with FPv4-SP (single issue)
+  CortexM7,   // ARM Cortex-M7 with FPv5 (dual issue)
+  C28x,       // TI C28x with FPU32
+};
+
 struct FirmwareSettings {
   double f_ctrl_Hz = 0.0;  // control rate, Hz: one rate for firmware and simulation (default 1/Ts)
   Precision precision = Precision::Float;
+  // Fast samples per slow-path update (firmware.slow_divider, or f_ctrl / firmware.f_slow): 1 is
+  // the single-rate controller; N > 1 splits it into a fast path at f_ctrl and a slow one at f_ctrl/N.
+  int slow_divider = defaults::kSlowDivider;
+  Core core = Core::CortexM4F;
+  double core_clock_Hz = 0.0;  // 0: not given (no fit check)
+  double load_limit = defaults::kFirmwareLoadLimit;  // largest load / core clock that fits
 };
 
 struct Config {

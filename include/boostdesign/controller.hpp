@@ -77,6 +77,7 @@ class SwitchingController {
   // Split measurements: the comparator sees (iLc, voc), the estimator (iLe, voe)
   // (noise.seen_by = controller or estimator).
   int step(double iLc_A, double voc_V, double iLe_A, double voe_V) {
+    if (split_) return step_multirate(iLc_A, voc_V, iLe_A, voe_V);
     if (form_ != EstimatorForm::None) estimate_from(iLe_A, voe_V);
     update_equilibrium();
     since_switch_ += since_switch_ <= stall_samples_ ? 1 : 0;
@@ -119,6 +120,8 @@ class SwitchingController {
   void resume_in_mode(int sigma) {
     sigma_ = sigma;
     since_switch_ = 0;
+    idle_blocks_ = 0;
+    live_.h = live_.h_band;
   }
   // Fraction of the last period spent in σ = 1 (used by the next estimator update).
   void set_applied_duty(double duty) { duty_ = duty; }
@@ -140,6 +143,15 @@ class SwitchingController {
     double unused = 0.0;
     return lookup_h(vin_V, iload_A, unused);
   }
+
+  // The multi-rate split (docs/firmware.md "Multi-rate controller"), as the generated
+  // step_fast/step_slow run it when the slow path meets its deadline of one slow period: the fast
+  // path every sample, the slow path on each completed block of N samples, its result taken into
+  // use by the fast path at the next block end (one slow period of latency, whatever the slow
+  // task's timing). On when the realization says so; use_multirate asks for it at any N ≥ 1.
+  void use_multirate(const SlowPath& slow);
+  bool multirate() const { return split_; }
+  int slow_divider() const { return split_ ? divider_ : 1; }
 
   EstimatorForm form() const { return form_; }
   int estimator_states() const { return n_; }
@@ -222,6 +234,48 @@ class SwitchingController {
       for (int i = 0; i < nn; ++i) xi_[i] = next[i];
     }
   }
+  // Fast-path coefficients (split): s·p1c = x'Ax - b'x with A = p1c·sym(P D) and
+  // b = (P D)'(iL_num, v_r p1c) (the single-rate surface expanded), thresholds ±h.
+  struct FastCoefficients {
+    double a_iL2 = 0, a_iLvo = 0, a_vo2 = 0, b_iL = 0, b_vo = 0;
+    double h = 0;       // threshold in use, V/s (0 while stalled)
+    double h_band = 0;  // p1c h (1 + dither), V/s
+    double p1c = 1, iL_num = 0, vo_r = 0, h_unscaled = 0;  // for the diagnostics (surface, width, x*)
+  };
+  // What the fast path accumulates over one block (the sums of SlowPath, realization.hpp).
+  struct Block {
+    double sum[2][2] = {{0, 0}, {0, 0}};  // S_σ: Σ x_j over samples ending a period in mode σ
+    double rise[2] = {0, 0};              // Σ ±x at switch events (+ at 1→0, - at 0→1)
+    double x_end[2] = {0, 0};             // the block's last sample
+    int sigma_end = 0;                    // the command decided at it
+    bool switched = false;                // a switch inside the block
+  };
+  int step_multirate(double iLc_A, double voc_V, double iLe_A, double voe_V) {
+    const int before = sigma_;
+    const FastCoefficients& q = live_;
+    s_scaled_ = iLc_A * (q.a_iL2 * iLc_A + q.a_iLvo * voc_V - q.b_iL) + voc_V * (q.a_vo2 * voc_V - q.b_vo);
+    acc_.sum[before][0] += iLe_A;
+    acc_.sum[before][1] += voe_V;
+    if (s_scaled_ <= -q.h) sigma_ = 1;
+    else if (s_scaled_ >= q.h) sigma_ = 0;
+    if (sigma_ != before) {  // out of line in the firmware (two a switching period)
+      const double sign = sigma_ ? -1.0 : 1.0;
+      acc_.rise[0] += sign * iLe_A;
+      acc_.rise[1] += sign * voe_V;
+      acc_.switched = true;
+      live_.h = live_.h_band;
+    }
+    if (--count_ == 0) {
+      block_end(iLe_A, voe_V);
+      slow_update();
+    }
+    duty_ = sigma_;
+    return sigma_;
+  }
+  void block_end(double iL_A, double vo_V);
+  void slow_update();
+  void publish();  // x*(p̂), h(p̂), the dither and the stall rule into next_
+
   EstimatorForm form_ = EstimatorForm::None;
   int n_ = 0;     // estimator states
   double T_ = 0;  // controller period, s
@@ -262,6 +316,17 @@ class SwitchingController {
     double o[4] = {0, 0, 0, 0};  // vo_offset
   };
   mutable Cell cell_;
+
+  bool split_ = false;
+  int divider_ = 1;
+  long stall_blocks_ = 1, idle_blocks_ = 0, count_ = 1;
+  std::array<double, kMaxStates * kMaxStates> FdN_{};  // e^{F N T} - I, row-major n×n
+  std::array<double, kMaxStates * 2> W_all_{}, W_ends_{}, W_prev1_{}, W_curr1_{};  // row-major n×2
+  FastCoefficients live_, next_;
+  bool published_ = false;
+  Block acc_, done_;
+  double x_first_[2] = {0.0, 0.0};  // the last sample of the previous block
+  int sigma_first_ = 0;             // the command decided at it
 
   double p_hat_[2] = {0.0, 0.0};
   double p1c_ = 1, iL_num_ = 0, vo_r_ = 0, h_ = 0, h_scaled_ = 0, h_band_scaled_ = 0, s_scaled_ = 0, duty_ = 0;
