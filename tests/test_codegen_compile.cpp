@@ -5,10 +5,13 @@
 // add-on.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <map>
 #include <regex>
 #include <set>
 
 #include "codegen/support.hpp"
+#include "cycle_model.hpp"
 
 using namespace boostdesign;
 using namespace boostdesign::testing;
@@ -188,5 +191,101 @@ TEST(CodegenCompile, CppcheckCleanAndMisraAddonFindingsAreTheDocumentedOnes) {
     for (const std::string& r : rules)
       EXPECT_EQ(documented.count(r), 1u) << d.config.name << ": undocumented MISRA C:2012 rule " << r << "\n"
                                          << misra.output;
+  }
+}
+
+namespace {
+
+// Instructions of each function in `objdump -d` output (literal-pool words excluded), and the
+// local functions each one calls.
+struct Disassembly {
+  std::map<std::string, int> count;
+  std::map<std::string, std::set<std::string>> calls;
+};
+Disassembly parse_disassembly(const std::string& text) {
+  Disassembly d;
+  std::istringstream in(text);
+  std::string line, fn;
+  const std::regex head(R"(^[0-9a-f]+ <([A-Za-z0-9_.]+)>:$)");
+  const std::regex insn(R"(^\s+[0-9a-f]+:\t[0-9a-f ]+\t(\S+)\s*(.*)$)");
+  const std::regex target(R"(<([A-Za-z0-9_.]+)>)");
+  std::smatch m;
+  while (std::getline(in, line)) {
+    if (std::regex_match(line, m, head)) {
+      fn = m[1];
+      d.count[fn] = 0;
+      continue;
+    }
+    if (fn.empty() || !std::regex_match(line, m, insn)) continue;
+    const std::string op = m[1];
+    if (op.rfind(".word", 0) == 0 || op.rfind(".short", 0) == 0) continue;
+    ++d.count[fn];
+    std::smatch t;
+    const std::string rest = m[2];
+    if (op == "bl" && std::regex_search(rest, t, target)) d.calls[fn].insert(t[1]);
+  }
+  return d;
+}
+
+}  // namespace
+
+// The cycle model against the Cortex-M4F disassembly (issue 13): the instructions of step_fast
+// (common path: the function itself, its rare parts being out of line), of each rare part, and of
+// step_slow (with the local functions it calls) within kCycleModelMargin of the model's
+// instruction counts; the paper's fast path at most 40 instructions; the float build calls no
+// library routine (no undefined symbol, every bl a local function) and has no division.
+TEST(CodegenCompile, CycleModelAgainstTheCortexM4FDisassembly) {
+  if (!require_tool("arm-none-eabi-gcc", "BOOSTDESIGN_ALLOW_NO_ARM")) GTEST_SKIP() << "arm-none-eabi-gcc absent";
+  constexpr double kCycleModelMargin = 0.25;
+  for (const char* config : {"configs/paper.json", "tests/codegen/configs/paper_n10.json", "configs/polynomial.json",
+                             "tests/codegen/configs/led_n100.json"}) {
+    const Design& d = design_from_json(slurp(source_path(config)));
+    const std::string what = d.config.name;
+    TempDir dir("cycles");
+    write_consumer(d, Precision::Float, dir.path());
+    const std::string obj = dir.file("split_only.o");
+    const CommandResult cc = run_command(std::string("arm-none-eabi-gcc ") + kArmFlags + " -std=c99 " + strict_flags(true) +
+                                             " -I'" + dir.path() + "' -c '" + dir.file("split_only.c") + "' -o '" + obj + "'",
+                                         dir.path());
+    ASSERT_EQ(cc.exit_code, 0) << what << "\n" << cc.output;
+    const CommandResult undefined = run_command("arm-none-eabi-nm -u '" + obj + "'", dir.path());
+    const CommandResult disasm = run_command("arm-none-eabi-objdump -d '" + obj + "'", dir.path());
+    ASSERT_EQ(disasm.exit_code, 0);
+    EXPECT_EQ(undefined.output, "") << what << ": calls " << undefined.output;
+    EXPECT_EQ(disasm.output.find("vdiv"), std::string::npos) << what;
+    EXPECT_EQ(disasm.output.find(".f64"), std::string::npos) << what;
+    const Disassembly dis = parse_disassembly(disasm.output);
+    for (const auto& [fn, callees] : dis.calls)
+      for (const std::string& c : callees) EXPECT_TRUE(dis.count.count(c)) << what << ": " << fn << " calls " << c;
+    const std::string p = "bd_" + c_identifier(d.config.name);
+    auto count = [&](const std::string& fn) {
+      const auto it = dis.count.find(fn);
+      return it == dis.count.end() ? -1 : it->second;
+    };
+    // step_slow with the local functions it calls (publish, the lookup, if not inlined).
+    int slow = count("dut_step_slow_extern");
+    if (dis.calls.count("dut_step_slow_extern"))
+      for (const std::string& c : dis.calls.at("dut_step_slow_extern")) slow += count(c);
+    const CycleBudget b = cycle_budget(d);
+    const struct {
+      const char* path;
+      int measured;
+      double model;
+    } paths[] = {{"fast", count("dut_step_fast_extern"), b.fast.instructions()},
+                 {"on_switch", count(p + "_on_switch"), b.fast_switch.instructions()},
+                 {"block_end", count(p + "_block_end"), b.fast_block.instructions()},
+                 {"slow", slow, b.slow.instructions()}};
+    for (const auto& x : paths) {
+      std::printf("[ cycles   ] %s %s: %d instructions in the Cortex-M4F object, model %.0f (%+.1f %%)\n", what.c_str(),
+                  x.path, x.measured, x.model, 100.0 * (x.measured / x.model - 1.0));
+      ASSERT_GT(x.measured, 0) << what << " " << x.path;
+      EXPECT_LE(std::fabs(x.measured - x.model), kCycleModelMargin * x.model) << what << " " << x.path;
+    }
+    const CoreTiming& m4 = core_timing(Core::CortexM4F);
+    std::printf("[ cycles   ] %s: Cortex-M4F fast %.1f, slow %.1f cycles; Cortex-M7 fast %.1f, slow %.1f; C28x fast %.1f, slow %.1f\n",
+                what.c_str(), b.fast_cycles(m4, d.fs_target_Hz), b.slow_cycles(m4),
+                b.fast_cycles(core_timing(Core::CortexM7), d.fs_target_Hz), b.slow_cycles(core_timing(Core::CortexM7)),
+                b.fast_cycles(core_timing(Core::C28x), d.fs_target_Hz), b.slow_cycles(core_timing(Core::C28x)));
+    if (d.config.name == "paper") EXPECT_LE(count("dut_step_fast_extern"), 40) << "the issue's bound";
   }
 }

@@ -85,7 +85,8 @@ inline std::string dut_header(const Design& d) {
   for (const char ch : id) P += static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
   return "/* Written by the test: the design under test. */\n#include \"" + controller_header_name(d) +
          "\"\n#define DUT_STATE " + p + "_state\n#define DUT_INIT " + p + "_init\n#define DUT_STEP " + p +
-         "_step\n#define DUT_ESTIMATE " + p + "_estimate\n#define DUT_LIT " + P + "_LIT\n#define DUT_VIN_NOMINAL " +
+         "_step\n#define DUT_STEP_FAST " + p + "_step_fast\n#define DUT_STEP_SLOW " + p +
+         "_step_slow\n#define DUT_ESTIMATE " + p + "_estimate\n#define DUT_LIT " + P + "_LIT\n#define DUT_VIN_NOMINAL " +
          p + "_vin_nominal_V\n#define DUT_ILOAD_NOMINAL " + p + "_iload_nominal_A\n#define DUT_VO_REF " + p +
          "_vo_ref_V\n#define DUT_IL_NOMINAL " + P + "_LIT(" + c_real_literal(d.x_star(0)) + ")\n";
 }
@@ -94,7 +95,7 @@ inline std::string dut_header(const Design& d) {
 inline void write_consumer(const Design& d, Precision precision, const std::string& dir) {
   write_generated(d, precision, dir);
   write_text(dir + "/dut.h", dut_header(d));
-  for (const char* src : {"consumer_main.c", "consumer_second.c", "step_only.c", "trajectory_main.c"})
+  for (const char* src : {"consumer_main.c", "consumer_second.c", "step_only.c", "split_only.c", "trajectory_main.c"})
     write_text(dir + "/" + src, slurp(source_path(std::string("tests/codegen/") + src)));
 }
 
