@@ -91,6 +91,10 @@ SwitchingController::SwitchingController(const Design& design, EstimatorForm for
   }
 
   if (form_ == EstimatorForm::None) {
+    if (rz.slow.split) {
+      use_multirate(rz.slow);  // the calibration runs the split as the firmware does
+      return;
+    }
     init(p_known_(0), p_known_(1));
     return;
   }

@@ -286,6 +286,8 @@ TEST(CodegenCompile, CycleModelAgainstTheCortexM4FDisassembly) {
                 what.c_str(), b.fast_cycles(m4, d.fs_target_Hz), b.slow_cycles(m4),
                 b.fast_cycles(core_timing(Core::CortexM7), d.fs_target_Hz), b.slow_cycles(core_timing(Core::CortexM7)),
                 b.fast_cycles(core_timing(Core::C28x), d.fs_target_Hz), b.slow_cycles(core_timing(Core::C28x)));
-    if (d.config.name == "paper") EXPECT_LE(count("dut_step_fast_extern"), 40) << "the issue's bound";
+    if (d.config.name == "paper") {
+      EXPECT_LE(count("dut_step_fast_extern"), 40) << "the issue's bound";
+    }
   }
 }
