@@ -210,29 +210,34 @@ TEST(MultirateFit, PaperOnA168MHzCortexM4FIsRefusedWithTheFixes) {
 }
 
 TEST(MultirateFit, ASlowDividerThatFitsIsNamedAndAFittingDesignSaysSo) {
-  // The ev_500to800 stage (fs 50 kHz) at its minimum-rate-rule rate on a 480 MHz Cortex-M7.
-  nlohmann::json j = nlohmann::json::parse(slurp(source_path("configs/ev_500to800.json")));
-  const Config probe = parse_config(j);
-  const double f_min = min_control_rate_Hz(probe.circuit, probe.controller.fs_Hz);
-  j["firmware"] = {{"core", "cortex-m7"}, {"core_clock", "480 MHz"}, {"slow_divider", 1}, {"f_ctrl", std::ceil(f_min / 1e3) * 1e3}};
-  j["hysteresis"] = {{"calibration", "formula"}};
+  // The paper's design at its minimum control rate (7.2 MHz) on a 480 MHz Cortex-M7: the fast path
+  // fits, the slow path at every sample does not; the smallest divider that fits then fits.
+  nlohmann::json j = nlohmann::json::parse(slurp(source_path("configs/paper.json")));
+  j["firmware"] = {{"core", "cortex-m7"}, {"core_clock", "480 MHz"}, {"slow_divider", 1}, {"f_ctrl", "7.2 MHz"}};
   const PipelineResult refused = run_pipeline(parse_config(j), design_only());
-  std::printf("[ fit      ] N = 1: %s\n", refused.message.c_str());
+  std::printf("[ fit      ] %s\n", refused.message.c_str());
+  ASSERT_EQ(refused.status, RunStatus::InvalidConfig);
   const DesignResult dr = synthesize(parse_config(j));
   ASSERT_EQ(dr.status, DesignStatus::Done);
   const FitCheck at1 = check_fit(dr.design, cycle_budget(dr.design));
   ASSERT_TRUE(at1.checked);
-  if (!at1.fits) {
-    EXPECT_EQ(refused.status, RunStatus::InvalidConfig);
-    ASSERT_GT(at1.min_divider, 1);
-    EXPECT_NE(refused.message.find("the smallest slow_divider that fits at f_ctrl = "), std::string::npos);
-    EXPECT_NE(refused.message.find(" is " + std::to_string(at1.min_divider)), std::string::npos) << refused.message;
-  }
-  j["firmware"]["slow_divider"] = 100;
+  EXPECT_FALSE(at1.fits);
+  ASSERT_GT(at1.min_divider, 1);
+  EXPECT_NE(refused.message.find("the smallest slow_divider that fits at f_ctrl = 7.2 MHz is " +
+                                 std::to_string(at1.min_divider)),
+            std::string::npos)
+      << refused.message;
+  j["firmware"]["slow_divider"] = at1.min_divider;
   const DesignResult fitting = synthesize(parse_config(j));
   ASSERT_EQ(fitting.status, DesignStatus::Done);
   const FitCheck fc = check_fit(fitting.design, cycle_budget(fitting.design));
   EXPECT_TRUE(fc.fits) << fc.message;
+  EXPECT_LE(fc.load, 0.7);
+  EXPECT_GT(fc.load, 0.6);  // the smallest divider is close to the limit
+  j["firmware"]["slow_divider"] = at1.min_divider - 1;
+  const DesignResult below = synthesize(parse_config(j));
+  ASSERT_EQ(below.status, DesignStatus::Done);
+  EXPECT_FALSE(check_fit(below.design, cycle_budget(below.design)).fits);
   const std::string summary = design_summary(fitting);
   std::printf("%s", summary.c_str());
   EXPECT_NE(summary.find("fits          yes"), std::string::npos) << summary;
