@@ -942,19 +942,10 @@ std::string controller_header(const Design& d, Precision precision) {
      << " * Returns 1 if there was a block to process, 0 if not (call it again later). */\n"
      << "static inline int " << p << "_step_slow(" << p << "_state *st)\n"
      << "{\n"
-     << "    BD_REAL s_all[" << n.P << "_NX]; /* S_0 + S_1 */\n"
-     << "    BD_REAL ends[" << n.P << "_NX];  /* x_0 - x_N */\n"
-     << "    BD_REAL prev1[" << n.P << "_NX]; /* S_1 - R */\n"
-     << "    BD_REAL curr1[" << n.P << "_NX]; /* S_1 */\n"
-     << "    BD_REAL rise;\n"
-     << "    BD_REAL vin_hat;\n"
-     << "    BD_REAL iload_hat;\n";
-  for (int k = 0; k < nxi; ++k) os << "    BD_REAL d" << k << ";\n";
-  os << "    BD_REAL y;\n"
-     << "    BD_REAL sum;\n"
-     << "    int j;\n"
      << "    int ran = 0;\n"
      << "    if (st->slow_pending != 0) {\n"
+     << "        BD_REAL vin_hat;\n"
+     << "        BD_REAL iload_hat;\n"
      << "        " << n.P << "_BARRIER(); /* done is read after the flag */\n"
      << "        if (st->primed == 0) {\n";
   for (int k = 0; k < nxi; ++k) {
@@ -965,11 +956,19 @@ std::string controller_header(const Design& d, Precision precision) {
   }
   os << "            st->primed = 1;\n"
      << "        } else {\n"
+     << "            BD_REAL s_all[" << n.P << "_NX]; /* S_0 + S_1 */\n"
+     << "            BD_REAL ends[" << n.P << "_NX];  /* x_0 - x_N */\n"
+     << "            BD_REAL prev1[" << n.P << "_NX]; /* S_1 - R */\n"
+     << "            BD_REAL curr1[" << n.P << "_NX]; /* S_1 */\n";
+  for (int k = 0; k < nxi; ++k) os << "            BD_REAL d" << k << ";\n";
+  os << "            BD_REAL y;\n"
+     << "            BD_REAL sum;\n"
+     << "            int j;\n"
      << "            for (j = 0; j < " << n.P << "_NX; ++j) {\n"
+     << "                const BD_REAL rise = (st->done.rise[j] + ((st->done.sigma_end != 0) ? st->done.x_end[j] : " << R << "(0.0)))\n"
+     << "                                     - ((st->sigma_first != 0) ? st->x_first[j] : " << R << "(0.0));\n"
      << "                s_all[j] = st->done.sum[0][j] + st->done.sum[1][j];\n"
      << "                ends[j] = st->x_first[j] - st->done.x_end[j];\n"
-     << "                rise = (st->done.rise[j] + ((st->done.sigma_end != 0) ? st->done.x_end[j] : " << R << "(0.0)))\n"
-     << "                       - ((st->sigma_first != 0) ? st->x_first[j] : " << R << "(0.0));\n"
      << "                curr1[j] = st->done.sum[1][j];\n"
      << "                prev1[j] = curr1[j] - rise;\n"
      << "            }\n";

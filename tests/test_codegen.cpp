@@ -301,6 +301,12 @@ TEST(CodegenHeader, EveryLiteralReadsBackBitExactly) {
         {"est_H", row_major(e.H)},
         {"est_init_p", row_major(e.init_p)},
         {"est_init_x", row_major(e.init_x)},
+        {"f_slow_Hz", {control_rate_Hz(d) / rz.slow.divider}},
+        {"est_slow_PhiN_minus_I", row_major(rz.slow.PhiN_minus_I)},
+        {"est_slow_W_all", row_major(rz.slow.W_all)},
+        {"est_slow_W_ends", row_major(rz.slow.W_ends)},
+        {"est_slow_W_prev1", row_major(rz.slow.W_prev1)},
+        {"est_slow_W_curr1", row_major(rz.slow.W_curr1)},
     };
     for (const Precision prec : {Precision::Float, Precision::Double}) {
       const auto tables = parse_tables(params_header(d, prec), "bd_" + c_identifier(d.config.name));

@@ -210,10 +210,11 @@ TEST(MultirateFit, PaperOnA168MHzCortexM4FIsRefusedWithTheFixes) {
 }
 
 TEST(MultirateFit, ASlowDividerThatFitsIsNamedAndAFittingDesignSaysSo) {
-  // The paper's design at its minimum control rate (7.2 MHz) on a 480 MHz Cortex-M7: the fast path
-  // fits, the slow path at every sample does not; the smallest divider that fits then fits.
+  // The paper's design at 10 MHz (50 samples a switching period; at its 7.2 MHz minimum the sampled
+  // calibration does not lock at one node) on a 1 GHz Cortex-M7: the fast path fits, the slow path
+  // at every sample does not; the smallest divider that fits then fits, one less does not.
   nlohmann::json j = nlohmann::json::parse(slurp(source_path("configs/paper.json")));
-  j["firmware"] = {{"core", "cortex-m7"}, {"core_clock", "480 MHz"}, {"slow_divider", 1}, {"f_ctrl", "7.2 MHz"}};
+  j["firmware"] = {{"core", "cortex-m7"}, {"core_clock", "1 GHz"}, {"slow_divider", 1}, {"f_ctrl", "10 MHz"}};
   const PipelineResult refused = run_pipeline(parse_config(j), design_only());
   std::printf("[ fit      ] %s\n", refused.message.c_str());
   ASSERT_EQ(refused.status, RunStatus::InvalidConfig);
@@ -223,7 +224,7 @@ TEST(MultirateFit, ASlowDividerThatFitsIsNamedAndAFittingDesignSaysSo) {
   ASSERT_TRUE(at1.checked);
   EXPECT_FALSE(at1.fits);
   ASSERT_GT(at1.min_divider, 1);
-  EXPECT_NE(refused.message.find("the smallest slow_divider that fits at f_ctrl = 7.2 MHz is " +
+  EXPECT_NE(refused.message.find("the smallest slow_divider that fits at f_ctrl = 10 MHz is " +
                                  std::to_string(at1.min_divider)),
             std::string::npos)
       << refused.message;

@@ -320,22 +320,10 @@ static inline int bd_paper_n10_step_fast(bd_paper_n10_state *st, BD_REAL iL_meas
  * Returns 1 if there was a block to process, 0 if not (call it again later). */
 static inline int bd_paper_n10_step_slow(bd_paper_n10_state *st)
 {
-    BD_REAL s_all[BD_PAPER_N10_NX]; /* S_0 + S_1 */
-    BD_REAL ends[BD_PAPER_N10_NX];  /* x_0 - x_N */
-    BD_REAL prev1[BD_PAPER_N10_NX]; /* S_1 - R */
-    BD_REAL curr1[BD_PAPER_N10_NX]; /* S_1 */
-    BD_REAL rise;
-    BD_REAL vin_hat;
-    BD_REAL iload_hat;
-    BD_REAL d0;
-    BD_REAL d1;
-    BD_REAL d2;
-    BD_REAL d3;
-    BD_REAL y;
-    BD_REAL sum;
-    int j;
     int ran = 0;
     if (st->slow_pending != 0) {
+        BD_REAL vin_hat;
+        BD_REAL iload_hat;
         BD_PAPER_N10_BARRIER(); /* done is read after the flag */
         if (st->primed == 0) {
             st->xi[0] = st->p_init[0];
@@ -344,11 +332,22 @@ static inline int bd_paper_n10_step_slow(bd_paper_n10_state *st)
             st->xi[3] = (bd_paper_n10_est_init_x[3][1] * st->done.x_end[1]);
             st->primed = 1;
         } else {
+            BD_REAL s_all[BD_PAPER_N10_NX]; /* S_0 + S_1 */
+            BD_REAL ends[BD_PAPER_N10_NX];  /* x_0 - x_N */
+            BD_REAL prev1[BD_PAPER_N10_NX]; /* S_1 - R */
+            BD_REAL curr1[BD_PAPER_N10_NX]; /* S_1 */
+            BD_REAL d0;
+            BD_REAL d1;
+            BD_REAL d2;
+            BD_REAL d3;
+            BD_REAL y;
+            BD_REAL sum;
+            int j;
             for (j = 0; j < BD_PAPER_N10_NX; ++j) {
+                const BD_REAL rise = (st->done.rise[j] + ((st->done.sigma_end != 0) ? st->done.x_end[j] : BD_PAPER_N10_LIT(0.0)))
+                                     - ((st->sigma_first != 0) ? st->x_first[j] : BD_PAPER_N10_LIT(0.0));
                 s_all[j] = st->done.sum[0][j] + st->done.sum[1][j];
                 ends[j] = st->x_first[j] - st->done.x_end[j];
-                rise = (st->done.rise[j] + ((st->done.sigma_end != 0) ? st->done.x_end[j] : BD_PAPER_N10_LIT(0.0)))
-                       - ((st->sigma_first != 0) ? st->x_first[j] : BD_PAPER_N10_LIT(0.0));
                 curr1[j] = st->done.sum[1][j];
                 prev1[j] = curr1[j] - rise;
             }
