@@ -35,4 +35,8 @@ inline constexpr unsigned kDitherSeed = 2463534242u;  // xorshift32 state at ini
 // vo_offset_nominal_V).
 ControllerRealization realize_controller(const Design& design, double period_s, bool basic);
 
+// The slow-path tables of `rz` (its sampled estimator and stall rule) for N fast samples per
+// slow period; split = true runs the split even at N = 1 (tests compare it with one rate).
+SlowPath realize_slow_path(const ControllerRealization& rz, int divider, bool split);
+
 }  // namespace boostdesign
