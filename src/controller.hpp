@@ -288,14 +288,19 @@ class SwitchingController {
     s_scaled_ = iLc_A * (q.a_iL2 * iLc_A + q.a_iLvo * voc_V - q.b_iL) + voc_V * (q.a_vo2 * voc_V - q.b_vo);
     acc_.sum[before][0] += iLe_A;
     acc_.sum[before][1] += voe_V;
-    if (s_scaled_ <= -q.h) sigma_ = 1;
-    else if (s_scaled_ >= q.h) sigma_ = 0;
+    if (s_scaled_ <= center_ - q.h) sigma_ = 1;
+    else if (s_scaled_ >= center_ + q.h) sigma_ = 0;
     if (sigma_ != before) {  // out of line in the firmware (two a switching period)
       const double sign = sigma_ ? -1.0 : 1.0;
       acc_.rise[0] += sign * iLe_A;
       acc_.rise[1] += sign * voe_V;
       acc_.switched = true;
       live_.h = live_.h_band;
+      if (shaping_) {  // step 6 on the undithered threshold of the coefficients in use
+        const double hv = live_.h_unscaled * live_.p1c;
+        (sigma_ == 0 ? mean_error_up_ : mean_error_down_) = 0.5 * (s_scaled_ - (sigma_ == 0 ? center_ + hv : center_ - hv));
+        center_ = -(mean_error_up_ + mean_error_down_);
+      }
     }
     if (--count_ == 0) {
       block_end(iLe_A, voe_V);

@@ -111,22 +111,30 @@ CycleBudget cycle_budget(const Design& d) {
 
   // step_fast, common path (docs/firmware.md lists the code).
   OpCount& f = b.fast;
-  f.load = 10;   // sigma, six coefficients, two sums, count
+  f.load = 11;   // sigma, six coefficients, two sums, count, the two thresholds
   f.store = 4;   // two sums, count, sigma
   f.fmul = 5;    // x'Ax - b'x in Horner form
-  f.fadd = 7;    // four of the surface, two sums, -h
-  f.fcmp = 2;    // s <= -h, s >= h
+  f.fadd = 6;    // four of the surface, two sums
+  f.fcmp = 2;    // s <= thr_lo, s >= thr_hi
   f.alu = 4;     // sum address, count - 1, sigma constant, sigma != before
   f.branch = 4;  // the two decisions, the two rare calls
   f.call = 1;
 
   OpCount& w = b.fast_switch;  // on_switch
-  w.load = 4;
-  w.store = 4;
-  w.fadd = 2;
+  w.load = 4 + 2;   // + centre and h for the thresholds
+  w.store = 4 + 2;  // + thr_lo, thr_hi
+  w.fadd = 2 + 2;
   w.alu = 2;
   w.branch = 2;
   w.call = 1;
+  if (rz.dither_rel > 0.0) {  // timing-error shaping: h_v, the other half-overshoot; two stores
+    w.load += 3;
+    w.store += 2;
+    w.fadd += 4;  // c ± h_v, s - that, the sum, its negation
+    w.fmul += 1;  // × 0.5
+    w.branch += 2;
+    w.alu += 3;
+  }
 
   OpCount& e = b.fast_block;  // block_end: take next, hand the block over, clear it
   e.load = 2 + 7 + 1 + 10;

@@ -235,10 +235,11 @@ TEST(MultirateFit, ASlowDividerThatFitsIsNamedAndAFittingDesignSaysSo) {
   EXPECT_TRUE(fc.fits) << fc.message;
   EXPECT_LE(fc.load, 0.7);
   EXPECT_GT(fc.load, 0.6);  // the smallest divider is close to the limit
-  j["firmware"]["slow_divider"] = at1.min_divider - 1;
-  const DesignResult below = synthesize(parse_config(j));
-  ASSERT_EQ(below.status, DesignStatus::Done);
-  EXPECT_FALSE(check_fit(below.design, cycle_budget(below.design)).fits);
+  // One divider less: the same code's budget (a design synthesized there may not calibrate: the
+  // sampled loop can lock at some node, which is exit 3 and not the fit check's concern).
+  Design below = fitting.design;
+  below.realization.slow.divider = at1.min_divider - 1;
+  EXPECT_FALSE(check_fit(below, cycle_budget(below)).fits);
   const std::string summary = design_summary(fitting);
   std::printf("%s", summary.c_str());
   EXPECT_NE(summary.find("fits          yes"), std::string::npos) << summary;

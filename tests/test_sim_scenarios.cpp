@@ -1,6 +1,7 @@
 // Scenarios, outputs and run control: custom scenarios (schema, errors, ramps), S3, CSV and
 // metrics JSON, determinism, chattering guard.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -223,7 +224,11 @@ struct BadIrradiance {
 class IrradianceCsvRejected : public ::testing::TestWithParam<BadIrradiance> {};
 
 TEST_P(IrradianceCsvRejected, NamesTheLineAndTheRule) {
-  const std::string path = ::testing::TempDir() + "irradiance_bad.csv";
+  // One file per case and process: ctest runs the cases as parallel processes.
+  std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();  // "…/caseN"
+  for (char& ch : name)
+    if (ch == '/') ch = '_';
+  const std::string path = ::testing::TempDir() + "irradiance_bad_" + std::to_string(getpid()) + "_" + name + ".csv";
   {
     std::ofstream f(path, std::ios::binary);
     f << GetParam().text;
@@ -245,7 +250,10 @@ INSTANTIATE_TEST_SUITE_P(
                       BadIrradiance{"-1,900\n", ">= 0 s"},
                       BadIrradiance{"t,G\n0,900,7\n", "two numbers"},
                       BadIrradiance{"t,G\n# nothing\n", "holds no data line"},
-                      BadIrradiance{"0,900\n0.2,20\n", "at least 50 W/m²"}));
+                      BadIrradiance{"0,900\n0.2,20\n", "at least 50 W/m²"}),
+    // Named by index: the default name prints the pointers' bytes, which change with every build
+    // (a name ctest discovered would then be missing at run time).
+    [](const ::testing::TestParamInfo<BadIrradiance>& case_info) { return "case" + std::to_string(case_info.index); });
 
 TEST(SimScenario, IrradianceCsvMissingFileOrBadScaleIsAConfigError) {
   EXPECT_THROW(bd::load_irradiance_csv(::testing::TempDir() + "no_such_irradiance.csv"), bd::ConfigError);

@@ -85,6 +85,7 @@ typedef struct bd_paper_n10_coef {
     BD_REAL b_vo;    /* (b)[1] */
     BD_REAL h;       /* threshold in use: h_band, 0 while stalled */
     BD_REAL h_band;  /* v h(p_hat) (1 + dither) */
+    BD_REAL h_v;     /* v h(p_hat), undithered: the timing-error shaping's reference */
 } bd_paper_n10_coef;
 
 /* What step_fast accumulates over one block for step_slow (paper_n10_params.h). */
@@ -108,6 +109,9 @@ typedef struct bd_paper_n10_state {
     BD_REAL h_scaled;          /* the threshold of the last decision, v h (1 + dither), 0 when stalled (V/s) */
     long since_switch;         /* control periods since the command last changed (saturates) */
     uint32_t dither;           /* xorshift32 state of the threshold dither */
+    BD_REAL center;            /* band centre c of the timing-error shaping (V/s) */
+    BD_REAL mean_error_up;     /* half the last off-switch's overshoot past c + v h (V/s) */
+    BD_REAL mean_error_down;   /* half the last on-switch's overshoot past c - v h (V/s) */
     int sigma;                 /* switch command held by the hysteresis: 1 on, 0 off */
     int primed;                /* 0 until the first step has initialised xi */
     /* multi-rate controller (step_fast / step_slow) */
@@ -120,6 +124,8 @@ typedef struct bd_paper_n10_state {
     long idle_blocks;          /* slow periods without a switch (saturates at STALL_BLOCKS) */
     unsigned long overruns;    /* blocks dropped because step_slow had not finished the last */
     uint32_t dither_slow;      /* xorshift32 state of the slow path's threshold dither */
+    BD_REAL thr_lo;            /* switch on at s_scaled <= thr_lo = center - live.h (V/s) */
+    BD_REAL thr_hi;            /* switch off at s_scaled >= thr_hi = center + live.h (V/s) */
     int sigma_first;           /* the command decided at x_first */
     volatile int slow_pending; /* set by step_fast at a block end, cleared by step_slow when done */
     volatile int published;    /* set by step_slow, cleared when step_fast takes next into use */
@@ -188,6 +194,7 @@ static inline void bd_paper_n10_publish(bd_paper_n10_state *st, BD_REAL vin_hat,
     st->next.b_iL = (iL_num * bd_paper_n10_PD[0][0]) + (vrp * bd_paper_n10_PD[1][0]);
     st->next.b_vo = (iL_num * bd_paper_n10_PD[0][1]) + (vrp * bd_paper_n10_PD[1][1]);
     st->next.h_band = h_band;
+    st->next.h_v = h * v;
     st->next.h = (st->idle_blocks >= BD_PAPER_N10_STALL_BLOCKS) ? BD_PAPER_N10_LIT(0.0) : h_band;
     st->p_hat[0] = vin_hat;
     st->p_hat[1] = iload_hat;
@@ -211,7 +218,7 @@ static inline void bd_paper_n10_block_clear(bd_paper_n10_block *b)
 
 /* step_fast at a switch (two a switching period: out of the common path): the on-time rise
  * of the block and the band back at once (start-up/stall rule). */
-BD_PAPER_N10_RARE void bd_paper_n10_on_switch(bd_paper_n10_state *st, BD_REAL iL_meas, BD_REAL vo_meas)
+BD_PAPER_N10_RARE void bd_paper_n10_on_switch(bd_paper_n10_state *st, BD_REAL iL_meas, BD_REAL vo_meas, BD_REAL s_scaled)
 {
     if (st->sigma != 0) {
         st->acc.rise[0] -= iL_meas;
@@ -222,6 +229,15 @@ BD_PAPER_N10_RARE void bd_paper_n10_on_switch(bd_paper_n10_state *st, BD_REAL iL
     }
     st->acc.switched = 1;
     st->live.h = st->live.h_band;
+    /* timing-error shaping (docs/calibration.md section 5), on the undithered threshold */
+    if (st->sigma == 0) {
+        st->mean_error_up = BD_PAPER_N10_LIT(0.5) * (s_scaled - (st->center + st->live.h_v));
+    } else {
+        st->mean_error_down = BD_PAPER_N10_LIT(0.5) * (s_scaled - (st->center - st->live.h_v));
+    }
+    st->center = -(st->mean_error_up + st->mean_error_down);
+    st->thr_lo = st->center - st->live.h;
+    st->thr_hi = st->center + st->live.h;
 }
 
 /* step_fast at a block end (once every SLOW_DIVIDER samples): takes the slow path's last result
@@ -239,6 +255,8 @@ BD_PAPER_N10_RARE void bd_paper_n10_block_end(bd_paper_n10_state *st, BD_REAL iL
             if (st->acc.switched != 0) {
                 st->live.h = st->live.h_band; /* the loop is running: no stall on old news */
             }
+            st->thr_lo = st->center - st->live.h;
+            st->thr_hi = st->center + st->live.h;
             st->published = 0;
         }
         st->done = st->acc;
@@ -271,6 +289,9 @@ static inline void bd_paper_n10_init(bd_paper_n10_state *st, BD_REAL vin0, BD_RE
     (void)vo_offset;
     st->since_switch = BD_PAPER_N10_STALL_SAMPLES;
     st->dither = BD_PAPER_N10_DITHER_SEED;
+    st->center = BD_PAPER_N10_LIT(0.0);
+    st->mean_error_up = BD_PAPER_N10_LIT(0.0);
+    st->mean_error_down = BD_PAPER_N10_LIT(0.0);
     st->sigma = 0;
     st->primed = 0;
     /* multi-rate: the first sample ends a block of its own and primes xi */
@@ -286,6 +307,8 @@ static inline void bd_paper_n10_init(bd_paper_n10_state *st, BD_REAL vin0, BD_RE
     st->slow_pending = 0;
     bd_paper_n10_publish(st, vin0, iload0);
     st->live = st->next;
+    st->thr_lo = -st->live.h;
+    st->thr_hi = st->live.h;
     st->published = 0;
 }
 
@@ -298,15 +321,15 @@ static inline int bd_paper_n10_step_fast(bd_paper_n10_state *st, BD_REAL iL_meas
                            + (vo_meas * ((st->live.a_vo2 * vo_meas) - st->live.b_vo));
     st->acc.sum[before][0] += iL_meas;
     st->acc.sum[before][1] += vo_meas;
-    if (s_scaled <= -st->live.h) {
+    if (s_scaled <= st->thr_lo) {
         st->sigma = 1;
-    } else if (s_scaled >= st->live.h) {
+    } else if (s_scaled >= st->thr_hi) {
         st->sigma = 0;
     } else {
         /* inside the band: keep the previous command */
     }
     if (st->sigma != before) {
-        bd_paper_n10_on_switch(st, iL_meas, vo_meas);
+        bd_paper_n10_on_switch(st, iL_meas, vo_meas, s_scaled);
     }
     st->count -= 1L;
     if (st->count == 0L) {

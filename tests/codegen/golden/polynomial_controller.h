@@ -85,6 +85,7 @@ typedef struct bd_polynomial_coef {
     BD_REAL b_vo;    /* (b)[1] */
     BD_REAL h;       /* threshold in use: h_band, 0 while stalled */
     BD_REAL h_band;  /* v h(p_hat) (1 + dither) */
+    BD_REAL h_v;     /* v h(p_hat), undithered: the timing-error shaping's reference */
 } bd_polynomial_coef;
 
 /* What step_fast accumulates over one block for step_slow (polynomial_params.h). */
@@ -123,6 +124,8 @@ typedef struct bd_polynomial_state {
     long idle_blocks;          /* slow periods without a switch (saturates at STALL_BLOCKS) */
     unsigned long overruns;    /* blocks dropped because step_slow had not finished the last */
     uint32_t dither_slow;      /* xorshift32 state of the slow path's threshold dither */
+    BD_REAL thr_lo;            /* switch on at s_scaled <= thr_lo = center - live.h (V/s) */
+    BD_REAL thr_hi;            /* switch off at s_scaled >= thr_hi = center + live.h (V/s) */
     int sigma_first;           /* the command decided at x_first */
     volatile int slow_pending; /* set by step_fast at a block end, cleared by step_slow when done */
     volatile int published;    /* set by step_slow, cleared when step_fast takes next into use */
@@ -191,6 +194,7 @@ static inline void bd_polynomial_publish(bd_polynomial_state *st, BD_REAL vin_ha
     st->next.b_iL = (iL_num * bd_polynomial_PD[0][0]) + (vrp * bd_polynomial_PD[1][0]);
     st->next.b_vo = (iL_num * bd_polynomial_PD[0][1]) + (vrp * bd_polynomial_PD[1][1]);
     st->next.h_band = h_band;
+    st->next.h_v = h * v;
     st->next.h = (st->idle_blocks >= BD_POLYNOMIAL_STALL_BLOCKS) ? BD_POLYNOMIAL_LIT(0.0) : h_band;
     st->p_hat[0] = vin_hat;
     st->p_hat[1] = iload_hat;
@@ -214,7 +218,7 @@ static inline void bd_polynomial_block_clear(bd_polynomial_block *b)
 
 /* step_fast at a switch (two a switching period: out of the common path): the on-time rise
  * of the block and the band back at once (start-up/stall rule). */
-BD_POLYNOMIAL_RARE void bd_polynomial_on_switch(bd_polynomial_state *st, BD_REAL iL_meas, BD_REAL vo_meas)
+BD_POLYNOMIAL_RARE void bd_polynomial_on_switch(bd_polynomial_state *st, BD_REAL iL_meas, BD_REAL vo_meas, BD_REAL s_scaled)
 {
     if (st->sigma != 0) {
         st->acc.rise[0] -= iL_meas;
@@ -225,6 +229,15 @@ BD_POLYNOMIAL_RARE void bd_polynomial_on_switch(bd_polynomial_state *st, BD_REAL
     }
     st->acc.switched = 1;
     st->live.h = st->live.h_band;
+    /* timing-error shaping (docs/calibration.md section 5), on the undithered threshold */
+    if (st->sigma == 0) {
+        st->mean_error_up = BD_POLYNOMIAL_LIT(0.5) * (s_scaled - (st->center + st->live.h_v));
+    } else {
+        st->mean_error_down = BD_POLYNOMIAL_LIT(0.5) * (s_scaled - (st->center - st->live.h_v));
+    }
+    st->center = -(st->mean_error_up + st->mean_error_down);
+    st->thr_lo = st->center - st->live.h;
+    st->thr_hi = st->center + st->live.h;
 }
 
 /* step_fast at a block end (once every SLOW_DIVIDER samples): takes the slow path's last result
@@ -242,6 +255,8 @@ BD_POLYNOMIAL_RARE void bd_polynomial_block_end(bd_polynomial_state *st, BD_REAL
             if (st->acc.switched != 0) {
                 st->live.h = st->live.h_band; /* the loop is running: no stall on old news */
             }
+            st->thr_lo = st->center - st->live.h;
+            st->thr_hi = st->center + st->live.h;
             st->published = 0;
         }
         st->done = st->acc;
@@ -292,6 +307,8 @@ static inline void bd_polynomial_init(bd_polynomial_state *st, BD_REAL vin0, BD_
     st->slow_pending = 0;
     bd_polynomial_publish(st, vin0, iload0);
     st->live = st->next;
+    st->thr_lo = -st->live.h;
+    st->thr_hi = st->live.h;
     st->published = 0;
 }
 
@@ -455,15 +472,15 @@ static inline int bd_polynomial_step_fast(bd_polynomial_state *st, BD_REAL iL_me
                            + (vo_meas * ((st->live.a_vo2 * vo_meas) - st->live.b_vo));
     st->acc.sum[before][0] += iL_meas;
     st->acc.sum[before][1] += vo_meas;
-    if (s_scaled <= -st->live.h) {
+    if (s_scaled <= st->thr_lo) {
         st->sigma = 1;
-    } else if (s_scaled >= st->live.h) {
+    } else if (s_scaled >= st->thr_hi) {
         st->sigma = 0;
     } else {
         /* inside the band: keep the previous command */
     }
     if (st->sigma != before) {
-        bd_polynomial_on_switch(st, iL_meas, vo_meas);
+        bd_polynomial_on_switch(st, iL_meas, vo_meas, s_scaled);
     }
     st->count -= 1L;
     if (st->count == 0L) {
