@@ -3,9 +3,11 @@
 the worst |vo/vo* - 1| and |fs/fs* - 1| over the segments of S2, in three runs:
 
   event-located  noise-free, switching instants located (continuous comparator; the config gets
-                 simulation.event_located = true, so the design is made for that comparator)
-  50 fs          noise-free, the controller sampled at f_ctrl = 50 fs (firmware.f_ctrl and
-                 simulation.controller_period both set, which either version accepts)
+                 simulation.event_located = true and noise.power = 0, so the design is made for
+                 that loop)
+  50 fs          noise-free (noise.power = 0), the controller sampled at f_ctrl = 50 fs
+                 (firmware.f_ctrl and simulation.controller_period both set, which either
+                 version accepts)
   noise          the config's own noise and rate (what `synth` validates)
 
 Usage: steady_state_figures.py NEW_BINARY [BEFORE_BINARY] > table.md
@@ -58,9 +60,13 @@ def variants(name):
     with open(os.path.join(HERE, "..", "configs", name + ".json")) as f:
         base = json.load(f)
     fs = fs_of(base)
-    event = json.loads(json.dumps(base))
-    event.setdefault("simulation", {})["event_located"] = True
-    at50 = json.loads(json.dumps(base))
+    # Noise-free runs get a noise-free design (simulation.noise.power = 0): the calibration is
+    # for the loop as it runs, and the paper's noise alone moves fs by 20 %.
+    quiet = json.loads(json.dumps(base))
+    quiet.setdefault("simulation", {}).setdefault("noise", {})["power"] = 0
+    event = json.loads(json.dumps(quiet))
+    event["simulation"]["event_located"] = True
+    at50 = json.loads(json.dumps(quiet))
     at50["firmware"] = dict(at50.get("firmware", {}), f_ctrl=50.0 * fs)
     at50.setdefault("simulation", {})["controller_period"] = 1.0 / (50.0 * fs)
     at50["simulation"]["Ts"] = 1.0 / (50.0 * fs)
