@@ -40,7 +40,7 @@ const bd::Design& design_of(const std::string& file) {
 // and as ẑ' = H ẑ + (Hκ - κA_σ) x for the basic one. Because the sampled form integrates the
 // estimator along the plant's own motion between samples, the two agree to rounding at every
 // sample (a zero-order hold of x would differ by O(T) instead), over 2000 periods.
-void check_discretisation(bd::Design d, bd::EstimatorForm form, double period_s) {
+double check_discretisation(bd::Design d, bd::EstimatorForm form, double period_s) {
   d.config.simulation.controller_period_s = period_s;
   bd::SwitchingController ctrl(d, form);
   const bd::Circuit& c = d.config.circuit;
@@ -109,6 +109,7 @@ void check_discretisation(bd::Design d, bd::EstimatorForm form, double period_s)
   std::cout << "[figure] sampled estimator (n = " << ctrl.estimator_states() << ", T = " << period_s
             << " s) vs the continuous one on the exact plant (RK4): worst error / 350 V = " << worst << "\n";
   EXPECT_LE(worst, bd::tol::kSimEstimatorRel);
+  return worst;
 }
 
 // An exact open-loop PWM trajectory at duty σ*(p) from x*(p), sampled every Ts.
@@ -167,6 +168,19 @@ TEST(SimController, EstimatorDiscretisationIsExactForEveryForm) {
   d.config.estimator.r = 3;  // κ and θ do not depend on r
   check_discretisation(d, bd::EstimatorForm::Filtered, Ts);
   check_discretisation(design_of("polynomial.json"), bd::EstimatorForm::Filtered, Ts);
+}
+
+// Issue 9's bias test: the sampled estimator's error against the continuous one at the sample
+// periods T, 2T, 4T and 10T (T the paper's firmware period). A zero-order hold of x would give an
+// error growing as T (slope 1 in log-log); this one sits at rounding level at all four, so no
+// slope is fitted: each is within kSimEstimatorRel (5e-12 of 350 V).
+TEST(SimController, SampledEstimatorErrorIsAtRoundingLevelAtT2T4T10T) {
+  const bd::Design& d = design_of("paper.json");
+  const double T = d.realization.period_s;
+  for (const double k : {1.0, 2.0, 4.0, 10.0}) {
+    const double worst = check_discretisation(d, bd::EstimatorForm::Filtered, k * T);
+    EXPECT_LE(worst, bd::tol::kSimEstimatorRel) << k << " T";
+  }
 }
 
 // Estimation error after a parameter mismatch Δ, on an exact plant trajectory: the basic form
