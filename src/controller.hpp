@@ -104,7 +104,7 @@ class SwitchingController {
     else if (s_scaled_ >= center_ + h_scaled_) sigma_ = 0;
     if (sigma_ != before) {
       since_switch_ = 0;
-      if (shaping_) shape_timing_error();
+      if (shaping_) shape_timing_error(h_ * p1c_);
     }
     duty_ = sigma_;
     return sigma_;
@@ -138,7 +138,7 @@ class SwitchingController {
       center_ = shaping_before_[0];
       mean_error_up_ = shaping_before_[1];
       mean_error_down_ = shaping_before_[2];
-      if (sigma_ != sigma_before_) shape_timing_error();
+      if (sigma_ != sigma_before_) shape_timing_error(h_ * p1c_);
     }
   }
   // Continue from a state held in mode σ as if it had just switched there (warm starts).
@@ -202,8 +202,9 @@ class SwitchingController {
   void select_cell(double vin_V, double iload_A) const;  // the schedule cell holding (vin, iLoad)
   // Step 6 after a switch at this sample: half the overshoot past the undithered threshold
   // c ± h (the dither's share included), signed as it moves the mean s; c = -(last up + last down).
-  void shape_timing_error() {
-    const double threshold = sigma_ == 0 ? center_ + h_ * p1c_ : center_ - h_ * p1c_;
+  // h_v: the undithered threshold v h of the coefficients the decision used.
+  void shape_timing_error(double h_v) {
+    const double threshold = sigma_ == 0 ? center_ + h_v : center_ - h_v;
     (sigma_ == 0 ? mean_error_up_ : mean_error_down_) = 0.5 * (s_scaled_ - threshold);
     center_ = -(mean_error_up_ + mean_error_down_);
   }
@@ -296,11 +297,7 @@ class SwitchingController {
       acc_.rise[1] += sign * voe_V;
       acc_.switched = true;
       live_.h = live_.h_band;
-      if (shaping_) {  // step 6 on the undithered threshold of the coefficients in use
-        const double hv = live_.h_unscaled * live_.p1c;
-        (sigma_ == 0 ? mean_error_up_ : mean_error_down_) = 0.5 * (s_scaled_ - (sigma_ == 0 ? center_ + hv : center_ - hv));
-        center_ = -(mean_error_up_ + mean_error_down_);
-      }
+      if (shaping_) shape_timing_error(live_.h_unscaled * live_.p1c);  // step 6, coefficients in use
     }
     if (--count_ == 0) {
       block_end(iLe_A, voe_V);

@@ -22,6 +22,13 @@ namespace bd = boostdesign;
 
 namespace {
 const bd::Design& paper() { return bd::testing::paper_design(); }
+
+// A shipped config synthesized with firmware.f_ctrl = 50 fs.
+bd::DesignResult synthesize_at_fifty_fs(const std::string& file) {
+  nlohmann::json j = nlohmann::json::parse(bd::read_file(std::string(BOOSTDESIGN_SOURCE_DIR) + "/configs/" + file));
+  j["firmware"] = {{"f_ctrl", 50.0 * bd::parse_config(j).controller.fs_Hz}};
+  return bd::synthesize(bd::parse_config(j));
+}
 }  // namespace
 
 // The noise-free design (hysteresis calibrated for the noise-free sampled loop at 100 samples a
@@ -163,12 +170,10 @@ INSTANTIATE_TEST_SUITE_P(Configs, ShippedConfigStartUp,
 // measured). With it, the std of those averages in steady state is 0.14 mV (2.8e-5 vo*), so
 // the bound of 1e-4 vo* leaves 3.5× and fails without the shaping by 5×.
 TEST(SimValidation, SampledComparatorWanderIsShapedAway) {
-  nlohmann::json j = nlohmann::json::parse(bd::read_file(std::string(BOOSTDESIGN_SOURCE_DIR) + "/configs/usb_3v3to5.json"));
-  const double fs = bd::parse_config(j).controller.fs_Hz;
-  j["firmware"] = {{"f_ctrl", 50.0 * fs}};
-  const bd::DesignResult r = bd::synthesize(bd::parse_config(j));
+  const bd::DesignResult r = synthesize_at_fifty_fs("usb_3v3to5.json");
   ASSERT_EQ(r.status, bd::DesignStatus::Done) << r.message;
   const bd::Design& d = r.design;
+  const double fs = d.fs_target_Hz;
   ASSERT_GT(d.realization.dither_rel, 0.0);  // the sampled comparator, shaped
   const bd::Circuit& c = d.config.circuit;
   const double settle = 12.0 / std::fabs(d.sliding.front().pole_per_s), window = 0.02;
@@ -213,11 +218,9 @@ TEST(SimValidation, SampledComparatorWanderIsShapedAway) {
 class ConverterAtFirmwareRate : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(ConverterAtFirmwareRate, PassesTheDefaultValidationAtFiftyTimesFs) {
-  nlohmann::json j = nlohmann::json::parse(bd::read_file(std::string(BOOSTDESIGN_SOURCE_DIR) + "/configs/" + GetParam()));
-  const double fs = bd::parse_config(j).controller.fs_Hz;
-  j["firmware"] = {{"f_ctrl", 50.0 * fs}};
-  const bd::DesignResult r = bd::synthesize(bd::parse_config(j));
+  const bd::DesignResult r = synthesize_at_fifty_fs(GetParam());
   ASSERT_EQ(r.status, bd::DesignStatus::Done) << r.message;
+  const double fs = r.design.fs_target_Hz;
   EXPECT_NEAR(r.design.realization.period_s, 1.0 / (50.0 * fs), 1e-18);
   const bd::ValidationResult v = bd::validate_design(r.design);
   EXPECT_NEAR(v.control_period_s, 1.0 / (50.0 * fs), 1e-18);
