@@ -16,6 +16,34 @@ struct Range {
   double max = 0.0;
 };
 
+// Rectifier of the off-state current path (issue 10, docs/plant.md).
+enum class Rectifier {
+  Synchronous,  // a second switch: iL may go negative (the paper's ideal bidirectional switch)
+  Diode,        // iL is clamped at 0: discontinuous conduction at light load
+};
+
+// Parasitics of the converter as built (config circuit.parasitics, docs/plant.md). Every
+// field 0 (and a synchronous rectifier) is the paper's ideal converter.
+struct Parasitics {
+  double r_L_ohm = 0.0;   // inductor DCR, Ω
+  double r_C_ohm = 0.0;   // capacitor ESR, Ω (the measured vo = vC + r_C iC)
+  double r_on_ohm = 0.0;  // switch on-resistance, Ω (the synchronous rectifier's too)
+  Rectifier rectifier = Rectifier::Synchronous;
+  double v_f_V = 0.0;     // forward voltage of the diode (or of the body diode during t_dead), V
+  double r_d_ohm = 0.0;   // diode resistance, Ω
+  double t_dead_s = 0.0;  // dead time of the synchronous rectifier, s (body diode conducts)
+  bool ideal() const {
+    return r_L_ohm == 0.0 && r_C_ohm == 0.0 && r_on_ohm == 0.0 && rectifier == Rectifier::Synchronous &&
+           v_f_V == 0.0 && r_d_ohm == 0.0 && t_dead_s == 0.0;
+  }
+};
+
+// Component ratings (config circuit.ratings): validation checks every run against them.
+struct Ratings {
+  double vo_max_V = 0.0;  // capacitor and switch voltage, V (0: not rated)
+  double iL_max_A = 0.0;  // inductor saturation and switch current, A (0: not rated)
+};
+
 // Electrical bounds of one converter. All SI.
 struct Circuit {
   double L_H = 0.0;     // inductance, H
@@ -24,6 +52,8 @@ struct Circuit {
   Range vin_V;          // input voltage p1, V
   Range iload_A;        // extra load current p2, A
   double vo_ref_V = 0.0;  // output voltage reference vo*, V
+  Parasitics parasitics;  // default: the ideal converter
+  Ratings ratings;        // default: not rated
 };
 
 // A_σ for a given load resistance (DESIGN.md §1).

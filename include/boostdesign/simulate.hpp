@@ -85,6 +85,9 @@ struct SimOptions {
   std::optional<bool> noise;        // false: no measurement noise whatever the config says
   std::optional<bool> event_located;  // overrides simulation.event_located
   int decimation = 0;               // > 0 overrides simulation.decimation
+  // > 0: the plant's load resistance, Ω (validation's Ro corners); the controller keeps its
+  // design value, circuit.Ro.nominal. 0: the nominal Ro.
+  double plant_Ro_ohm = 0;
   double steady_fraction = 0.2;     // steady-state window = last fraction of each segment
   // Settling band floor relative to vo*: deviations of the cycle-averaged vo below it never count
   // in settling_time (validation sets its steady-state vo tolerance: settled into that band).
