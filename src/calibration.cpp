@@ -42,6 +42,8 @@ LoopModel loop_model(const Design& d) {
   L.noise_power = s.noise.power;
   L.noise_highpass_Hz = s.noise.highpass_Hz;
   L.seed = s.noise.seed;
+  const Parasitics& q = d.config.circuit.parasitics;
+  L.two_phase_plant = q.rectifier == Rectifier::Synchronous && q.r_C_ohm == 0.0;
   return L;
 }
 
@@ -65,13 +67,13 @@ Flow flow(const Matrix2& A, const Vector2& g, double t) {
 
 struct OrbitProblem {
   Matrix2 A[2];
-  Vector2 g;   // G p
+  Vector2 g[2];  // G_σ p + f_σ (docs/plant.md §1)
   Matrix2 M;   // P D
   Vector2 xs;  // x*
   double h = 0;
   double s(const Vector2& x) const { return (x - xs).dot(M * x); }
   Vector2 grad(const Vector2& x) const { return M * x + M.transpose() * (x - xs); }
-  Vector2 f(int sg, const Vector2& x) const { return A[sg] * x + g; }
+  Vector2 f(int sg, const Vector2& x) const { return A[sg] * x + g[sg]; }
 };
 
 // Time average and extremes of the orbit xa →(mode 1, t1) xb →(mode 0, t0) xa.
@@ -86,10 +88,10 @@ void orbit_statistics(const OrbitProblem& o, const Vector2& xa, double t1, doubl
     Eigen::MatrixXd AA = Eigen::MatrixXd::Zero(4, 4), BB = Eigen::MatrixXd::Zero(4, 1), D, Gam;
     AA.topLeftCorner(2, 2) = o.A[sg];
     AA.bottomLeftCorner(2, 2) = Matrix2::Identity();
-    BB.topRows(2) = o.g;
+    BB.topRows(2) = o.g[sg];
     affine_expm1(AA, BB, t, D, Gam);
     integral += D.bottomLeftCorner(2, 2) * x + Gam.bottomRows(2);
-    const Flow step = flow(o.A[sg], o.g, t / kPoints);
+    const Flow step = flow(o.A[sg], o.g[sg], t / kPoints);
     for (int i = 0; i < kPoints; ++i) {
       iL_lo = std::min(iL_lo, x(0));
       iL_hi = std::max(iL_hi, x(0));
@@ -111,7 +113,7 @@ SteadyState periodic_orbit(const Design& d, const Vector2& p, double h, double v
   OrbitProblem o;
   o.A[0] = mode_matrix(c, 0, c.Ro_ohm.nominal);
   o.A[1] = mode_matrix(c, 1, c.Ro_ohm.nominal);
-  o.g = input_matrix(c) * p;
+  for (int sg = 0; sg < 2; ++sg) o.g[sg] = mode_drift(c, sg, Vector2::Zero(), p);
   o.M = d.P * switch_difference(c);
   o.xs = reference_equilibrium(c, p, c.vo_ref_V + vo_offset_V);
   o.h = h;
@@ -128,9 +130,9 @@ SteadyState periodic_orbit(const Design& d, const Vector2& p, double h, double v
   const double x_scale = o.xs.cwiseAbs().maxCoeff();
   auto residual = [&](const Vector4d& v, Flow& f1, Flow& f0, Vector2& xb, Vector2& xa2) {
     const Vector2 xa = v.head<2>();
-    f1 = flow(o.A[1], o.g, v(2));
+    f1 = flow(o.A[1], o.g[1], v(2));
     xb = f1.Phi * xa + f1.gamma;
-    f0 = flow(o.A[0], o.g, v(3));
+    f0 = flow(o.A[0], o.g[0], v(3));
     xa2 = f0.Phi * xb + f0.gamma;
     Vector4d r;
     r << (o.s(xa) + h) / h, (o.s(xb) - h) / h, (xa2 - xa) / x_scale;
@@ -186,6 +188,7 @@ struct WarmStart {
   bool valid = false;
   Vector2 x = Vector2::Zero();
   int sigma = 1;
+  int mode = kModeOn;  // the plant's (docs/plant.md)
 };
 
 struct SimulationBudget {
@@ -204,7 +207,9 @@ SteadyState simulate_steady(const Design& d, const LoopModel& L, SwitchingContro
   const double fs = d.fs_target_Hz;
   const int every = std::max(1, static_cast<int>(std::lround(L.period_s / L.Ts_s)));
   // Noise-free and sampled: the mode is constant over a control period, one exact step does.
-  const bool fine = L.noise || L.continuous_comparator;
+  // A diode's conduction changes are located inside the steps of Ts, as in the simulator.
+  const PlantOutput po = plant_output(c, c.Ro_ohm.nominal);
+  const bool fine = L.noise || L.continuous_comparator || po.diode;
   const double dt = fine ? L.Ts_s : L.period_s;
   const int substeps = fine ? every : 1;
   const ExactModes<2> modes = converter_modes(c, dt);
@@ -214,7 +219,7 @@ SteadyState simulate_steady(const Design& d, const LoopModel& L, SwitchingContro
   ctrl.set_fixed_width(h, vo_offset_V);
   ctrl.init(p(0), p(1));
   Vector2 x;
-  int sigma = 1;
+  int sigma = 1, mode = kModeOn;
   if (warm.valid) {
     x = warm.x;
     sigma = warm.sigma;
@@ -222,11 +227,12 @@ SteadyState simulate_steady(const Design& d, const LoopModel& L, SwitchingContro
     // On the band edge where σ = 1 starts, in the linear-ramp picture (DESIGN.md §4).
     const Vector2 xs = reference_equilibrium(c, p, c.vo_ref_V + vo_offset_V);
     const Matrix2 M = d.P * switch_difference(c);
-    const Vector2 b1 = mode_matrix(c, 1, c.Ro_ohm.nominal) * xs + input_matrix(c) * p;
+    const Vector2 b1 = mode_drift(c, 1, xs, p);
     const double r1 = (M * xs).dot(b1);
     x = xs - b1 * (r1 > 0.0 ? h / r1 : 0.0);
   }
   ctrl.resume_in_mode(sigma);
+  if (warm.valid) mode = warm.mode;
 
   const long period_samples = std::max(1L, std::lround(1.0 / (fs * L.period_s)));
   const long settle = std::lround(budget.settle_periods * period_samples);
@@ -261,34 +267,37 @@ SteadyState simulate_steady(const Design& d, const LoopModel& L, SwitchingContro
       if (j == 0) {
         nu = nu_j;
         const double nc = L.noise_to_comparator ? nu : 0.0;
-        const int next = ctrl.step(x(0) + nc, x(1) + nc);
+        const int next = ctrl.step(x(0) + nc, po.vo(x, mode, p) + nc);
         if (next != sigma) {
           sigma = next;
+          mode = po.diode && sigma == kModeOff && x(0) <= 0.0 ? kModeDcm : sigma;
           if (sigma == 1 && measuring) on_rise(k, (static_cast<double>(k) * substeps + j) * dt);
         }
       }
       if (done) break;
       if (measuring) {
-        sum += x;
+        const double vo = po.vo(x, mode, p);
+        sum += Vector2(x(0), vo);
         ++n;
         iL_lo = std::min(iL_lo, x(0));
         iL_hi = std::max(iL_hi, x(0));
-        vo_lo = std::min(vo_lo, x(1));
-        vo_hi = std::max(vo_hi, x(1));
+        vo_lo = std::min(vo_lo, vo);
+        vo_hi = std::max(vo_hi, vo);
       }
-      Vector2 x_end = modes.step(sigma, x, p);
-      if (L.continuous_comparator) {
-        const double nc = L.noise_to_comparator ? (j == 0 ? nu : nu_j) : 0.0;
-        if (ctrl.switch_condition(x_end(0) + nc, x_end(1) + nc, sigma) >= 0.0) {
-          double on = 0.0;
-          bool rose = false;
-          const int crossings = locate_switches(ctrl, modes, x, p, nc, dt, 16, sigma, x_end, on, rose, series);
-          if (crossings < 0) {
-            out.why = "chattering: more than 16 comparator events inside one simulation step";
-            return out;
-          }
-          if (rose && measuring) on_rise(k, (static_cast<double>(k) * substeps + j + 1) * dt);
+      Vector2 x_end = modes.step(mode, x, p);
+      const double nc = L.continuous_comparator && L.noise_to_comparator ? (j == 0 ? nu : nu_j) : 0.0;
+      const bool switch_due = L.continuous_comparator &&
+                              ctrl.switch_condition(x_end(0) + nc, po.vo(x_end, mode, p) + nc, sigma) >= 0.0;
+      if (switch_due || (po.diode && po.diode_event(x_end, mode, p) > 0.0)) {
+        double on = 0.0;
+        bool rose = false;
+        const int crossings = locate_events(ctrl, modes, po, L.continuous_comparator, x, p, nc, dt, 16, sigma, mode,
+                                            x_end, on, rose, series);
+        if (crossings < 0) {
+          out.why = "chattering: more than 16 comparator or diode events inside one simulation step";
+          return out;
         }
+        if (rose && measuring) on_rise(k, (static_cast<double>(k) * substeps + j + 1) * dt);
       }
       x = x_end;
       if (!x.allFinite()) {
@@ -301,6 +310,7 @@ SteadyState simulate_steady(const Design& d, const LoopModel& L, SwitchingContro
   warm.valid = true;
   warm.x = x;
   warm.sigma = sigma;
+  warm.mode = mode;
   if (rises < 3 || !(t_last > t_first)) {
     out.why = "the loop does not switch (" + std::to_string(rises) + " switch-ons in the window)";
     return out;

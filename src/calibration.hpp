@@ -26,8 +26,12 @@ struct LoopModel {
   double noise_power = 0.0, noise_highpass_Hz = 0.0;
   bool noise_to_comparator = false;
   unsigned seed = 1;
+  // The two-phase orbit of CCM with the state measured as it is: not with a diode (a third,
+  // discontinuous phase) nor with ESR (the measured vo jumps at every switching instant).
+  bool two_phase_plant = true;
   SteadyStateMethod method() const {
-    return continuous_comparator && !noise ? SteadyStateMethod::PeriodicOrbit : SteadyStateMethod::Simulation;
+    return continuous_comparator && !noise && two_phase_plant ? SteadyStateMethod::PeriodicOrbit
+                                                               : SteadyStateMethod::Simulation;
   }
 };
 LoopModel loop_model(const Design& design);

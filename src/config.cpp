@@ -272,6 +272,8 @@ constexpr Names<Precision, 2> kPrecisionNames{
     {{"float", Precision::Float}, {"double", Precision::Double}}};
 constexpr Names<Core, 3> kCoreNames{
     {{"cortex-m4f", Core::CortexM4F}, {"cortex-m7", Core::CortexM7}, {"c28x", Core::C28x}}};
+constexpr Names<Rectifier, 2> kRectifierNames{
+    {{"synchronous", Rectifier::Synchronous}, {"diode", Rectifier::Diode}}};
 const std::initializer_list<std::string_view> kFirmwareKeys = {
     "f_ctrl", "precision", "slow_divider", "f_slow", "core", "core_clock", "load_limit"};
 
@@ -327,8 +329,23 @@ std::string read_name(const Obj& root) {
   return name;
 }
 
+// circuit.parasitics (docs/plant.md): every field optional, default the ideal converter.
+Parasitics read_parasitics(const Obj& circuit) {
+  const Obj o = section(circuit, "parasitics", {"r_L", "r_C", "r_on", "rectifier", "v_f", "r_d", "t_dead"}, false);
+  Parasitics q;
+  q.r_L_ohm = read_number(o, "r_L", Unit::Ohm, kNonNegative, 0.0).value;
+  q.r_C_ohm = read_number(o, "r_C", Unit::Ohm, kNonNegative, 0.0).value;
+  q.r_on_ohm = read_number(o, "r_on", Unit::Ohm, kNonNegative, 0.0).value;
+  q.rectifier = read_enum(o, "rectifier", kRectifierNames, Rectifier::Synchronous);
+  q.v_f_V = read_number(o, "v_f", Unit::Volt, kNonNegative, 0.0).value;
+  q.r_d_ohm = read_number(o, "r_d", Unit::Ohm, kNonNegative, 0.0).value;
+  const Number t_dead = read_number(o, "t_dead", Unit::Second, kNonNegative, 0.0);
+  q.t_dead_s = t_dead.value;
+  return q;
+}
+
 Circuit read_circuit(const Obj& root) {
-  const Obj c = section(root, "circuit", {"L", "C", "Ro", "vin", "iload", "vo_ref"}, true);
+  const Obj c = section(root, "circuit", {"L", "C", "Ro", "vin", "iload", "vo_ref", "parasitics"}, true);
   Circuit circuit;
   const Number L = read_number(c, "L", Unit::Henry, kPositive);
   if (L.value < limits::kMinInductance_H || L.value > limits::kMaxInductance_H)
@@ -347,6 +364,7 @@ Circuit read_circuit(const Obj& root) {
   // A boost converter only steps up: σ* = 1 - vin/vo* must stay in (0, 1) (DESIGN.md §2).
   if (vin.max.value >= vo_ref.value)
     fail(vin.max.path, vin.max.text, "must be below " + vo_ref.path + " = " + vo_ref.text);
+  circuit.parasitics = read_parasitics(c);
   return circuit;
 }
 
@@ -356,6 +374,20 @@ ControllerSettings read_controller(const Obj& root) {
   s.alpha_per_s = read_number(c, "alpha", Unit::PerSecond, kNonNegative).value;
   s.fs_Hz = read_number(c, "fs", Unit::Hertz, kPositive).value;
   return s;
+}
+
+// circuit.parasitics.t_dead against the switching period: both switches are off for t_dead at
+// every switching instant, twice a period. The simulator does not model the dead time yet, so
+// only 0 is accepted (docs/plant.md "Not modelled").
+void check_dead_time(const Circuit& c, const ControllerSettings& ctrl) {
+  const double t_dead = c.parasitics.t_dead_s;
+  if (t_dead == 0.0) return;
+  const std::string path = "circuit.parasitics.t_dead";
+  const std::string text = with_unit(readable(t_dead), Unit::Second);
+  const double period = 1.0 / ctrl.fs_Hz;
+  if (t_dead >= period)
+    fail(path, text, "must be below one switching period 1/controller.fs = " + with_unit(readable(period), Unit::Second));
+  fail(path, text, "the dead time is not modelled yet: only 0 is accepted (docs/plant.md)");
 }
 
 // Per channel ζ = [p, p', …, p^(k)]: an integrator chain (superdiagonal ones), p = first
@@ -615,6 +647,8 @@ json range_json(const Range& r) { return {{"nominal", r.nominal}, {"min", r.min}
 double min_control_rate_Hz(const Circuit& c, double fs_Hz) {
   const DutyBounds d = duty_bounds(c);
   const double shortest = std::min(d.sigma_star_min, 1.0 - d.sigma_star_max);
+  // vo* out of reach somewhere (a lossy converter): no rate rule here, synthesis reports it (exit 3).
+  if (std::isnan(shortest)) return 0.0;
   return shortest > 0.0 ? limits::kMinSamplesShortestPhase * fs_Hz / shortest : HUGE_VAL;
 }
 
@@ -629,6 +663,7 @@ Config parse_config(const json& j) {
   cfg.name = read_name(root);
   cfg.circuit = read_circuit(root);
   cfg.controller = read_controller(root);
+  check_dead_time(cfg.circuit, cfg.controller);
   cfg.estimator = read_estimator(root);
   cfg.lmi = read_lmi(root);
   cfg.hysteresis = read_hysteresis(root, cfg.circuit);
@@ -707,6 +742,13 @@ json resolved_config(const Config& cfg) {
         {"load_limit", cfg.firmware.load_limit}}},
   };
   if (cfg.firmware.core_clock_Hz > 0.0) out["firmware"]["core_clock"] = cfg.firmware.core_clock_Hz;
+  // Only when given: the resolved config of an ideal converter stays what it was.
+  if (!c.parasitics.ideal()) {
+    const Parasitics& q = c.parasitics;
+    out["circuit"]["parasitics"] = {{"r_L", q.r_L_ohm}, {"r_C", q.r_C_ohm}, {"r_on", q.r_on_ohm},
+                                    {"rectifier", name_of(kRectifierNames, q.rectifier)},
+                                    {"v_f", q.v_f_V}, {"r_d", q.r_d_ohm}, {"t_dead", q.t_dead_s}};
+  }
   if (cfg.extra.is_object())
     for (auto it = cfg.extra.begin(); it != cfg.extra.end(); ++it) out[it.key()] = it.value();
   return out;

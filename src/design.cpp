@@ -64,6 +64,18 @@ DesignResult synthesize(const Config& cfg) {
   d.config = cfg;
   const Circuit& c = cfg.circuit;
 
+  // §2: a lossy converter has a maximum gain (docs/plant.md §2): vo* must be within it at every
+  // corner of the box, or there is no equilibrium to design for.
+  const ReachCheck reach = check_reachable(c);
+  if (!reach.reachable) {
+    result.status = DesignStatus::Infeasible;
+    result.message = "circuit.vo_ref = " + six_digits(c.vo_ref_V) +
+                     " V is beyond the lossy converter's maximum gain at vin = " + six_digits(reach.vin_V) +
+                     " V, iload = " + six_digits(reach.iload_A) + " A, Ro = " + six_digits(reach.Ro_ohm) +
+                     " ohm: the largest reachable vo there is " + six_digits(reach.vo_max_V) +
+                     " V (lower the parasitics, raise vin.min or lower vo_ref)";
+    return result;
+  }
   // §2: duty bounds and the nominal equilibrium, with its residual.
   d.duty = duty_bounds(c);
   const Vector2 p_nom = nominal_parameters(c);

@@ -1,41 +1,173 @@
 #include "boostdesign/model.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace boostdesign {
 
-Matrix2 mode_matrix(const Circuit& c, int sigma, double Ro_ohm) {
-  const double off = (sigma == 0) ? 1.0 : 0.0;  // (1 - σ)
+namespace {
+
+double rectifier_resistance(const Parasitics& q) {
+  return q.rectifier == Rectifier::Diode ? q.r_d_ohm : q.r_on_ohm;
+}
+double rectifier_drop(const Parasitics& q) { return q.rectifier == Rectifier::Diode ? q.v_f_V : 0.0; }
+// ρ = Ro/(Ro + r_C): 1 exactly without ESR.
+double esr_ratio(const Circuit& c, double Ro_ohm) { return Ro_ohm / (Ro_ohm + c.parasitics.r_C_ohm); }
+// The averaged CCM model has no loss and no drop: σ* = 1 - vin/vo*, today's formulas bit for bit.
+bool lossless_averaged(const Circuit& c) {
+  const Parasitics& q = c.parasitics;
+  return q.r_L_ohm == 0.0 && q.r_C_ohm == 0.0 && q.r_on_ohm == 0.0 && rectifier_resistance(q) == 0.0 &&
+         rectifier_drop(q) == 0.0;
+}
+// -r/L without a signed zero: the lossless matrices stay exactly today's.
+double loss_rate(double r_ohm, double L_H) { return r_ohm == 0.0 ? 0.0 : -r_ohm / L_H; }
+
+// Coefficients of a d'² - b d' + c0 = 0 for d' = 1 - σ* at output vo (docs/plant.md §2).
+struct DutyQuadratic {
+  double a = 0, b = 0, c0 = 0;
+  double discriminant() const { return b * b - 4.0 * a * c0; }
+};
+DutyQuadratic duty_quadratic(const Circuit& c, const Vector2& p, double Ro_ohm, double vo_V) {
+  const Parasitics& q = c.parasitics;
+  const double rho = esr_ratio(c, Ro_ohm);
+  const double Io = vo_V / Ro_ohm + p(1);  // = d' iL at the equilibrium
+  DutyQuadratic dq;
+  dq.a = rectifier_drop(q) + rho * (vo_V - q.r_C_ohm * p(1));
+  dq.b = p(0) - (rectifier_resistance(q) - q.r_on_ohm + rho * q.r_C_ohm) * Io;
+  dq.c0 = (q.r_L_ohm + q.r_on_ohm) * Io;
+  return dq;
+}
+
+}  // namespace
+
+Matrix2 mode_matrix(const Circuit& c, int mode, double Ro_ohm) {
+  const Parasitics& q = c.parasitics;
+  const double rho = esr_ratio(c, Ro_ohm);
+  const double vC_rate = -1.0 / ((Ro_ohm + q.r_C_ohm) * c.C_F);
   Matrix2 A;
-  A << 0.0, -off / c.L_H, off / c.C_F, -1.0 / (Ro_ohm * c.C_F);
+  if (mode == kModeOff)
+    A << loss_rate(q.r_L_ohm + rectifier_resistance(q) + rho * q.r_C_ohm, c.L_H), -rho / c.L_H, rho / c.C_F,
+        vC_rate;
+  else if (mode == kModeOn)
+    A << loss_rate(q.r_L_ohm + q.r_on_ohm, c.L_H), 0.0, 0.0, vC_rate;
+  else
+    A << 0.0, 0.0, 0.0, vC_rate;
   return A;
 }
 
-Matrix2 input_matrix(const Circuit& c) {
+Matrix2 mode_input_matrix(const Circuit& c, int mode, double Ro_ohm) {
+  const double rho = esr_ratio(c, Ro_ohm);
   Matrix2 G;
-  G << 1.0 / c.L_H, 0.0, 0.0, -1.0 / c.C_F;
+  G << (mode == kModeDcm ? 0.0 : 1.0 / c.L_H), (mode == kModeOff ? rho * c.parasitics.r_C_ohm / c.L_H : 0.0),
+      0.0, -rho / c.C_F;
   return G;
 }
 
+Matrix2 input_matrix(const Circuit& c) { return mode_input_matrix(c, kModeOn, c.Ro_ohm.nominal); }
+
+Vector2 mode_offset(const Circuit& c, int mode) {
+  return {mode == kModeOff ? -rectifier_drop(c.parasitics) / c.L_H : 0.0, 0.0};
+}
+
 Matrix2 switch_difference(const Circuit& c) {
-  Matrix2 D;
-  D << 0.0, 1.0 / c.L_H, -1.0 / c.C_F, 0.0;
-  return D;
+  return mode_matrix(c, kModeOn, c.Ro_ohm.nominal) - mode_matrix(c, kModeOff, c.Ro_ohm.nominal);
 }
 
 Matrix2 averaged_matrix(const Circuit& c, double sigma_bar, double Ro_ohm) {
   return sigma_bar * mode_matrix(c, 1, Ro_ohm) + (1.0 - sigma_bar) * mode_matrix(c, 0, Ro_ohm);
 }
 
-double sigma_star(const Circuit& c, double vin_V) { return 1.0 - vin_V / c.vo_ref_V; }
-
-DutyBounds duty_bounds(const Circuit& c) {
-  return {sigma_star(c, c.vin_V.max), sigma_star(c, c.vin_V.min), sigma_star(c, c.vin_V.nominal)};
+double output_voltage(const Circuit& c, double Ro_ohm, int mode, double iL_A, double vC_V, double iload_A) {
+  const double r_C = c.parasitics.r_C_ohm;
+  if (r_C == 0.0) return vC_V;
+  const double iD = mode == kModeOff ? iL_A : 0.0;
+  return esr_ratio(c, Ro_ohm) * (vC_V + r_C * (iD - iload_A));
 }
 
+double sigma_star(const Circuit& c, double vin_V) { return 1.0 - vin_V / c.vo_ref_V; }
+
+double sigma_star(const Circuit& c, const Vector2& p, double Ro_ohm) {
+  if (lossless_averaged(c)) return sigma_star(c, p(0));
+  const DutyQuadratic dq = duty_quadratic(c, p, Ro_ohm, c.vo_ref_V);
+  const double disc = dq.discriminant();
+  if (!(disc >= 0.0) || !(dq.a > 0.0)) return NAN;
+  const double d_off = (dq.b + std::sqrt(disc)) / (2.0 * dq.a);  // the larger root: normal operation
+  if (!(d_off > 0.0 && d_off <= 1.0)) return NAN;
+  return 1.0 - d_off;
+}
+
+double max_output_voltage(const Circuit& c, const Vector2& p, double Ro_ohm) {
+  if (lossless_averaged(c)) return HUGE_VAL;
+  auto reachable = [&](double vo) {
+    const DutyQuadratic dq = duty_quadratic(c, p, Ro_ohm, vo);
+    return dq.a > 0.0 && dq.discriminant() >= 0.0;
+  };
+  // The discriminant falls with vo (the load and the losses grow with it): bisect its sign change.
+  double lo = 0.0, hi = c.vo_ref_V;
+  while (reachable(hi) && hi < 1e9) {
+    lo = hi;
+    hi *= 2.0;
+  }
+  if (!reachable(lo)) return 0.0;
+  for (int it = 0; it < 200 && hi - lo > 1e-12 * hi; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (reachable(mid) ? lo : hi) = mid;
+  }
+  return lo;
+}
+
+namespace {
+template <class F>
+void for_each_corner(const Circuit& c, F&& f) {
+  for (double vin : {c.vin_V.min, c.vin_V.max})
+    for (double il : {c.iload_A.min, c.iload_A.max})
+      for (double Ro : {c.Ro_ohm.min, c.Ro_ohm.max}) f(Vector2(vin, il), Ro);
+}
+}  // namespace
+
+DutyBounds duty_bounds(const Circuit& c) {
+  if (lossless_averaged(c))
+    return {sigma_star(c, c.vin_V.max), sigma_star(c, c.vin_V.min), sigma_star(c, c.vin_V.nominal)};
+  DutyBounds d{HUGE_VAL, -HUGE_VAL, sigma_star(c, nominal_parameters(c), c.Ro_ohm.nominal)};
+  for_each_corner(c, [&](const Vector2& p, double Ro) {
+    const double s = sigma_star(c, p, Ro);
+    d.sigma_star_min = std::isnan(s) ? NAN : std::min(d.sigma_star_min, s);
+    d.sigma_star_max = std::isnan(s) ? NAN : std::max(d.sigma_star_max, s);
+  });
+  return d;
+}
+
+ReachCheck check_reachable(const Circuit& c) {
+  ReachCheck r;
+  if (lossless_averaged(c)) return r;
+  double worst = HUGE_VAL;
+  for_each_corner(c, [&](const Vector2& p, double Ro) {
+    const double vo_max = max_output_voltage(c, p, Ro);
+    if (vo_max < worst) {
+      worst = vo_max;
+      r = {std::isfinite(sigma_star(c, p, Ro)), p(0), p(1), Ro, vo_max};
+    }
+  });
+  // Any unreachable corner fails the check; report the corner of the lowest reachable vo.
+  for_each_corner(c, [&](const Vector2& p, double Ro) {
+    if (!std::isfinite(sigma_star(c, p, Ro))) r.reachable = false;
+  });
+  return r;
+}
+
+namespace {
+// Ḡ p + d' f_off of the averaged model (exactly G p when lossless).
+Vector2 averaged_drive(const Circuit& c, const Vector2& p, double sigma, double Ro_ohm) {
+  if (lossless_averaged(c)) return input_matrix(c) * p;
+  const Matrix2 G = sigma * mode_input_matrix(c, kModeOn, Ro_ohm) + (1.0 - sigma) * mode_input_matrix(c, kModeOff, Ro_ohm);
+  return G * p + (1.0 - sigma) * mode_offset(c, kModeOff);
+}
+}  // namespace
+
 Vector2 equilibrium(const Circuit& c, const Vector2& p, double Ro_ohm) {
-  const Matrix2 A = averaged_matrix(c, sigma_star(c, p(0)), Ro_ohm);
-  return -A.partialPivLu().solve(input_matrix(c) * p);
+  const double sigma = sigma_star(c, p, Ro_ohm);
+  const Matrix2 A = averaged_matrix(c, sigma, Ro_ohm);
+  return -A.partialPivLu().solve(averaged_drive(c, p, sigma, Ro_ohm));
 }
 
 Vector2 equilibrium(const Circuit& c, const Vector2& p) {
@@ -44,13 +176,16 @@ Vector2 equilibrium(const Circuit& c, const Vector2& p) {
 
 Vector2 equilibrium_residual(const Circuit& c, const Vector2& p, const Vector2& x_star,
                              double Ro_ohm) {
-  return averaged_matrix(c, sigma_star(c, p(0)), Ro_ohm) * x_star + input_matrix(c) * p;
+  const double sigma = sigma_star(c, p, Ro_ohm);
+  return averaged_matrix(c, sigma, Ro_ohm) * x_star + averaged_drive(c, p, sigma, Ro_ohm);
 }
 
 Vector2 nominal_parameters(const Circuit& c) { return {c.vin_V.nominal, c.iload_A.nominal}; }
 
 Vector2 mode_drift(const Circuit& c, int sigma, const Vector2& x_star, const Vector2& p) {
-  return mode_matrix(c, sigma, c.Ro_ohm.nominal) * x_star + input_matrix(c) * p;
+  const Vector2 b = mode_matrix(c, sigma, c.Ro_ohm.nominal) * x_star + input_matrix(c) * p;
+  if (lossless_averaged(c)) return b;
+  return b + (mode_input_matrix(c, sigma, c.Ro_ohm.nominal) - input_matrix(c)) * p + mode_offset(c, sigma);
 }
 
 using Eigen::MatrixXd;

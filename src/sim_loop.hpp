@@ -45,6 +45,8 @@ void affine_exponential(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, doub
 // with ρ^{J+1}/(J+1)! · 1/(1 - ρ/(J+2)) ≤ 1e-17. Returns -1 when ρ > 4 (too large a step).
 int series_terms(double rho);
 
+// The plant's affine modes x' = A_m x + B_m u + f_m (m: kModeOff, kModeOn and, with a diode
+// rectifier, kModeDcm; docs/plant.md), each propagated exactly.
 template <int N>
 class ExactModes {
  public:
@@ -52,39 +54,59 @@ class ExactModes {
   using MatN = Eigen::Matrix<double, N, N>;
   using MatNU = Eigen::Matrix<double, N, 2>;
   static constexpr int kMaxTerms = 30;
+  static constexpr int kMaxModes = 3;
+  struct Mode {
+    MatN A = MatN::Zero();
+    MatNU B = MatNU::Zero();
+    VecN f = VecN::Zero();
+  };
 
   ExactModes() = default;
-  ExactModes(const MatN& A0, const MatN& A1, const MatNU& B, double Ts) : Ts_(Ts) {
-    A_[0] = A0;
-    A_[1] = A1;
-    B_ = B;
+  // The ideal converter's two modes with one input matrix.
+  ExactModes(const MatN& A0, const MatN& A1, const MatNU& B, double Ts)
+      : ExactModes(std::array<Mode, kMaxModes>{Mode{A0, B, VecN::Zero()}, Mode{A1, B, VecN::Zero()}, Mode{}}, 2, Ts) {}
+  ExactModes(const std::array<Mode, kMaxModes>& modes, int count, double Ts) : Ts_(Ts), count_(count) {
     double rho = 0.0;
-    for (int s = 0; s < 2; ++s) {
+    for (int s = 0; s < count; ++s) {
+      A_[s] = modes[static_cast<size_t>(s)].A;
+      B_[s] = modes[static_cast<size_t>(s)].B;
+      f_[s] = modes[static_cast<size_t>(s)].f;
       Eigen::MatrixXd Phi, Gam;
-      affine_exponential(A_[s], B_, Ts, Phi, Gam);
+      affine_exponential(A_[s], B_[s], Ts, Phi, Gam);
       Phi_[s] = Phi;
       Gam_[s] = Gam;
+      // The constant drive separately (a zero f leaves Φ, Γ exactly those of the ideal modes).
+      has_f_[s] = !f_[s].isZero(0.0);
+      if (has_f_[s]) {
+        affine_exponential(A_[s], Eigen::MatrixXd(f_[s]), Ts, Phi, Gam);
+        gam_f_[s] = Gam;
+      } else {
+        gam_f_[s].setZero();
+      }
       rho = std::max(rho, A_[s].cwiseAbs().rowwise().sum().maxCoeff() * Ts);
     }
     terms_ = series_terms(rho);
   }
 
-  // One full step: x(Ts) = Φ_σ x + Γ_σ u (exact to rounding).
-  VecN step(int sigma, const VecN& x, const Eigen::Vector2d& u) const {
-    return Phi_[sigma] * x + Gam_[sigma] * u;
+  // One full step: x(Ts) = Φ_m x + Γ_m u (+ Γ_f,m) (exact to rounding).
+  VecN step(int m, const VecN& x, const Eigen::Vector2d& u) const {
+    VecN y = Phi_[m] * x + Gam_[m] * u;
+    if (has_f_[m]) y += gam_f_[m];
+    return y;
   }
 
-  // Power series of the exact solution from x in mode σ: d_0 = x, d_1 = A x + B u,
+  // Power series of the exact solution from x in mode m: d_0 = x, d_1 = A x + B u + f,
   // d_j = A d_{j-1} / j; truncated where the remainder is below double rounding for τ ≤ Ts.
   struct Series {
     std::array<VecN, kMaxTerms + 1> d;
     int terms = 0;
   };
-  void series(int sigma, const VecN& x, const Eigen::Vector2d& u, Series& out) const {
+  void series(int m, const VecN& x, const Eigen::Vector2d& u, Series& out) const {
     out.terms = terms_;
     out.d[0] = x;
-    out.d[1] = A_[sigma] * x + B_ * u;
-    for (int j = 2; j <= terms_; ++j) out.d[j] = (A_[sigma] * out.d[j - 1]) * inv_[j];
+    out.d[1] = A_[m] * x + B_[m] * u;
+    if (has_f_[m]) out.d[1] += f_[m];
+    for (int j = 2; j <= terms_; ++j) out.d[j] = (A_[m] * out.d[j - 1]) * inv_[j];
   }
   static VecN eval(const Series& s, double tau) {
     VecN v = s.d[s.terms];
@@ -99,10 +121,12 @@ class ExactModes {
 
   bool supports_series() const { return terms_ > 0; }
   double Ts() const { return Ts_; }
-  const MatN& A(int s) const { return A_[s]; }
-  const MatNU& B() const { return B_; }
-  const MatN& Phi(int s) const { return Phi_[s]; }
-  const MatNU& Gam(int s) const { return Gam_[s]; }
+  int count() const { return count_; }
+  const MatN& A(int m) const { return A_[m]; }
+  const MatNU& B(int m = 0) const { return B_[m]; }
+  const VecN& f(int m) const { return f_[m]; }
+  const MatN& Phi(int m) const { return Phi_[m]; }
+  const MatNU& Gam(int m) const { return Gam_[m]; }
 
  private:
   static constexpr std::array<double, kMaxTerms + 1> make_inv() {
@@ -113,14 +137,20 @@ class ExactModes {
   static constexpr std::array<double, kMaxTerms + 1> inv_ = make_inv();
   double Ts_ = 0;
   int terms_ = 0;
-  MatN A_[2];
-  MatNU B_;
-  MatN Phi_[2];
-  MatNU Gam_[2];
+  int count_ = 0;
+  MatN A_[kMaxModes];
+  MatNU B_[kMaxModes];
+  VecN f_[kMaxModes];
+  bool has_f_[kMaxModes] = {false, false, false};
+  MatN Phi_[kMaxModes];
+  MatNU Gam_[kMaxModes];
+  VecN gam_f_[kMaxModes];
 };
 
-// The converter's modes (DESIGN.md §1): state [iL, vo], u = p = [vin, iLoad].
+// The converter's modes (DESIGN.md §1, docs/plant.md): state [iL, vC], u = p = [vin, iLoad],
+// at the nominal Ro or at a given plant load; three modes with a diode rectifier.
 ExactModes<2> converter_modes(const Circuit& c, double Ts);
+ExactModes<2> converter_modes(const Circuit& c, double Ts, double Ro_ohm);
 // S3: state [iL, vo, vin] with Cin vin' = i_pv - iL, u = [i_pv, iLoad] (i_pv held over a step).
 ExactModes<3> pv_converter_modes(const Circuit& c, double Cin_F, double Ts);
 
@@ -286,6 +316,30 @@ class MetricsAccumulator {
 // ---------------------------------------------------------------------------------------
 // The loop.
 
+// What the loop needs of the plant beyond its modes (docs/plant.md §1): the measured vo (the
+// output equation, ESR) and the diode's conduction events. The S3 plant is ideal (refused
+// otherwise), so vin = u(0) and iLoad = u(1) here.
+struct PlantOutput {
+  double r_C_ohm = 0.0, rho = 1.0;  // ESR and Ro/(Ro + r_C) at the plant's load
+  bool diode = false;
+  double v_f_V = 0.0;
+  // vo = ρ (vC + r_C (iD - iLoad)), iD = iL in "off" (x(1) itself without ESR).
+  template <class VecN>
+  double vo(const VecN& x, int mode, const Eigen::Vector2d& u) const {
+    if (r_C_ohm == 0.0) return x(1);
+    return rho * (x(1) + r_C_ohm * ((mode == kModeOff ? x(0) : 0.0) - u(1)));
+  }
+  // > 0 when the diode changes state at x: in "off" iL has fallen below 0 (e = -iL); in "dcm" the
+  // diode is forward-biased, vin - v_f - vo > 0 at iD = 0. Any other mode: no event (-1).
+  template <class VecN>
+  double diode_event(const VecN& x, int mode, const Eigen::Vector2d& u) const {
+    if (mode == kModeOff) return -x(0);
+    if (mode == kModeDcm) return u(0) - v_f_V - vo(x, mode, u);
+    return -1.0;
+  }
+};
+PlantOutput plant_output(const Circuit& c, double Ro_ohm);
+
 struct LoopSettings {
   long n_steps = 0;
   double Ts_s = 0;
@@ -297,6 +351,7 @@ struct LoopSettings {
   long guard_max_switches = 0;   // switch events allowed in a window
   int max_crossings_per_step = 16;
   double p1_guess = 0, p2_guess = 0;  // estimator initial guess
+  PlantOutput plant;             // output equation and diode (the ideal converter by default)
 };
 
 template <class C, class = void>
@@ -342,48 +397,81 @@ double locate_crossing(const typename Modes::Series& series, double rem, double 
   return hi;
 }
 
-// The switching events inside one step of length Ts from x in mode σ, given that the comparator
-// condition holds at the step's end: each crossing located on the exact series solution, the
-// mode flipped there (ctrl.set_mode) and the rest of the step continued in the new mode. On
-// return x_end is the state at the step's end, on the time in σ = 1 during the step, rose set
-// on a 0→1 event. Returns the number of events, or -1 past max_crossings (chattering).
+// The events inside one step of length Ts from x in plant mode `mode` (σ the controller's), given
+// that one holds at the step's end: comparator crossings (when `comparator`, event-located
+// switching) and the diode's conduction changes, each located on the exact series solution; the
+// earliest is taken, the mode changed there (a comparator event also through ctrl.set_mode) and
+// the rest of the step continued in the new mode. On return x_end is the state at the step's end,
+// on the time in σ = 1 during the step, rose set on a 0→1 event. Returns the number of comparator
+// events, or -1 past max_crossings events of any kind (chattering).
 template <class Controller, class Modes>
-[[gnu::noinline]] int locate_switches(Controller& ctrl, const Modes& modes, const typename Modes::VecN& x,
-                                      const Eigen::Vector2d& u, double nu_c, double Ts, int max_crossings,
-                                      int& sigma, typename Modes::VecN& x_end, double& on, bool& rose,
-                                      typename Modes::Series& series) {
+[[gnu::noinline]] int locate_events(Controller& ctrl, const Modes& modes, const PlantOutput& po, bool comparator,
+                                    const typename Modes::VecN& x, const Eigen::Vector2d& u, double nu_c, double Ts,
+                                    int max_crossings, int& sigma, int& mode, typename Modes::VecN& x_end, double& on,
+                                    bool& rose, typename Modes::Series& series) {
   using VecN = typename Modes::VecN;
-  auto event_value = [&](const VecN& xv, int sg) { return ctrl.switch_condition(xv(0) + nu_c, xv(1) + nu_c, sg); };
+  auto switch_value = [&](const VecN& xv, int sg, int md) {
+    if constexpr (has_event_interface<Controller>::value)
+      return ctrl.switch_condition(xv(0) + nu_c, po.vo(xv, md, u) + nu_c, sg);
+    else
+      return -1.0;
+  };
+  auto switch_due = [&](const VecN& xv) { return comparator && switch_value(xv, sigma, mode) >= 0.0; };
+  auto diode_due = [&](const VecN& xv) { return po.diode && po.diode_event(xv, mode, u) > 0.0; };
   double rem = Ts;  // time left in the step
   VecN xs = x;      // state at the start of the remainder
-  int crossings = 0;
+  int crossings = 0, switches = 0;
   on = 0.0;
-  while (event_value(x_end, sigma) >= 0.0) {
+  while (true) {
+    const bool sw = switch_due(x_end), di = diode_due(x_end);
+    if (!sw && !di) break;
     if (++crossings > max_crossings) return -1;
-    modes.series(sigma, xs, u, series);
-    const double tau = locate_crossing<Modes>(series, rem, event_value(xs, sigma), event_value(x_end, sigma),
-                                              [&](const VecN& xv) { return event_value(xv, sigma); });
+    modes.series(mode, xs, u, series);
+    double tau = rem;
+    bool take_switch = false;
+    if (sw) {
+      tau = locate_crossing<Modes>(series, rem, switch_value(xs, sigma, mode), switch_value(x_end, sigma, mode),
+                                   [&](const VecN& xv) { return switch_value(xv, sigma, mode); });
+      take_switch = true;
+    }
+    if (di) {
+      const double e0 = po.diode_event(xs, mode, u);
+      const double td = locate_crossing<Modes>(series, rem, e0, po.diode_event(x_end, mode, u),
+                                               [&](const VecN& xv) { return po.diode_event(xv, mode, u); });
+      if (!sw || td < tau) {
+        tau = td;
+        take_switch = false;
+      }
+    }
     xs = Modes::eval(series, tau);
     if (sigma) on += tau;
     rem -= tau;
-    sigma = 1 - sigma;
-    ctrl.set_mode(sigma);
-    if (sigma == 1) rose = true;
-    modes.series(sigma, xs, u, series);
+    if (take_switch) {
+      sigma = 1 - sigma;
+      if constexpr (has_event_interface<Controller>::value) ctrl.set_mode(sigma);
+      mode = sigma;
+      ++switches;
+      if (sigma == 1) rose = true;
+      if (po.diode && mode == kModeOff && xs(0) <= 0.0) mode = kModeDcm;
+    } else {
+      mode = mode == kModeOff ? kModeDcm : kModeOff;
+    }
+    if (mode == kModeDcm) xs(0) = 0.0;  // the diode blocks: iL is clamped at 0
+    modes.series(mode, xs, u, series);
     x_end = Modes::eval(series, rem);
   }
   if (sigma) on += rem;
-  return crossings;
+  return switches;
 }
 
 // One decimated output sample at time t (out of line: once every `decimation` steps).
 template <class Controller, class Drive, class Sink>
 [[gnu::noinline]] void emit_sample(const Controller& ctrl, const Drive& drive, const typename Drive::VecN& x,
-                                   int sigma, double t_s, Sink& sink) {
+                                   double vo_V, int sigma, double t_s, Sink& sink) {
   Sample smp;
   smp.t_s = t_s;
   smp.iL_A = x(0);
-  smp.vo_V = x(1);
+  smp.vo_V = vo_V;
   smp.vin_V = drive.p()(0);
   smp.iload_A = drive.p()(1);
   smp.sigma = sigma;
@@ -435,7 +523,9 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
     }
   const Modes& modes = drive.modes();
   ctrl.init(ls.p1_guess, ls.p2_guess);
-  int sigma = 0;
+  int sigma = 0;  // the controller's decision
+  // The plant's mode: σ, or "dcm" while a diode blocks in σ = 0 (docs/plant.md).
+  int mode = ls.plant.diode && x(0) <= 0.0 ? kModeDcm : kModeOff;
   int ctrl_count = 0;
   long dec_count = 0, guard_count = 0, guard_switches = 0;
   // Event-located: time in σ = 1 during the current controller period (s), and whether the mode
@@ -468,20 +558,23 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
         if (ls.event_located && k > 0) ctrl.set_applied_duty(crossed ? time_on * inv_period : sigma);
       time_on = 0.0;
       crossed = false;
+      const double vo_meas = ls.plant.vo(x, mode, drive.u());  // the mode up to the sample
       if constexpr (has_split_step<Controller>::value) {
         if (split) {
           const double nu_e = ls.noise_to_estimator ? nu : 0.0;
-          next = ctrl.step(x(0) + nu_c, x(1) + nu_c, x(0) + nu_e, x(1) + nu_e);
+          next = ctrl.step(x(0) + nu_c, vo_meas + nu_c, x(0) + nu_e, vo_meas + nu_e);
         } else {
-          next = ctrl.step(x(0) + nu_c, x(1) + nu_c);
+          next = ctrl.step(x(0) + nu_c, vo_meas + nu_c);
         }
       } else {
-        next = ctrl.step(x(0) + nu_c, x(1) + nu_c);
+        next = ctrl.step(x(0) + nu_c, vo_meas + nu_c);
       }
       if (next != sigma) {
         ++switches;
         rose = next == 1;
         sigma = next;
+        mode = sigma;
+        if (ls.plant.diode && mode == kModeOff && x(0) <= 0.0) mode = kModeDcm;
       }
     }
     if (++ctrl_count == ls.ctrl_every) ctrl_count = 0;
@@ -494,43 +587,45 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
         metrics.finish(k, blk, out.switches);
         return out;
       }
-      emit_sample(ctrl, drive, x, sigma, static_cast<double>(k) * ls.Ts_s, sink);
+      emit_sample(ctrl, drive, x, ls.plant.vo(x, mode, drive.u()), sigma, static_cast<double>(k) * ls.Ts_s, sink);
     }
     if (++dec_count == ls.decimation) dec_count = 0;
 
     // Plant step.
     const Eigen::Vector2d& u = drive.u();
-    VecN x_end = modes.step(sigma, x, u);
-    if constexpr (has_event_interface<Controller>::value) {
-      if (ls.event_located) {
-        // e(τ) ≥ 0 is the comparator's switching condition in mode σ (DESIGN.md §4); the
-        // crossings themselves are rare (two a switching period) and handled out of line.
-        if (ctrl.switch_condition(x_end(0) + nu_c, x_end(1) + nu_c, sigma) >= 0.0) {
-          double on = 0.0;
-          const int n = locate_switches(ctrl, modes, x, u, nu_c, ls.Ts_s, ls.max_crossings_per_step, sigma,
-                                        x_end, on, rose, series);
-          if (n < 0) {
-            out.status = SimStatus::ChatteringGuard;
-            out.message = "more than " + std::to_string(ls.max_crossings_per_step) +
-                          " switching events inside one step at t = " + std::to_string(k * ls.Ts_s) + " s";
-            out.steps = k;
-            metrics.finish(k, blk, out.switches);
-            out.switches += switches;
-            return out;
-          }
-          switches += n;
-          time_on += on;
-          crossed = true;
-        } else if (sigma) {
-          time_on += ls.Ts_s;
-        }
+    const double vo_step = ls.plant.vo(x, mode, u);  // the terminal vo over the step's start
+    VecN x_end = modes.step(mode, x, u);
+    // e(τ) ≥ 0 is the comparator's switching condition in mode σ (DESIGN.md §4), located when
+    // event_located; the diode's conduction changes always are. Both are rare (a few a switching
+    // period) and handled out of line.
+    bool due = ls.plant.diode && ls.plant.diode_event(x_end, mode, u) > 0.0;
+    if constexpr (has_event_interface<Controller>::value)
+      due = due || (ls.event_located &&
+                    ctrl.switch_condition(x_end(0) + nu_c, ls.plant.vo(x_end, mode, u) + nu_c, sigma) >= 0.0);
+    if (due) {
+      double on = 0.0;
+      const int n = locate_events(ctrl, modes, ls.plant, ls.event_located, x, u, nu_c, ls.Ts_s,
+                                  ls.max_crossings_per_step, sigma, mode, x_end, on, rose, series);
+      if (n < 0) {
+        out.status = SimStatus::ChatteringGuard;
+        out.message = "more than " + std::to_string(ls.max_crossings_per_step) +
+                      " switching events inside one step at t = " + std::to_string(k * ls.Ts_s) + " s";
+        out.steps = k;
+        metrics.finish(k, blk, out.switches);
+        out.switches += switches;
+        return out;
       }
+      switches += n;
+      time_on += on;
+      crossed = crossed || n > 0;
+    } else if (sigma) {
+      time_on += ls.Ts_s;
     }
     if (k == metrics_event) {
       metrics.on_event(k, blk, out.switches);
       metrics_event = metrics.next_event();
     }
-    blk.add(x(1), x(0), ctrl.estimate()(0), ctrl.estimate()(1), drive.p()(0), drive.p()(1));
+    blk.add(vo_step, x(0), ctrl.estimate()(0), ctrl.estimate()(1), drive.p()(0), drive.p()(1));
     if (metrics.block_full(blk, rose)) metrics.close_block(k + 1, blk);
     x = x_end;
     out.switches += switches;

@@ -24,9 +24,23 @@ int series_terms(double rho) {
   return -1;
 }
 
-ExactModes<2> converter_modes(const Circuit& c, double Ts) {
-  return ExactModes<2>(mode_matrix(c, 0, c.Ro_ohm.nominal), mode_matrix(c, 1, c.Ro_ohm.nominal),
-                       input_matrix(c), Ts);
+ExactModes<2> converter_modes(const Circuit& c, double Ts) { return converter_modes(c, Ts, c.Ro_ohm.nominal); }
+
+ExactModes<2> converter_modes(const Circuit& c, double Ts, double Ro_ohm) {
+  std::array<ExactModes<2>::Mode, ExactModes<2>::kMaxModes> m;
+  const int count = c.parasitics.rectifier == Rectifier::Diode ? 3 : 2;
+  for (int k = 0; k < count; ++k)
+    m[static_cast<size_t>(k)] = {mode_matrix(c, k, Ro_ohm), mode_input_matrix(c, k, Ro_ohm), mode_offset(c, k)};
+  return ExactModes<2>(m, count, Ts);
+}
+
+PlantOutput plant_output(const Circuit& c, double Ro_ohm) {
+  PlantOutput po;
+  po.r_C_ohm = c.parasitics.r_C_ohm;
+  po.rho = Ro_ohm / (Ro_ohm + po.r_C_ohm);
+  po.diode = c.parasitics.rectifier == Rectifier::Diode;
+  po.v_f_V = po.diode ? c.parasitics.v_f_V : 0.0;
+  return po;
 }
 
 ExactModes<3> pv_converter_modes(const Circuit& c, double Cin_F, double Ts) {

@@ -56,11 +56,19 @@ RunSetup make_run_setup(const Design& design, const Scenario& sc, const SimOptio
   ls.ctrl_every = static_cast<int>(every);
   ls.decimation = effective_decimation(design, sc, options);
   ls.event_located = options.event_located.value_or(ss.event_located);
-  if (ls.event_located) {
+  const Parasitics& q = cfg.circuit.parasitics;
+  if (sc.pv_battery && !q.ideal())
+    throw ConfigError("circuit.parasitics", "given",
+                      "scenario " + sc.name + " (PV array and battery) models the ideal converter only: "
+                      "parasitics are not modelled there yet (docs/plant.md)");
+  ls.plant = plant_output(cfg.circuit, cfg.circuit.Ro_ohm.nominal);
+  // The diode's conduction changes are located inside steps in every mode of the simulator.
+  if (ls.event_located || ls.plant.diode) {
     const ExactModes<2> m = converter_modes(cfg.circuit, ls.Ts_s);
     if (!m.supports_series())
       throw ConfigError("simulation.Ts", format_number(ss.Ts_s),
-                        "too long for event-located switching (needs Ts·‖A_σ‖∞ ≤ 4)");
+                        std::string("too long for ") + (ls.event_located ? "event-located switching" : "locating the diode's events") +
+                            " (needs Ts·‖A_σ‖∞ ≤ 4)");
   }
   const NoiseSettings& nz = ss.noise;
   st.noise_on = options.noise.value_or(true) && nz.power > 0.0 && nz.seen_by != NoiseSeenBy::None;

@@ -21,7 +21,7 @@ double sliding_pole(const Circuit& c, const Matrix2& P, const Vector2& p) {
   const Vector2 Dx = D * x_star;
   // w' D x* = (D x*)' P (D x*) > 0 for P ≻ 0, so the projection is well defined.
   const Matrix2 projector = Matrix2::Identity() - Dx * w.transpose() / w.dot(Dx);
-  const Matrix2 M = projector * averaged_matrix(c, sigma_star(c, p(0)), c.Ro_ohm.nominal);
+  const Matrix2 M = projector * averaged_matrix(c, sigma_star(c, p, c.Ro_ohm.nominal), c.Ro_ohm.nominal);
   // w' M = 0: one eigenvalue is exactly 0, so the other one is the trace.
   return M.trace();
 }

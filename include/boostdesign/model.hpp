@@ -56,31 +56,64 @@ struct Circuit {
   Ratings ratings;        // default: not rated
 };
 
-// A_σ for a given load resistance (DESIGN.md §1).
-Matrix2 mode_matrix(const Circuit& c, int sigma, double Ro_ohm);
-// G, the parameter input matrix (DESIGN.md §1).
+// The modes of the plant (docs/plant.md): 0 = off (the rectifier conducts iL), 1 = on (the
+// switch conducts iL), 2 = discontinuous conduction (diode rectifier only: iL = 0, the
+// capacitor feeds the load alone). The controller's σ selects 0 or 1.
+inline constexpr int kModeOff = 0, kModeOn = 1, kModeDcm = 2;
+
+// State x = [iL, vC] (vC the capacitor voltage: vo itself when r_C = 0), p = [vin, iLoad].
+// Mode m is affine, x' = A_m x + G_m p + f_m (docs/plant.md §1, with ρ = Ro/(Ro + r_C)):
+//   on:  L iL' = vin - (r_L + r_on) iL,                      C vC' = -(vC + Ro iLoad)/(Ro + r_C)
+//   off: L iL' = vin - (r_L + r_rect) iL - v_rect - vo,       C vC' = (Ro(iL - iLoad) - vC)/(Ro + r_C)
+//   dcm: iL' = 0,                                            C vC' as in "on"
+// with the measured output vo = ρ (vC + r_C (iD - iLoad)), iD = iL in "off", else 0;
+// r_rect = r_on (synchronous) or r_d (diode), v_rect = 0 (synchronous) or v_f (diode).
+// A_σ for a given load resistance (DESIGN.md §1 when every parasitic is 0).
+Matrix2 mode_matrix(const Circuit& c, int mode, double Ro_ohm);
+// G, the parameter input matrix of the design model at the nominal Ro (DESIGN.md §1). With ESR
+// the "off" mode adds ρ r_C/L iLoad to iL' (mode_input_matrix): the design model leaves it out.
 Matrix2 input_matrix(const Circuit& c);
-// D = A1 - A0 (independent of Ro).
+// G_m of the plant mode m at a load resistance, exact.
+Matrix2 mode_input_matrix(const Circuit& c, int mode, double Ro_ohm);
+// f_m: the constant drive of mode m (the diode's forward voltage in "off"), 1/s units of x'.
+Vector2 mode_offset(const Circuit& c, int mode);
+// D = A1 - A0 at the nominal Ro.
 Matrix2 switch_difference(const Circuit& c);
 // Averaged model A(σ̄) = σ̄ A1 + (1-σ̄) A0.
 Matrix2 averaged_matrix(const Circuit& c, double sigma_bar, double Ro_ohm);
+// Measured output voltage vo of state x in mode m (docs/plant.md §1): x(1) when r_C = 0.
+double output_voltage(const Circuit& c, double Ro_ohm, int mode, double iL_A, double vC_V, double iload_A);
 
-// Steady-state duty σ* = 1 - vin/vo* (DESIGN.md §2; needs vin < vo*).
+// Steady-state duty σ* = 1 - vin/vo* of the ideal converter (DESIGN.md §2; needs vin < vo*).
 double sigma_star(const Circuit& c, double vin_V);
+// σ* of the lossy averaged model at p and Ro (docs/plant.md §2): the larger root d' = 1 - σ* of
+// (vo* + v_rect) d'² - (vin - (r_rect - r_on) Io) d' + (r_L + r_on) Io = 0, Io = vo*/Ro + iLoad;
+// NaN when vo* is beyond the converter's maximum gain at p. The ideal formula when lossless.
+double sigma_star(const Circuit& c, const Vector2& p, double Ro_ohm);
+// The largest averaged vo the lossy converter reaches at p and Ro (V), over every duty; +inf
+// when lossless.
+double max_output_voltage(const Circuit& c, const Vector2& p, double Ro_ohm);
 
 struct DutyBounds {
-  double sigma_star_min = 0.0;  // 1 - vin+/vo*
-  double sigma_star_max = 0.0;  // 1 - vin-/vo*
+  double sigma_star_min = 0.0;  // 1 - vin+/vo* (lossless); the smallest σ* over the box otherwise
+  double sigma_star_max = 0.0;  // 1 - vin-/vo* (lossless); the largest σ* over the box otherwise
   double sigma_star_nominal = 0.0;
 };
 DutyBounds duty_bounds(const Circuit& c);
+// The corner of vin × iLoad × Ro where vo* is furthest beyond reach, if it is anywhere.
+struct ReachCheck {
+  bool reachable = true;
+  double vin_V = 0.0, iload_A = 0.0, Ro_ohm = 0.0;  // the corner of the lowest max_output_voltage
+  double vo_max_V = 0.0;                             // its largest reachable vo
+};
+ReachCheck check_reachable(const Circuit& c);
 
-// x*(p) = -A(σ*)^-1 G p at the nominal Ro (DESIGN.md §2, not the paper's printed
-// formula: see Errata 1). p = [vin, iLoad].
+// x*(p) = -A(σ*)^-1 (G p + (1 - σ*) f_off) at the nominal Ro (DESIGN.md §2, not the paper's
+// printed formula: see Errata 1). p = [vin, iLoad].
 Vector2 equilibrium(const Circuit& c, const Vector2& p);
 // Same, for an explicit load resistance.
 Vector2 equilibrium(const Circuit& c, const Vector2& p, double Ro_ohm);
-// Residual A(σ*)x* + G p of an equilibrium (≈ 0 for a correct x*).
+// Residual A(σ*)x* + G p + (1 - σ*) f_off of an equilibrium (≈ 0 for a correct x*).
 Vector2 equilibrium_residual(const Circuit& c, const Vector2& p, const Vector2& x_star,
                              double Ro_ohm);
 
@@ -103,7 +136,7 @@ struct OperatingPoint {
 void affine_expm1(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, double t, Eigen::MatrixXd& PhiMinusI,
                   Eigen::MatrixXd& Gam);
 
-// Affine drift of mode σ at x*: b_σ = A_σ x* + G p (DESIGN.md §4).
+// Affine drift of mode σ at x*: b_σ = A_σ x* + G p + f_σ (DESIGN.md §4).
 Vector2 mode_drift(const Circuit& c, int sigma, const Vector2& x_star, const Vector2& p);
 
 }  // namespace boostdesign
