@@ -24,7 +24,8 @@
 namespace boostdesign {
 
 Vector2 reference_equilibrium(const Circuit& c, const Vector2& p, double v_r) {
-  return {v_r * (v_r / c.Ro_ohm.nominal + p(1)) / p(0), v_r};
+  const double Io = v_r / c.Ro_ohm.nominal + p(1);
+  return {v_r * Io / equivalent_input_voltage(loss_coefficients(c), p(0), p(1), v_r, Io), v_r};
 }
 
 const char* to_string(SteadyStateMethod m) {

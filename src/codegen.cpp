@@ -401,6 +401,16 @@ std::string params_header(const Design& d, Precision precision) {
   e.scalar("inv_Ro", rz.inv_Ro_per_ohm, "1 / Ro (1/Ohm): iL* = v_r (v_r inv_Ro + p2) / p1");
   e.scalar("p1_floor_V", rz.p1_floor_V,
            "lower bound on p_hat[0] in x*(p_hat) (V): 0.01 vin_min, keeps iL* finite and v > 0");
+  if (rz.loss.lossy) {
+    os << "/* The lossy converter (docs/plant.md section 2): v = max(u, p1_floor_V) with u = v_r d', d' the\n"
+       << " * larger root of a d'^2 - b d' + c = 0, a = v_rect + rho (v_r - r_C p2), b = p1 - r_off Io,\n"
+       << " * c = r_on_path Io, Io = v_r inv_Ro + p2 (the duty of the lossy averaged model). */\n";
+    e.scalar("loss_v_rect_V", rz.loss.v_rect_V, "rectifier forward voltage in the off mode (V)");
+    e.scalar("loss_rho", rz.loss.rho, "Ro / (Ro + r_C)");
+    e.scalar("loss_r_C", rz.loss.r_C_ohm, "capacitor ESR (Ohm)");
+    e.scalar("loss_r_off", rz.loss.r_off_ohm, "r_rect - r_on + rho r_C (Ohm)");
+    e.scalar("loss_r_on_path", rz.loss.r_on_path_ohm, "r_L + r_on (Ohm)");
+  }
   os << "/* start-up/stall rule: control periods without a command change before the band is dropped */\n"
      << "#define " << n.P << "_STALL_SAMPLES " << rz.stall_samples << "L\n"
      << "/* threshold dither (docs/calibration.md): xorshift32 state at init */\n"
@@ -487,6 +497,14 @@ std::string controller_header(const Design& d, Precision precision) {
   const bool shaping = rz.dither_rel > 0.0;  // timing-error shaping of the sampled comparator
   std::ostringstream os;
   (void)precision;  // the scalar type is chosen by the params header this one includes
+  // v = max(u, p1_floor_V), u = p_hat[0] for the ideal converter, the lossy u otherwise.
+  auto v_expr = [&](const std::string& vin, const std::string& iload, const std::string& v_r,
+                    const std::string& target) {
+    const std::string floor = p + "_p1_floor_V";
+    if (!rz.loss.lossy) return "    " + target + " = (" + vin + " > " + floor + ") ? " + vin + " : " + floor + ";\n";
+    return "    " + target + " = " + p + "_equivalent_vin(" + vin + ", " + iload + ", " + v_r + ");\n    " + target +
+           " = (" + target + " > " + floor + ") ? " + target + " : " + floor + ";\n";
+  };
 
   os << banner_common(d, pr, controller_header_name(d), "switching controller");
   os << "/*\n"
@@ -606,6 +624,20 @@ std::string controller_header(const Design& d, Precision precision) {
      << "{\n"
      << "    return (v < lo) ? lo : ((v > hi) ? hi : v);\n"
      << "}\n\n";
+  if (rz.loss.lossy)
+    os << "#include <math.h>\n#if BD_REAL_IS_FLOAT\n#define " << n.P << "_SQRT sqrtf\n#else\n#define " << n.P
+       << "_SQRT sqrt\n#endif\n"
+       << "/* u(p_hat, v_r): the equivalent input voltage of the lossy converter (params header). Beyond\n"
+       << " * the maximum gain (no real root) the duty of the maximum gain, d' = b / (2 a). */\n"
+       << "static inline BD_REAL " << p << "_equivalent_vin(BD_REAL vin_hat, BD_REAL iload_hat, BD_REAL v_r)\n"
+       << "{\n"
+       << "    BD_REAL io = (v_r * " << p << "_inv_Ro) + iload_hat;\n"
+       << "    BD_REAL a = " << p << "_loss_v_rect_V + (" << p << "_loss_rho * (v_r - (" << p << "_loss_r_C * iload_hat)));\n"
+       << "    BD_REAL b = vin_hat - (" << p << "_loss_r_off * io);\n"
+       << "    BD_REAL disc = (b * b) - ((" << R << "(4.0) * a) * (" << p << "_loss_r_on_path * io));\n"
+       << "    if (!(a > " << R << "(0.0))) return vin_hat;\n"
+       << "    return (v_r * (b + ((disc > " << R << "(0.0)) ? " << n.P << "_SQRT" << "(disc) : " << R << "(0.0)))) / (" << R << "(2.0) * a);\n"
+       << "}\n\n";
 
   // h and vo_offset lookup, specialised at generation time to the grid shape (one node on an
   // axis: no interpolation along it).
@@ -676,7 +708,7 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    BD_REAL h_band; /* v h (1 + dither) (V/s) */\n"
      << "    h = " << h_expr("vin_hat", "iload_hat", "&vo_offset") << ";\n"
      << "    v_r = " << p << "_vo_ref_V + vo_offset;\n"
-     << "    v = (vin_hat > " << p << "_p1_floor_V) ? vin_hat : " << p << "_p1_floor_V;\n"
+     << v_expr("vin_hat", "iload_hat", "v_r", "v")
      << "    iL_num = v_r * ((v_r * " << p << "_inv_Ro) + iload_hat);\n"
      << "    vrp = v_r * v;\n"
      << "    st->dither_slow ^= st->dither_slow << 13; /* xorshift32, one word per slow period */\n"
@@ -776,9 +808,10 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    st->p_init[1] = iload0;\n"
      << "    st->p_hat[0] = vin0;\n"
      << "    st->p_hat[1] = iload0;\n"
-     << "    st->vin_used = (vin0 > " << p << "_p1_floor_V) ? vin0 : " << p << "_p1_floor_V;\n"
+     << (rz.loss.lossy ? "" : "    st->vin_used = (vin0 > " + p + "_p1_floor_V) ? vin0 : " + p + "_p1_floor_V;\n")
      << "    st->s_scaled = " << R << "(0.0);\n"
      << "    st->h = " << h_expr("vin0", "iload0", "&vo_offset") << ";\n"
+     << (rz.loss.lossy ? v_expr("vin0", "iload0", "(" + p + "_vo_ref_V + vo_offset)", "st->vin_used") : "")
      << "    st->h_scaled = st->h * st->vin_used;\n"
      << "    (void)vo_offset;\n"
      << "    st->since_switch = " << n.P << "_STALL_SAMPLES;\n"
@@ -886,7 +919,7 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    h = " << h_expr("vin_hat", "iload_hat", "&vo_offset") << ";\n"
      << "    v_r = " << p << "_vo_ref_V + vo_offset;\n"
      << "    /* 4. surface times v = max(p_hat[0], p1_floor) > 0 (DESIGN.md sections 2 and 4) */\n"
-     << "    v = (vin_hat > " << p << "_p1_floor_V) ? vin_hat : " << p << "_p1_floor_V;\n"
+     << v_expr("vin_hat", "iload_hat", "v_r", "v")
      << "    y0 = (" << p << "_PD[0][0] * iL_meas) + (" << p << "_PD[0][1] * vo_meas);\n"
      << "    y1 = (" << p << "_PD[1][0] * iL_meas) + (" << p << "_PD[1][1] * vo_meas);\n"
      << "    s_scaled = (((v * iL_meas) - (v_r * ((v_r * " << p << "_inv_Ro) + iload_hat))) * y0)\n"

@@ -45,6 +45,7 @@ SwitchingController::SwitchingController(const Design& design, EstimatorForm for
   vo_ref_ = rz.vo_ref_V;
   inv_Ro_ = rz.inv_Ro_per_ohm;
   p1_floor_ = rz.p1_floor_V;
+  loss_ = rz.loss;
   p_known_ = nominal_parameters(cfg.circuit);
   h_scheduled_ = rz.h_scheduled;
   h_nominal_ = rz.h_nominal;
@@ -171,8 +172,10 @@ void SwitchingController::publish() {
   double offset = vo_offset_nominal_;
   const double h = h_scheduled_ ? lookup_h(p_hat_[0], p_hat_[1], offset) : h_nominal_;
   const double vo_r = vo_ref_ + offset;
-  const double p1c = p_hat_[0] > p1_floor_ ? p_hat_[0] : p1_floor_;
-  const double iL_num = vo_r * (vo_r * inv_Ro_ + p_hat_[1]);
+  const double Io = vo_r * inv_Ro_ + p_hat_[1];
+  const double u = equivalent_input_voltage(loss_, p_hat_[0], p_hat_[1], vo_r, Io);
+  const double p1c = u > p1_floor_ ? u : p1_floor_;
+  const double iL_num = vo_r * Io;
   dither_ ^= dither_ << 13;  // xorshift32, one word per slow period
   dither_ ^= dither_ >> 17;
   dither_ ^= dither_ << 5;

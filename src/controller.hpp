@@ -34,7 +34,8 @@ enum class EstimatorForm {
 //      period spent in σ = 1 (0 or 1 with a sampled comparator; event-located switching blends
 //      the two modes' tables by it);
 //   2. p̂_k = Cξ ξ_k + Dξ x_k (Dξ = C_p κ for the basic form, 0 for the filtered one);
-//   3. x*(p̂) = [v_r (v_r/Ro + p̂2) / max(p̂1, p1_floor), v_r], v_r = vo* + vo_offset(p̂)
+//   3. x*(p̂) = [v_r (v_r/Ro + p̂2) / max(u, p1_floor), v_r], v_r = vo* + vo_offset(p̂), u = p̂1
+//      (the lossy converter: u = v_r (1 - σ*(p̂)), docs/plant.md §2)
 //      (DESIGN.md §2 with the calibrated reference correction);
 //   4. h = schedule(p̂) (bilinear, clamped) or h_nominal, dithered by h a (u_k - 1/2) for a
 //      sampled comparator (realization.hpp); the band is dropped (h = 0) while the command has
@@ -215,8 +216,10 @@ class SwitchingController {
     double offset = vo_offset_nominal_;
     h_ = h_scheduled_ ? lookup_h(p_hat_[0], p_hat_[1], offset) : h_nominal_;
     vo_r_ = vo_ref_ + offset;
-    p1c_ = p_hat_[0] > p1_floor_ ? p_hat_[0] : p1_floor_;
-    iL_num_ = vo_r_ * (vo_r_ * inv_Ro_ + p_hat_[1]);
+    const double Io = vo_r_ * inv_Ro_ + p_hat_[1];
+    const double u = equivalent_input_voltage(loss_, p_hat_[0], p_hat_[1], vo_r_, Io);
+    p1c_ = u > p1_floor_ ? u : p1_floor_;
+    iL_num_ = vo_r_ * Io;
   }
   // s·p1c = (iL·p1c - iL_num)·(PD x)_0 + (vo - v_r)·p1c·(PD x)_1.
   double surface_scaled_at(double iL_A, double vo_V) const {
@@ -330,6 +333,7 @@ class SwitchingController {
 
   double M_[4] = {0, 0, 0, 0};  // P D, row-major
   double vo_ref_ = 0, inv_Ro_ = 0, p1_floor_ = 0;
+  LossCoefficients loss_;  // the lossy x* (docs/plant.md §2); lossless: u = p̂1
   Vector2 p_known_ = Vector2::Zero();
   bool h_scheduled_ = false;
   double h_nominal_ = 0, vo_offset_nominal_ = 0;

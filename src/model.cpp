@@ -155,6 +155,19 @@ ReachCheck check_reachable(const Circuit& c) {
   return r;
 }
 
+LossCoefficients loss_coefficients(const Circuit& c) {
+  LossCoefficients k;
+  if (lossless_averaged(c)) return k;
+  const Parasitics& q = c.parasitics;
+  k.lossy = true;
+  k.v_rect_V = rectifier_drop(q);
+  k.rho = esr_ratio(c, c.Ro_ohm.nominal);
+  k.r_C_ohm = q.r_C_ohm;
+  k.r_off_ohm = rectifier_resistance(q) - q.r_on_ohm + k.rho * q.r_C_ohm;
+  k.r_on_path_ohm = q.r_L_ohm + q.r_on_ohm;
+  return k;
+}
+
 namespace {
 // Ḡ p + d' f_off of the averaged model (exactly G p when lossless).
 Vector2 averaged_drive(const Circuit& c, const Vector2& p, double sigma, double Ro_ohm) {

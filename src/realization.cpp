@@ -22,6 +22,7 @@ ControllerRealization realize_controller(const Design& d, double period_s, bool 
   r.vo_ref_V = c.vo_ref_V;
   r.inv_Ro_per_ohm = 1.0 / c.Ro_ohm.nominal;
   r.p1_floor_V = equilibrium_coefficients(c).p1_floor_V;
+  r.loss = loss_coefficients(c);
   r.h_scheduled = cfg.simulation.h_scheduled;
   r.schedule = d.schedule;
   if (r.schedule.vo_offset.empty()) r.schedule.vo_offset.assign(r.schedule.h.size(), 0.0);

@@ -201,11 +201,14 @@ struct ControllerRealization {
   double period_s = 0.0;             // control period T = 1/f_ctrl, s
   bool continuous_comparator = false;  // comparator acts between samples (simulation.event_located)
   Matrix2 PD = Matrix2::Zero();      // P D: s(x) = (x - x*)' P D x (DESIGN.md §4)
-  // x*(p̂) = [v_r (v_r/Ro + p̂2) / max(p̂1, p1_floor), v_r], v_r = vo* + vo_offset(p̂) (DESIGN.md §2
+  // x*(p̂) = [v_r (v_r/Ro + p̂2) / max(u, p1_floor), v_r], v_r = vo* + vo_offset(p̂), u = p̂1 for the
+  // ideal converter (DESIGN.md §2
   // with the reference correction of the calibration).
   double vo_ref_V = 0.0;
   double inv_Ro_per_ohm = 0.0;       // 1 / Ro nominal
   double p1_floor_V = 0.0;
+  // With losses max(p̂1, ·) holds the equivalent input voltage u(p̂, v_r) instead (docs/plant.md §2).
+  LossCoefficients loss;
   bool h_scheduled = true;           // h and vo_offset from the tables (else the nominal values)
   HysteresisSchedule schedule;       // h (1/s) and vo_offset (V) on the uniform (vin, iLoad) grid
   double h_nominal = 0.0;            // at the nominal p, 1/s

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Dense>
+#include <cmath>
 
 namespace boostdesign {
 
@@ -107,6 +108,29 @@ struct ReachCheck {
   double vo_max_V = 0.0;                             // its largest reachable vo
 };
 ReachCheck check_reachable(const Circuit& c);
+
+// The controller's x*(p) = [v_r Io / u, v_r], Io = v_r/Ro + p2 (DESIGN.md §2 in the controller's
+// form): u is the "equivalent input voltage", p1 for the ideal converter and u = v_r d' with d' =
+// 1 - σ* of the lossy averaged model otherwise (docs/plant.md §2), at the nominal Ro.
+struct LossCoefficients {
+  bool lossy = false;
+  double v_rect_V = 0.0;      // rectifier drop in "off"
+  double rho = 1.0;           // Ro/(Ro + r_C)
+  double r_C_ohm = 0.0;
+  double r_off_ohm = 0.0;     // r_rect - r_on + ρ r_C: the Io coefficient of b
+  double r_on_path_ohm = 0.0; // r_L + r_on: the Io coefficient of c0
+};
+LossCoefficients loss_coefficients(const Circuit& c);
+// u(p1, p2, v_r); Io = v_r inv_Ro + p2. Beyond the maximum gain (no real root) the duty of the
+// maximum gain, d' = b/(2a): the estimate p̂ of a transient may lie there.
+inline double equivalent_input_voltage(const LossCoefficients& k, double p1, double p2, double v_r, double Io) {
+  if (!k.lossy) return p1;
+  const double a = k.v_rect_V + k.rho * (v_r - k.r_C_ohm * p2);
+  const double b = p1 - k.r_off_ohm * Io;
+  const double disc = b * b - 4.0 * a * (k.r_on_path_ohm * Io);
+  if (!(a > 0.0)) return p1;
+  return v_r * (b + (disc > 0.0 ? std::sqrt(disc) : 0.0)) / (2.0 * a);
+}
 
 // x*(p) = -A(σ*)^-1 (G p + (1 - σ*) f_off) at the nominal Ro (DESIGN.md §2, not the paper's
 // printed formula: see Errata 1). p = [vin, iLoad].
