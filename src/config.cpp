@@ -327,8 +327,24 @@ std::string read_name(const Obj& root) {
   return name;
 }
 
+// circuit.ratings (optional): component limits that validation checks every run against; an
+// absent rating is 0 (not rated). The capacitor and switch must at least hold vo* itself.
+Ratings read_ratings(const Obj& circuit, const Number& vo_ref) {
+  const Obj r = section(circuit, "ratings", {"vo_max", "iL_max"}, false);
+  Ratings ratings;
+  if (find(r, "vo_max")) {
+    const Number vo_max = read_number(r, "vo_max", Unit::Volt, kPositive);
+    if (!(vo_max.value > vo_ref.value))
+      fail(vo_max.path, vo_max.text, "must be above " + vo_ref.path + " = " + vo_ref.text +
+                                         " (the output sits at vo* in steady state)");
+    ratings.vo_max_V = vo_max.value;
+  }
+  if (find(r, "iL_max")) ratings.iL_max_A = read_number(r, "iL_max", Unit::Ampere, kPositive).value;
+  return ratings;
+}
+
 Circuit read_circuit(const Obj& root) {
-  const Obj c = section(root, "circuit", {"L", "C", "Ro", "vin", "iload", "vo_ref"}, true);
+  const Obj c = section(root, "circuit", {"L", "C", "Ro", "vin", "iload", "vo_ref", "ratings"}, true);
   Circuit circuit;
   const Number L = read_number(c, "L", Unit::Henry, kPositive);
   if (L.value < limits::kMinInductance_H || L.value > limits::kMaxInductance_H)
@@ -347,6 +363,7 @@ Circuit read_circuit(const Obj& root) {
   // A boost converter only steps up: σ* = 1 - vin/vo* must stay in (0, 1) (DESIGN.md §2).
   if (vin.max.value >= vo_ref.value)
     fail(vin.max.path, vin.max.text, "must be below " + vo_ref.path + " = " + vo_ref.text);
+  circuit.ratings = read_ratings(c, vo_ref);
   return circuit;
 }
 
@@ -707,6 +724,11 @@ json resolved_config(const Config& cfg) {
         {"load_limit", cfg.firmware.load_limit}}},
   };
   if (cfg.firmware.core_clock_Hz > 0.0) out["firmware"]["core_clock"] = cfg.firmware.core_clock_Hz;
+  // Only the ratings given: a config without them resolves to the same bytes as before they existed.
+  json ratings = json::object();
+  if (c.ratings.vo_max_V > 0.0) ratings["vo_max"] = c.ratings.vo_max_V;
+  if (c.ratings.iL_max_A > 0.0) ratings["iL_max"] = c.ratings.iL_max_A;
+  if (!ratings.empty()) out["circuit"]["ratings"] = ratings;
   if (cfg.extra.is_object())
     for (auto it = cfg.extra.begin(); it != cfg.extra.end(); ++it) out[it.key()] = it.value();
   return out;

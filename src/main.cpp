@@ -104,7 +104,8 @@ int run_synth(const SynthArgs& a) {
     std::cout << bd::design_summary(r.design);
     if (r.validation)
       std::cout << "  validation    " << (r.validation->pass ? "passed" : "FAILED") << ": " << r.validation->reason
-                << '\n';
+                << '\n'
+                << bd::excursion_summary(*r.validation);
     std::cout << "  outputs       " << r.out_dir << "/\n";
   }
   return exit_code_for(r);
@@ -131,12 +132,14 @@ void print_metrics(const bd::SimResult& r) {
   std::printf("%s: %s, %.4g s simulated, %ld steps, %ld switch events%s%s\n", r.scenario.c_str(),
               bd::to_string(r.status), r.t_stop_s, r.steps, r.switch_count, r.message.empty() ? "" : ": ",
               r.message.c_str());
-  std::printf("  %-17s %10s %10s %10s %9s %10s %10s %11s %11s %8s\n", "segment [s]", "vo_mean V", "vo_err V",
-              "ripple V", "iL_mean A", "fs kHz", "settle ms", "p1_hat_err", "p2_hat_err", "switches");
+  std::printf("  %-17s %10s %10s %10s %9s %10s %10s %11s %11s %8s %9s %9s %9s\n", "segment [s]", "vo_mean V",
+              "vo_err V", "ripple V", "iL_mean A", "fs kHz", "settle ms", "p1_hat_err", "p2_hat_err", "switches",
+              "vo_peak V", "vo_min V", "iL_peak A");
   for (const bd::SegmentMetrics& m : r.segments)
-    std::printf("  %7.4f - %7.4f %10.3f %10.4f %10.4f %9.3f %10.2f %10.3f %11.4g %11.4g %8ld\n", m.t_start,
-                m.t_end, m.vo_mean, m.vo_error, m.vo_ripple_pp, m.iL_mean, 1e-3 * m.fs_avg, 1e3 * m.settling_time,
-                m.p1_hat_error, m.p2_hat_error, static_cast<long>(m.switch_count));
+    std::printf("  %7.4f - %7.4f %10.3f %10.4f %10.4f %9.3f %10.2f %10.3f %11.4g %11.4g %8ld %9.2f %9.2f %9.3f\n",
+                m.t_start, m.t_end, m.vo_mean, m.vo_error, m.vo_ripple_pp, m.iL_mean, 1e-3 * m.fs_avg,
+                1e3 * m.settling_time, m.p1_hat_error, m.p2_hat_error, static_cast<long>(m.switch_count), m.vo_peak,
+                m.vo_min, m.iL_peak);
   if (r.pv_battery) {
     const bd::PvBatteryMetrics& b = *r.pv_battery;
     std::printf("  vin range [%.2f, %.2f] V (%s the design box); battery SoC %.4f -> %.4f, %.2f V, %.3f A at the end\n",

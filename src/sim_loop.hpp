@@ -120,9 +120,12 @@ class ExactModes {
 };
 
 // The converter's modes (DESIGN.md §1): state [iL, vo], u = p = [vin, iLoad].
+// The 2-argument form is the plant at circuit.Ro.nominal; validation's Ro corners pass Ro_ohm.
 ExactModes<2> converter_modes(const Circuit& c, double Ts);
+ExactModes<2> converter_modes(const Circuit& c, double Ts, double Ro_ohm);
 // S3: state [iL, vo, vin] with Cin vin' = i_pv - iL, u = [i_pv, iLoad] (i_pv held over a step).
 ExactModes<3> pv_converter_modes(const Circuit& c, double Cin_F, double Ts);
+ExactModes<3> pv_converter_modes(const Circuit& c, double Cin_F, double Ts, double Ro_ohm);
 
 // ---------------------------------------------------------------------------------------
 // Drives: what the plant sees over each step (u) and the true p = [vin, iLoad].
@@ -141,7 +144,8 @@ class ProfileDrive {
  public:
   static constexpr int N = 2;
   using VecN = Eigen::Matrix<double, N, 1>;
-  ProfileDrive(const Scenario& sc, const Circuit& c, double Ts, long n_steps);
+  // Ro_ohm: the plant's load resistance (RunSetup::plant_Ro_ohm).
+  ProfileDrive(const Scenario& sc, const Circuit& c, double Ts, long n_steps, double Ro_ohm);
   const ExactModes<N>& modes() const { return modes_; }
   void update(long k, const VecN&) {
     if (k >= next_k_) {  // a new piece starts in either channel
@@ -179,7 +183,7 @@ class PvBatteryDrive {
  public:
   static constexpr int N = 3;
   using VecN = Eigen::Matrix<double, N, 1>;
-  PvBatteryDrive(const Scenario& sc, const Circuit& c, double Ts);
+  PvBatteryDrive(const Scenario& sc, const Circuit& c, double Ts, double Ro_ohm);
   const ExactModes<N>& modes() const { return modes_; }
   // PV current at the step start, battery current from the CC-CV profile at the step
   // midpoint, iLoad = P_bat / (η vo); then the battery advances over the step.
@@ -223,6 +227,7 @@ struct BlockSums {
   long n = 0;
   double vo = 0, iL = 0, p1_hat = 0, p2_hat = 0, p1 = 0, p2 = 0;
   double vo_min = HUGE_VAL, vo_max = -HUGE_VAL;
+  double iL_abs_max = 0;  // max |iL|, A (component stress)
   void add(double vo_V, double iL_A, double p1_hat_V, double p2_hat_A, double p1_V, double p2_A) {
     ++n;
     vo += vo_V;
@@ -233,6 +238,8 @@ struct BlockSums {
     p2 += p2_A;
     vo_min = vo_V < vo_min ? vo_V : vo_min;
     vo_max = vo_V > vo_max ? vo_V : vo_max;
+    const double iL_abs = std::fabs(iL_A);
+    iL_abs_max = iL_abs > iL_abs_max ? iL_abs : iL_abs_max;
   }
 };
 
@@ -263,6 +270,8 @@ class MetricsAccumulator {
   void start_segment(long k, BlockSums& open, long switches);
   void close_segment(long k_stop, BlockSums& open, long switches);
   void update_next_event();
+  // Folds a block's extremes into the segment's (vo_peak, vo_min, iL_peak).
+  void fold_extremes(const BlockSums& b);
 
   static constexpr size_t kMaxBlocks = 8192;
   std::vector<long> bounds_;
@@ -280,6 +289,7 @@ class MetricsAccumulator {
   long block_min_ = 1, block_max_ = 1;
   BlockSums pre_window_;  // the part of the open block before the window start
   BlockSums window_;      // window sums (n unused: the window length follows from k)
+  double seg_vo_max_ = -HUGE_VAL, seg_vo_min_ = HUGE_VAL, seg_iL_abs_max_ = 0;  // whole segment
   std::vector<SegmentMetrics> done_;
 };
 
@@ -568,6 +578,7 @@ struct RunSetup {
   double noise_power = 0, noise_highpass_Hz = 0;
   std::vector<long> boundaries;  // segment start steps
   Eigen::Vector3d x0 = Eigen::Vector3d::Zero();  // [iL, vo, vin]
+  double plant_Ro_ohm = 0;  // the plant's load resistance, Ω (SimOptions::plant_Ro_ohm or Ro.nominal)
 };
 RunSetup make_run_setup(const Design& design, const Scenario& scenario, const SimOptions& options);
 // Fills the S3 metrics from the drive's run (vin range, battery state).
@@ -590,12 +601,12 @@ SimResult simulate_with(Controller& ctrl, const Design& design, const Scenario& 
   };
   LoopOutcome outcome;
   if (scenario.pv_battery) {
-    PvBatteryDrive drive(scenario, design.config.circuit, setup.loop.Ts_s);
+    PvBatteryDrive drive(scenario, design.config.circuit, setup.loop.Ts_s, setup.plant_Ro_ohm);
     const double soc0 = drive.soc();
     outcome = run_loop(ctrl, drive, setup.x0, setup.loop, np, metrics, emit);
     result.pv_battery = drive.metrics(design.config.circuit, soc0);
   } else {
-    ProfileDrive drive(scenario, design.config.circuit, setup.loop.Ts_s, setup.loop.n_steps);
+    ProfileDrive drive(scenario, design.config.circuit, setup.loop.Ts_s, setup.loop.n_steps, setup.plant_Ro_ohm);
     outcome = run_loop(ctrl, drive, Eigen::Vector2d(setup.x0.head<2>()), setup.loop, np, metrics, emit);
   }
   finish_result(design, scenario, setup, outcome, metrics, result);

@@ -38,7 +38,9 @@ void MetricsAccumulator::update_next_event() {
 void MetricsAccumulator::on_event(long k, BlockSums& open, long switches) {
   if (k >= next_boundary_) start_segment(k, open, switches);
   if (!in_window_ && k >= window_start_) {
-    // The open block's steps so far lie before the window; its min/max restart here.
+    // The open block's steps so far lie before the window; its min/max restart here (the
+    // segment's extremes keep them).
+    fold_extremes(open);
     pre_window_ = open;
     open.vo_min = HUGE_VAL;
     open.vo_max = -HUGE_VAL;
@@ -68,13 +70,23 @@ void MetricsAccumulator::start_segment(long k, BlockSums& open, long switches) {
   block_max_ = 20 * period_steps_;
   pre_window_ = BlockSums{};
   window_ = BlockSums{};
+  seg_vo_max_ = -HUGE_VAL;
+  seg_vo_min_ = HUGE_VAL;
+  seg_iL_abs_max_ = 0.0;
   in_window_ = false;
   seg_switches0_ = switches;
   open_ = true;
 }
 
+void MetricsAccumulator::fold_extremes(const BlockSums& b) {
+  seg_vo_max_ = std::max(seg_vo_max_, b.vo_max);
+  seg_vo_min_ = std::min(seg_vo_min_, b.vo_min);
+  seg_iL_abs_max_ = std::max(seg_iL_abs_max_, b.iL_abs_max);
+}
+
 void MetricsAccumulator::close_block(long k_end, BlockSums& b) {
   if (b.n == 0) return;
+  fold_extremes(b);
   if (in_window_) {
     window_.vo += b.vo - pre_window_.vo;
     window_.iL += b.iL - pre_window_.iL;
@@ -112,6 +124,10 @@ void MetricsAccumulator::close_segment(long k_stop, BlockSums& open, long switch
   close_block(k_stop, open);
   cur_.t_end = static_cast<double>(k_stop) * Ts_;
   cur_.switch_count = switches - seg_switches0_;
+  const bool any_step = seg_vo_max_ >= seg_vo_min_;  // a run stopped at the segment start has none
+  cur_.vo_peak = any_step ? seg_vo_max_ : NAN;
+  cur_.vo_min = any_step ? seg_vo_min_ : NAN;
+  cur_.iL_peak = any_step ? seg_iL_abs_max_ : NAN;
   const long w_n = in_window_ ? k_stop - window_start_ : 0;
   if (w_n > 0) {
     const double n = static_cast<double>(w_n);
@@ -184,7 +200,10 @@ nlohmann::json metrics_json(const SimResult& r) {
                     {"settled", s.settled},
                     {"t_window_start", number(s.t_window_start)},
                     {"vin_mean", number(s.vin_mean)},
-                    {"iload_mean", number(s.iload_mean)}});
+                    {"iload_mean", number(s.iload_mean)},
+                    {"vo_peak", number(s.vo_peak)},
+                    {"vo_min", number(s.vo_min)},
+                    {"iL_peak", number(s.iL_peak)}});
   }
   nlohmann::json j = {{"scenario", r.scenario},
                       {"status", to_string(r.status)},

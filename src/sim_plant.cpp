@@ -24,17 +24,22 @@ int series_terms(double rho) {
   return -1;
 }
 
-ExactModes<2> converter_modes(const Circuit& c, double Ts) {
-  return ExactModes<2>(mode_matrix(c, 0, c.Ro_ohm.nominal), mode_matrix(c, 1, c.Ro_ohm.nominal),
-                       input_matrix(c), Ts);
+ExactModes<2> converter_modes(const Circuit& c, double Ts) { return converter_modes(c, Ts, c.Ro_ohm.nominal); }
+
+ExactModes<2> converter_modes(const Circuit& c, double Ts, double Ro_ohm) {
+  return ExactModes<2>(mode_matrix(c, 0, Ro_ohm), mode_matrix(c, 1, Ro_ohm), input_matrix(c), Ts);
 }
 
 ExactModes<3> pv_converter_modes(const Circuit& c, double Cin_F, double Ts) {
+  return pv_converter_modes(c, Cin_F, Ts, c.Ro_ohm.nominal);
+}
+
+ExactModes<3> pv_converter_modes(const Circuit& c, double Cin_F, double Ts, double Ro_ohm) {
   Eigen::Matrix3d A[2];
   for (int s = 0; s < 2; ++s) {
     const double off = s ? 0.0 : 1.0;
     A[s] << 0.0, -off / c.L_H, 1.0 / c.L_H,                        // L iL' = vin - (1-σ) vo
-        off / c.C_F, -1.0 / (c.Ro_ohm.nominal * c.C_F), 0.0,     // C vo' = (1-σ) iL - vo/Ro - iLoad
+        off / c.C_F, -1.0 / (Ro_ohm * c.C_F), 0.0,               // C vo' = (1-σ) iL - vo/Ro - iLoad
         -1.0 / Cin_F, 0.0, 0.0;                                  // Cin vin' = i_pv - iL
   }
   Eigen::Matrix<double, 3, 2> B;
@@ -64,13 +69,13 @@ std::vector<ProfilePiece> profile_pieces(const Profile& p, double Ts, long n_ste
   return out;
 }
 
-ProfileDrive::ProfileDrive(const Scenario& sc, const Circuit& c, double Ts, long n_steps)
-    : modes_(converter_modes(c, Ts)),
+ProfileDrive::ProfileDrive(const Scenario& sc, const Circuit& c, double Ts, long n_steps, double Ro_ohm)
+    : modes_(converter_modes(c, Ts, Ro_ohm)),
       vin_(profile_pieces(sc.vin, Ts, n_steps)),
       iload_(profile_pieces(sc.iload, Ts, n_steps)) {}
 
-PvBatteryDrive::PvBatteryDrive(const Scenario& sc, const Circuit& c, double Ts)
-    : modes_(pv_converter_modes(c, sc.pv.Cin_F, Ts)), sc_(&sc), Ts_(Ts), battery_(sc.pv.battery, sc.pv.soc0) {
+PvBatteryDrive::PvBatteryDrive(const Scenario& sc, const Circuit& c, double Ts, double Ro_ohm)
+    : modes_(pv_converter_modes(c, sc.pv.Cin_F, Ts, Ro_ohm)), sc_(&sc), Ts_(Ts), battery_(sc.pv.battery, sc.pv.soc0) {
   v_bat_ = battery_.voltage(0.0);
 }
 

@@ -55,9 +55,13 @@ RunSetup make_run_setup(const Design& design, const Scenario& sc, const SimOptio
                       "must be an integer multiple of simulation.Ts = " + format_number(ss.Ts_s) + " s");
   ls.ctrl_every = static_cast<int>(every);
   ls.decimation = effective_decimation(design, sc, options);
+  // The plant's load; the controller keeps its design value, Ro.nominal (validation's Ro corners).
+  if (!(options.plant_Ro_ohm >= 0.0) || !std::isfinite(options.plant_Ro_ohm))
+    throw ConfigError("plant_Ro", format_number(options.plant_Ro_ohm), "must be a finite number > 0 (0: Ro.nominal)");
+  st.plant_Ro_ohm = options.plant_Ro_ohm > 0.0 ? options.plant_Ro_ohm : cfg.circuit.Ro_ohm.nominal;
   ls.event_located = options.event_located.value_or(ss.event_located);
   if (ls.event_located) {
-    const ExactModes<2> m = converter_modes(cfg.circuit, ls.Ts_s);
+    const ExactModes<2> m = converter_modes(cfg.circuit, ls.Ts_s, st.plant_Ro_ohm);
     if (!m.supports_series())
       throw ConfigError("simulation.Ts", format_number(ss.Ts_s),
                         "too long for event-located switching (needs Ts·‖A_σ‖∞ ≤ 4)");

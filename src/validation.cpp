@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
+#include <utility>
 
 #include "boostdesign/scenario.hpp"
 #include "interrupt.hpp"
@@ -32,14 +34,54 @@ double p_scale(const Range& r, double p) {
   return std::max({std::fabs(p), std::fabs(r.min), std::fabs(r.max), 1e-12});
 }
 
+// The load current beyond iLoad that a plant at Ro_plant draws compared with the controller's
+// model at Ro.nominal: vo (1/Ro_plant - 1/Ro.nominal). The estimator has no Ro of its own, so in
+// steady state p̂2 converges to iLoad plus this (it sees the load change as extra iLoad), and that
+// is the value p̂2 is judged against at the Ro corners. 0 at the nominal Ro.
+double unmodelled_load_A(const Circuit& c, double plant_Ro_ohm, double vo_V) {
+  if (plant_Ro_ohm == c.Ro_ohm.nominal) return 0.0;
+  return vo_V * (1.0 / plant_Ro_ohm - 1.0 / c.Ro_ohm.nominal);
+}
+
+// Component ratings (circuit.ratings): every segment's peaks, whole segment, against each rating given.
+void judge_ratings(const Ratings& rt, const std::string& run, int seg, const SegmentMetrics& s,
+                   ValidationResult& out) {
+  auto add = [&](const char* q, double peak, double rating, const char* unit) {
+    if (!(rating > 0.0)) return;  // not rated
+    ValidationCheck ch{run, seg, q, peak, rating, unit, std::isfinite(peak) && peak <= rating};
+    ch.t_start_s = s.t_start;
+    ch.t_end_s = s.t_end;
+    out.checks.push_back(ch);
+  };
+  add("vo_peak", s.vo_peak, rt.vo_max_V, "V");
+  add("iL_peak", s.iL_peak, rt.iL_max_A, "A");
+}
+
+// Keeps the worst overshoot and undershoot of vo over the runs so far.
+void track_excursions(double vo_ref, const std::string& run, const SimResult& r, bool power_up,
+                      ValidationResult& out) {
+  for (size_t i = 0; i < r.segments.size(); ++i) {
+    const SegmentMetrics& s = r.segments[i];
+    auto keep = [&](VoExcursion& worst, double deviation) {
+      if (!std::isfinite(deviation) || (worst.segment >= 0 && !(deviation > worst.deviation_V))) return;
+      worst = {deviation, run, static_cast<int>(i), s.t_start, s.t_end, power_up && i == 0};
+    };
+    keep(out.worst_overshoot, s.vo_peak - vo_ref);
+    keep(out.worst_undershoot, vo_ref - s.vo_min);
+  }
+}
+
 // Every check of one run; noisy runs are judged by the noisy criteria (config.validation).
-void judge(const Design& d, const std::string& run, const SimResult& r, bool noisy, ValidationResult& out) {
+void judge(const Design& d, const std::string& run, const SimResult& r, bool noisy, double plant_Ro_ohm,
+           ValidationResult& out) {
   const Config& cfg = d.config;
   const ValidationSettings& vs = cfg.validation;
   const double vo_tol = noisy ? vs.vo_tol_noisy_rel : vs.vo_tol_rel;
   const double fs_tol = noisy ? vs.fs_tol_noisy_rel : vs.fs_tol_rel;
   auto add = [&](int seg, const std::string& q, double value, double limit, const std::string& unit) {
     out.checks.push_back({run, seg, q, value, limit, unit, std::isfinite(value) && std::fabs(value) <= limit});
+    out.checks.back().t_start_s = r.segments[static_cast<size_t>(seg)].t_start;
+    out.checks.back().t_end_s = r.segments[static_cast<size_t>(seg)].t_end;
   };
   if (r.status != SimStatus::Completed) {
     out.checks.push_back({run, 0, "status", 0.0, 0.0, "", false});
@@ -54,8 +96,28 @@ void judge(const Design& d, const std::string& run, const SimResult& r, bool noi
     add(seg, "vo_error", s.vo_error, vo_tol * cfg.circuit.vo_ref_V, "V");
     add(seg, "fs_error", s.fs_avg - d.fs_target_Hz, fs_tol * d.fs_target_Hz, "Hz");
     add(seg, "p1_hat_error", s.p1_hat_error, vs.p_tol_rel * p_scale(cfg.circuit.vin_V, s.vin_mean), "V");
-    add(seg, "p2_hat_error", s.p2_hat_error, vs.p_tol_rel * p_scale(cfg.circuit.iload_A, s.iload_mean), "A");
+    const double extra_A = unmodelled_load_A(cfg.circuit, plant_Ro_ohm, s.vo_mean);
+    add(seg, "p2_hat_error", s.p2_hat_error - extra_A,
+        vs.p_tol_rel * p_scale(cfg.circuit.iload_A, s.iload_mean + extra_A), "A");
+    judge_ratings(cfg.circuit.ratings, run, seg, s, out);
   }
+}
+
+std::string check_text(const ValidationCheck& c) {
+  std::string t = c.run + " segment " + std::to_string(c.segment);
+  if (c.quantity == "status") return t + " status " + c.unit;
+  if (c.quantity == "vo_peak" || c.quantity == "iL_peak")
+    return t + " (" + fmt(c.t_start_s) + " .. " + fmt(c.t_end_s) + " s) " + c.quantity + " = " + fmt(c.value) +
+           " " + c.unit + " above the rating circuit.ratings." + (c.quantity == "vo_peak" ? "vo_max" : "iL_max") +
+           " = " + fmt(c.limit) + " " + c.unit;
+  return t + " " + c.quantity + " = " + fmt(c.value) + " " + c.unit + " (limit ±" + fmt(c.limit) + " " + c.unit + ")";
+}
+
+nlohmann::json excursion_json(const VoExcursion& e, double vo_ref) {
+  if (e.segment < 0) return nullptr;
+  return {{"deviation", e.deviation_V}, {"deviation_rel", e.deviation_V / vo_ref}, {"run", e.run},
+          {"segment", e.segment},       {"t_start", e.t_start_s},                  {"t_end", e.t_end_s},
+          {"from_power_up", e.from_power_up}};
 }
 
 }  // namespace
@@ -81,9 +143,16 @@ ValidationResult validate_design(const Design& d, const ValidationOptions& opt) 
   const Scenario s2 = time_scaled(scenario_s2(c), out.s2_time_scale);
   out.corner_t_end_s = std::max(5e-3, 3.0 * settle) / non_steady * opt.time_scale;
   const std::vector<Vector2> points = report_points(c);
+  // An uncertain load (Ro range) is certified at Ro.min and Ro.max: the corners run there too.
+  std::vector<std::pair<double, std::string>> loads = {{0.0, ""}};  // plant Ro (0: nominal), name suffix
+  if (c.Ro_ohm.min < c.Ro_ohm.max) {
+    loads.push_back({c.Ro_ohm.min, " Ro=" + fmt(c.Ro_ohm.min) + " \u03a9 (min)"});
+    loads.push_back({c.Ro_ohm.max, " Ro=" + fmt(c.Ro_ohm.max) + " \u03a9 (max)"});
+  }
   // Bounded work (issue 11): refuse before the first step, naming what sets the horizons.
   {
-    const double simulated = (s2.t_end_s + static_cast<double>(points.size() - 1) * out.corner_t_end_s);
+    const double corner_runs = static_cast<double>((points.size() - 1) * loads.size());
+    const double simulated = (s2.t_end_s + corner_runs * out.corner_t_end_s);
     const double steps = simulated / d.config.simulation.Ts_s;
     if (!(steps <= sim_limits::kMaxValidationSteps))
       throw ConfigError("validation", format_number(steps) + " steps",
@@ -92,34 +161,42 @@ ValidationResult validate_design(const Design& d, const ValidationOptions& opt) 
                             fmt(settle) + " s of the sliding poles and estimator.lambda) exceed the bound of " +
                             format_number(sim_limits::kMaxValidationSteps) + " steps per validation");
   }
-  auto run = [&](const std::string& name, const Scenario& sc) {
-    const SimResult r = simulate(d, sc, so);
+  out.vo_ref_V = c.vo_ref_V;
+  auto run = [&](const std::string& name, const Scenario& sc, double plant_Ro_ohm) {
+    SimOptions run_options = so;
+    run_options.plant_Ro_ohm = plant_Ro_ohm;
+    const SimResult r = simulate(d, sc, run_options);
     throw_if_interrupted();
     out.simulated_s += r.t_stop_s;
     out.steps += r.steps;
     out.runs.push_back({name, r.t_end_s, r.status, r.message, r.segments});
-    judge(d, name, r, noisy, out);
+    judge(d, name, r, noisy, plant_Ro_ohm > 0.0 ? plant_Ro_ohm : c.Ro_ohm.nominal, out);
+    const bool power_up = !sc.has_initial_state && !d.config.simulation.has_initial_state;
+    track_excursions(c.vo_ref_V, name, r, power_up, out);
   };
-  run("S2", s2);
+  run("S2", s2, 0.0);
 
   // Step/hold at each corner: from the nominal equilibrium with the estimator at the nominal
   // p, the parameters jump to the corner at t = 0 and are held.
   const Vector2 p_nom = nominal_parameters(c);
   const Vector2 x_nom = equilibrium(c, p_nom);
-  for (size_t i = 1; i < points.size(); ++i) {
-    Scenario sc;
-    sc.name = "corner";
-    sc.t_end_s = out.corner_t_end_s;
-    sc.estimator = true;
-    sc.vin.points = {{0.0, points[i](0), false}};
-    sc.iload.points = {{0.0, points[i](1), false}};
-    sc.has_initial_state = true;
-    sc.iL0_A = x_nom(0);
-    sc.vo0_V = x_nom(1);
-    sc.has_estimator_guess = true;
-    sc.p1_guess_V = p_nom(0);
-    sc.p2_guess_A = p_nom(1);
-    run("corner vin=" + fmt(points[i](0)) + " V iload=" + fmt(points[i](1)) + " A", sc);
+  // At an Ro corner the load steps from Ro.nominal to it at t = 0 with p.
+  for (const auto& [plant_Ro_ohm, load_name] : loads) {
+    for (size_t i = 1; i < points.size(); ++i) {
+      Scenario sc;
+      sc.name = "corner";
+      sc.t_end_s = out.corner_t_end_s;
+      sc.estimator = true;
+      sc.vin.points = {{0.0, points[i](0), false}};
+      sc.iload.points = {{0.0, points[i](1), false}};
+      sc.has_initial_state = true;
+      sc.iL0_A = x_nom(0);
+      sc.vo0_V = x_nom(1);
+      sc.has_estimator_guess = true;
+      sc.p1_guess_V = p_nom(0);
+      sc.p2_guess_A = p_nom(1);
+      run("corner vin=" + fmt(points[i](0)) + " V iload=" + fmt(points[i](1)) + " A" + load_name, sc, plant_Ro_ohm);
+    }
   }
 
   size_t failed = 0;
@@ -134,10 +211,7 @@ ValidationResult validate_design(const Design& d, const ValidationOptions& opt) 
     out.reason = "all " + std::to_string(out.checks.size()) + " checks passed";
   } else if (first) {
     out.reason = std::to_string(failed) + " of " + std::to_string(out.checks.size()) + " checks failed; first: " +
-                 first->run + " segment " + std::to_string(first->segment) + " " + first->quantity +
-                 (first->quantity == "status" ? " " + first->unit
-                                              : " = " + fmt(first->value) + " " + first->unit + " (limit ±" +
-                                                    fmt(first->limit) + " " + first->unit + ")");
+                 check_text(*first);
   } else {
     out.reason = "no checks ran";
   }
@@ -177,7 +251,29 @@ nlohmann::json validation_json(const ValidationResult& r) {
           {"s2_time_scale", r.s2_time_scale},
           {"corner_t_end", r.corner_t_end_s},
           {"checks", checks},
-          {"runs", runs}};
+          {"runs", runs},
+          {"worst_overshoot", excursion_json(r.worst_overshoot, r.vo_ref_V)},
+          {"worst_undershoot", excursion_json(r.worst_undershoot, r.vo_ref_V)}};
+}
+
+std::string excursion_summary(const ValidationResult& r) {
+  std::string text;
+  // sign: +1 prints vo_peak - vo*, -1 prints vo_min - vo* (both as vo - vo*).
+  auto line = [&](const char* label, double sign, const VoExcursion& e) {
+    char buf[400];
+    if (e.segment < 0) {
+      std::snprintf(buf, sizeof buf, "  %-13s no completed segment\n", label);
+    } else {
+      const double dv = sign * e.deviation_V;
+      std::snprintf(buf, sizeof buf, "  %-13s vo - vo* = %+.4g V (%+.3g %% of %.6g V) in %s segment %d (%.6g .. %.6g s)%s\n",
+                    label, dv, 100.0 * dv / r.vo_ref_V, r.vo_ref_V, e.run.c_str(), e.segment, e.t_start_s,
+                    e.t_end_s, e.from_power_up ? ": the start-up from the power-up state (vo = vin)" : "");
+    }
+    text += buf;
+  };
+  line("overshoot", 1.0, r.worst_overshoot);
+  line("undershoot", -1.0, r.worst_undershoot);
+  return text;
 }
 
 }  // namespace boostdesign

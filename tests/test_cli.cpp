@@ -187,6 +187,27 @@ TEST(Cli, InputAboveOutputIsRejected) {
   EXPECT_FALSE(fs::exists(dir + "/out"));
 }
 
+// circuit.ratings at the config boundary: exit 2, one line naming the key, the value and the
+// rule, and nothing written.
+TEST(Cli, BadRatingsAreRefusedAndNothingIsWritten) {
+  const std::string dir = fresh_dir("cli_ratings");
+  const CliRun low = run_cli("synth '" + paper_with(dir, "circuit.ratings", {{"vo_max", 440}}) + "' -o out", dir);
+  EXPECT_EQ(low.exit_code, 2);
+  EXPECT_NE(low.err.find("circuit.ratings.vo_max = 440 V: must be above circuit.vo_ref = 450 V"), std::string::npos)
+      << low.err;
+  EXPECT_EQ(std::count(low.err.begin(), low.err.end(), '\n'), 1) << low.err;
+  EXPECT_TRUE(low.out.empty()) << low.out;
+  EXPECT_FALSE(fs::exists(dir + "/out"));
+  const CliRun neg = run_cli("synth '" + paper_with(dir, "circuit.ratings", {{"iL_max", -5}}) + "' -o out", dir);
+  EXPECT_EQ(neg.exit_code, 2);
+  EXPECT_NE(neg.err.find("circuit.ratings.iL_max = -5 A: must be > 0"), std::string::npos) << neg.err;
+  EXPECT_FALSE(fs::exists(dir + "/out"));
+  const CliRun type = run_cli("synth '" + paper_with(dir, "circuit.ratings", "500 V") + "' -o out", dir);
+  EXPECT_EQ(type.exit_code, 2);
+  EXPECT_NE(type.err.find("circuit.ratings = \"500 V\": must be an object"), std::string::npos) << type.err;
+  EXPECT_FALSE(fs::exists(dir + "/out"));
+}
+
 TEST(Cli, MalformedJsonAndMissingFile) {
   const std::string dir = fresh_dir("cli_malformed");
   std::ofstream(dir + "/bad.json") << "{\n  \"name\": \"x\",\n  \"circuit\": {,\n}\n";
@@ -212,6 +233,10 @@ TEST(Cli, SynthValidatesByDefault) {
   const CliRun r = run_cli("synth '" + source_dir() + "/configs/paper.json' -o out", dir);
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   EXPECT_NE(r.out.find("validation    passed"), std::string::npos) << r.out;
+  // The worst overshoot and undershoot of vo over the runs, naming where (no ratings given).
+  EXPECT_NE(r.out.find("  overshoot     vo - vo* = +"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("  undershoot    vo - vo* = -"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("in S2 segment 0 (0 .. "), std::string::npos) << r.out;
   const auto report = nlohmann::json::parse(slurp(dir + "/out/report.json"));
   ASSERT_TRUE(report.contains("validation"));
   EXPECT_TRUE(report["validation"]["pass"].get<bool>());

@@ -197,6 +197,35 @@ std::vector<RuleCase> rule_cases() {
        "circuit.vin.nominl",
        "350",
        "did you mean circuit.vin.nominal?"},
+      // circuit.ratings (issue 10): optional, each rating positive, vo_max above vo*
+      {"RatingsNotObject", {{"/circuit/ratings", 500}}, "circuit.ratings", "500", "must be an object, not a number"},
+      {"RatingsUnknownKey",
+       {{"/circuit/ratings", {{"vo_mx", 500}}}},
+       "circuit.ratings.vo_mx",
+       "500",
+       "did you mean circuit.ratings.vo_max?"},
+      {"RatingVoMaxNegative", {{"/circuit/ratings", {{"vo_max", -500}}}}, "circuit.ratings.vo_max", "-500 V",
+       "must be > 0"},
+      {"RatingVoMaxZero", {{"/circuit/ratings", {{"vo_max", 0}}}}, "circuit.ratings.vo_max", "0 V", "must be > 0"},
+      {"RatingVoMaxWrongType", {{"/circuit/ratings", {{"vo_max", true}}}}, "circuit.ratings.vo_max", "true",
+       "must be a number in V"},
+      {"RatingVoMaxWrongUnit", {{"/circuit/ratings", {{"vo_max", "500 A"}}}}, "circuit.ratings.vo_max",
+       "\"500 A\"", "is not V"},
+      {"RatingVoMaxAtVoRef",
+       {{"/circuit/ratings", {{"vo_max", 450}}}},
+       "circuit.ratings.vo_max",
+       "450 V",
+       "must be above circuit.vo_ref = 450 V"},
+      {"RatingVoMaxBelowVoRef",
+       {{"/circuit/ratings", {{"vo_max", "0.4 kV"}}}},
+       "circuit.ratings.vo_max",
+       "0.4 kV",
+       "must be above circuit.vo_ref = 450 V"},
+      {"RatingIlMaxNegative", {{"/circuit/ratings", {{"iL_max", -1}}}}, "circuit.ratings.iL_max", "-1 A",
+       "must be > 0"},
+      {"RatingIlMaxZero", {{"/circuit/ratings", {{"iL_max", 0}}}}, "circuit.ratings.iL_max", "0 A", "must be > 0"},
+      {"RatingIlMaxWrongType", {{"/circuit/ratings", {{"iL_max", json::array({150})}}}}, "circuit.ratings.iL_max",
+       "[150]", "must be a number in A"},
       // circuit numbers
       {"LMissing",
        {{"/circuit/L", kRemove}},
@@ -901,6 +930,41 @@ TEST(Config, UnitStringsGiveSiValues) {
   EXPECT_EQ(ro.nominal, 10.0);
   EXPECT_EQ(ro.min, 8.0);
   EXPECT_NEAR(ro.max, 12.0, 12.0 * rel);
+}
+
+// circuit.ratings: optional, in SI or unit strings, each rating on its own; resolved_config
+// writes the section only when a rating is given (configs without it resolve as before).
+TEST(Config, RatingsAreOptionalAndReadWithUnits) {
+  const Config none = parse_config(paper_json());
+  EXPECT_EQ(none.circuit.ratings.vo_max_V, 0.0);
+  EXPECT_EQ(none.circuit.ratings.iL_max_A, 0.0);
+  EXPECT_FALSE(resolved_config(none)["circuit"].contains("ratings"));
+
+  json j = paper_json();
+  j["circuit"]["ratings"] = json::object();  // an empty section: nothing rated, nothing written
+  EXPECT_FALSE(resolved_config(parse_config(j))["circuit"].contains("ratings"));
+  EXPECT_EQ(resolved_config(parse_config(j)).dump(), resolved_config(none).dump());
+
+  j["circuit"]["ratings"] = {{"vo_max", "0.6 kV"}};
+  const Config v = parse_config(j);
+  EXPECT_NEAR(v.circuit.ratings.vo_max_V, 600.0, 600.0 * tol::kUnitStringRel);
+  EXPECT_EQ(v.circuit.ratings.iL_max_A, 0.0);
+  EXPECT_EQ(resolved_config(v)["circuit"]["ratings"].size(), 1u);
+
+  j["circuit"]["ratings"] = {{"vo_max", 600}, {"iL_max", "150 A"}};
+  const Config both = parse_config(j);
+  EXPECT_EQ(both.circuit.ratings.vo_max_V, 600.0);
+  EXPECT_EQ(both.circuit.ratings.iL_max_A, 150.0);
+  const json r = resolved_config(both);
+  EXPECT_EQ(r["circuit"]["ratings"], json({{"iL_max", 150.0}, {"vo_max", 600.0}}));
+  // Round trip: read back, the same ratings bit for bit, the same bytes.
+  const Config again = parse_config(r);
+  EXPECT_EQ(again.circuit.ratings.vo_max_V, 600.0);
+  EXPECT_EQ(again.circuit.ratings.iL_max_A, 150.0);
+  EXPECT_EQ(resolved_config(again).dump(2), r.dump(2));
+  // Just above vo* is accepted (the rule is strict).
+  j["circuit"]["ratings"] = {{"vo_max", 450.001}};
+  EXPECT_EQ(parse_config(j).circuit.ratings.vo_max_V, 450.001);
 }
 
 // ---------------------------------------------------------------------------------------

@@ -54,6 +54,11 @@ struct SegmentMetrics {
   double vin_mean = 0, iload_mean = 0;  // true p over the window
   long switch_count = 0;            // switch events in the whole segment
   double t_window_start = 0;        // s
+  // Component stress over the whole segment (not only the window), on the step grid: the plant
+  // state at each step start (event-located switching peaks inside a step are not seen).
+  double vo_peak = 0;               // max vo, V
+  double vo_min = 0;                // min vo, V
+  double iL_peak = 0;               // max |iL|, A (a saturation rating is symmetric in iL)
 };
 
 // S3 extras.
@@ -141,7 +146,8 @@ SimResult simulate_to_csv(const Design& design, const Scenario& scenario, std::o
 
 // {"scenario", "status", "message", "t_end", "t_stop", "steps", "switch_count", "event_located",
 //  "segments": [{t_start, t_end, vo_mean, vo_error, vo_ripple_pp, iL_mean, fs_avg, settling_time,
-//  p1_hat_error, p2_hat_error, switch_count, settled, t_window_start, vin_mean, iload_mean}],
+//  p1_hat_error, p2_hat_error, switch_count, settled, t_window_start, vin_mean, iload_mean,
+//  vo_peak, vo_min, iL_peak}],
 //  "pv_battery": {...} (S3 only)}
 nlohmann::json metrics_json(const SimResult& result);
 

@@ -25,13 +25,26 @@ struct ValidationOptions {
 
 // One pass/fail figure: |value| ≤ limit.
 struct ValidationCheck {
-  std::string run;      // "S2" or "corner vin=300 V iload=20 A"
+  std::string run;      // "S2", "corner vin=300 V iload=20 A" or, with an Ro range, "... Ro=8 Ω (min)"
   int segment = 0;      // index in the run's segments
-  std::string quantity; // "vo_error", "fs_error", "p1_hat_error", "p2_hat_error", "settled", "status"
+  // "vo_error", "fs_error", "p1_hat_error", "p2_hat_error", "settled", "status"; with
+  // circuit.ratings: "vo_peak" (limit ratings.vo_max), "iL_peak" (limit ratings.iL_max)
+  std::string quantity;
   double value = 0;     // signed figure in the unit below
   double limit = 0;     // allowed |value|
   std::string unit;     // "V", "Hz", "A", "s"
   bool pass = false;
+  double t_start_s = 0, t_end_s = 0;  // the segment's bounds (for messages; not in the JSON)
+};
+
+// The largest excursion of vo from vo* over every validation run and segment (component stress,
+// reported whether or not circuit.ratings is given).
+struct VoExcursion {
+  double deviation_V = 0;   // overshoot: max vo_peak - vo*; undershoot: vo* - min vo_min (V)
+  std::string run;          // the run it came from ("" when no run completed a segment)
+  int segment = -1;
+  double t_start_s = 0, t_end_s = 0;
+  bool from_power_up = false;  // segment 0 of a run that starts from the power-up state (vo = vin)
 };
 
 struct ValidationRunSummary {
@@ -54,6 +67,8 @@ struct ValidationResult {
   bool noisy = false;         // the runs had measurement noise (noisy criteria applied)
   double control_period_s = 0;  // the controller's sample period in the runs
   ValidationSettings criteria;
+  VoExcursion worst_overshoot, worst_undershoot;
+  double vo_ref_V = 0;        // vo* the excursions are measured from
 };
 
 // Horizons from the design's sliding poles: S2 is time-scaled so that its shortest segment
@@ -62,11 +77,19 @@ struct ValidationResult {
 // max(5 ms, 3 × slowest settling time) / 0.8. Both × options.time_scale. Throws ConfigError
 // before the first step when the runs together would exceed sim_limits::kMaxValidationSteps
 // (a tiny estimator.lambda, a huge fs or a tiny Ts), and Interrupted (errors.hpp) after a run
-// that a signal stopped.
+// that a signal stopped. With an Ro range (Ro.min < Ro.max) the corner runs are repeated with the
+// plant at Ro.min and at Ro.max (the controller keeps Ro.nominal). With circuit.ratings every
+// segment of every run is checked against them (vo_peak, iL_peak).
 ValidationResult validate_design(const Design& design, const ValidationOptions& options = {});
 
+// Two lines for the synth summary: the worst overshoot and undershoot of vo, in V and % of vo*,
+// naming the run and segment they came from.
+std::string excursion_summary(const ValidationResult& result);
+
 // report.json["validation"]: {"pass", "reason", "criteria": {vo_tol_rel, fs_tol_rel, p_tol_rel},
-// "simulated_s", "steps", "s2_time_scale", "corner_t_end", "checks": [...], "runs": [...]}.
+// "simulated_s", "steps", "s2_time_scale", "corner_t_end", "checks": [...], "runs": [...],
+// "worst_overshoot", "worst_undershoot": {deviation, deviation_rel, run, segment, t_start, t_end,
+// from_power_up}}.
 nlohmann::json validation_json(const ValidationResult& result);
 
 }  // namespace boostdesign
