@@ -122,9 +122,10 @@ TEST(SimStress, EventLocatedPeaksAreOnTheStepGrid) {
 
 // The paper's S2 (configs/paper.json, its noise, the full 0.4 s): the vin step 300 -> 400 V at
 // 0.2 s (segment 3, with iLoad = 20 A) drives vo up to the figure below before the sliding motion
-// brings it back to 450 V. Tolerance ±0.5 V (0.1 %): the measurement noise (seeded, so the figure
-// is reproducible) moves the peak by ~0.05 V between seeds (checked below), and the tolerance
-// leaves room for rounding-level changes of the switching instants.
+// brings it back to 450 V: 530.89 V, +18.0 % of vo* (DESIGN.md gives no figure for it).
+// Tolerance ±0.5 V: the measurement noise (seeded, so the figure is reproducible) moves the peak
+// by 0.007 V between seeds (measured, checked below), so ±0.5 V is 70× that and fails only on a
+// change of the loop's transient itself (0.6 % of the 80.9 V overshoot).
 TEST(SimStress, PaperS2VinStepOvershoot) {
   const bd::SimResult r = bd::simulate(paper(), bd::scenario_s2(paper().config.circuit));
   ASSERT_EQ(r.status, bd::SimStatus::Completed) << r.message;
