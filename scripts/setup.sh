@@ -10,7 +10,7 @@ packages=(
   libeigen3-dev coinor-libipopt-dev libnlopt-dev libnlopt-cxx-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libbenchmark-dev
   gcc-arm-none-eabi libnewlib-arm-none-eabi cppcheck
-  python3 python3-matplotlib parallel
+  python3 python3-matplotlib parallel ngspice
   clang libclang-rt-14-dev libfuzzer-14-dev
 )
 missing=()

@@ -72,6 +72,10 @@ double irradiance_time_scale(const std::string& text) {
   return v;
 }
 
+double operating_value(const char* option, const std::string& text) {
+  return real_or_fail(option, text, "must be a finite number (in the design box)");
+}
+
 }  // namespace cli_input
 
 void parse_shard(const std::string& text, unsigned& shard_index, unsigned& shard_count) {

@@ -15,5 +15,7 @@ unsigned seed(const std::string& text);                 // --seed: integer 0 …
 int decimation(const std::string& text);                // --decimation: integer 1 … 2^31 - 1
 unsigned jobs(const std::string& text);                 // -j: integer 1 … kMaxJobs
 double irradiance_time_scale(const std::string& text);  // --irradiance-time-scale: finite, > 0
+// --vin, --iload of export spice: a finite number (the design box is checked by export_spice).
+double operating_value(const char* option, const std::string& text);
 
 }  // namespace boostdesign::cli_input

@@ -24,6 +24,7 @@
 #include "boostdesign/report.hpp"
 #include "boostdesign/scenario.hpp"
 #include "boostdesign/simulate.hpp"
+#include "boostdesign/spice.hpp"
 #include "boostdesign/sweep.hpp"
 #include "boostdesign/validation.hpp"
 #include "cli_input.hpp"
@@ -350,6 +351,50 @@ int run_merge(const std::vector<std::string>& dirs, const std::string& out_dir, 
   return outcome.counts.failed == 0 ? kDone : kValidationFailed;
 }
 
+// ---------------------------------------------------------------- export spice
+
+struct ExportSpiceArgs {
+  std::string config_path;
+  std::string out_dir;  // default outputs/<name>/spice
+  bd::SpiceExportOptions options;
+  bool quiet = false;
+};
+
+int run_export_spice(const ExportSpiceArgs& a) {
+  bd::PipelineOptions o;
+  o.validate = false;
+  o.write_artifacts = false;
+  const bd::PipelineResult p = bd::run_pipeline_file(a.config_path, o);
+  if (p.status != bd::RunStatus::Done) {
+    print_outcome(p);
+    return exit_code_for(p);
+  }
+  const bd::Design& d = p.design.design;
+  const std::string dir = a.out_dir.empty() ? default_out_dir(d.config) + "/spice" : a.out_dir;
+  bd::SpiceExport e;
+  try {
+    e = bd::export_spice(d, a.options);
+  } catch (const bd::ConfigError& err) {  // the operating point outside the design box
+    std::cerr << "boostdesign: invalid option " << err.what() << '\n';
+    return kInvalidInput;
+  }
+  try {
+    bd::make_directories(dir);
+    bd::AtomicFileSet files;  // netlist and README together or not at all
+    files.stage(dir + "/" + bd::spice_netlist_name(d), e.netlist);
+    files.stage(dir + "/README.md", e.readme);
+    files.commit();
+  } catch (const std::exception& err) {
+    std::cerr << "boostdesign: " << err.what() << '\n';
+    return kOutputError;
+  }
+  if (!a.quiet)
+    std::printf("%s/%s: vin = %g V, iLoad = %g A, h = %g, x* = [%g A, %g V], %g s; run: cd %s && ngspice -b %s\n",
+                dir.c_str(), bd::spice_netlist_name(d).c_str(), e.vin_V, e.iload_A, e.h, e.x_star(0), e.x_star(1),
+                e.t_end_s, dir.c_str(), bd::spice_netlist_name(d).c_str());
+  return kDone;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -428,6 +473,26 @@ int main(int argc, char** argv) {
   merge_cmd->add_option("-o,--out", merge_out, "Output directory")->required();
   merge_cmd->add_flag("-q,--quiet", merge_quiet, "No summary");
 
+  ExportSpiceArgs spice;
+  CLI::App* export_cmd = app.add_subcommand("export", "Export the design for other tools");
+  export_cmd->require_subcommand(1);
+  CLI::App* spice_cmd = export_cmd->add_subcommand(
+      "spice",
+      "Write an ngspice netlist of the closed loop at one operating point (power stage with its parasitics\n"
+      "and rectifier, the switching law with its hysteresis; p known, no estimator) and a README;\n"
+      "run it with 'ngspice -b <name>.cir' in the output folder (docs/spice.md)");
+  spice_cmd->add_option("config", spice.config_path, "Config JSON")->required();
+  spice_cmd->add_option("-o,--out", spice.out_dir, "Output directory (default outputs/<name>/spice/)");
+  spice_cmd->add_option_function<std::string>(
+      "--vin", [&](const std::string& v) { spice.options.vin_V = bd::cli_input::operating_value("--vin", v); },
+      "Input voltage of the operating point in V (default circuit.vin.nominal; inside the design box)");
+  spice_cmd->add_option_function<std::string>(
+      "--iload", [&](const std::string& v) { spice.options.iload_A = bd::cli_input::operating_value("--iload", v); },
+      "Load current of the operating point in A (default circuit.iload.nominal; inside the design box)");
+  spice_cmd->add_flag("--from-equilibrium", spice.options.start_at_equilibrium,
+                      "Start at x*(p) instead of the power-up state (a shorter run)");
+  spice_cmd->add_flag("-q,--quiet", spice.quiet, "Print nothing but errors");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -448,5 +513,6 @@ int main(int argc, char** argv) {
   if (sim_cmd->parsed()) return run_simulate(sim);
   if (sweep_cmd->parsed()) return run_sweep_cmd(sweep);
   if (merge_cmd->parsed()) return run_merge(merge_dirs, merge_out, merge_quiet);
+  if (spice_cmd->parsed()) return run_export_spice(spice);
   return kInvalidInput;
 }

@@ -15,6 +15,7 @@ enum class Prerequisite {
   Matplotlib,   // python3 with matplotlib (scripts/plot.py, scripts/plot_sweep.py)
   GnuParallel,  // GNU parallel on PATH (the sharded sweep recipe of the README)
   ProcFs,       // Linux /proc with /proc/thread-self/children (child-process checks)
+  Ngspice,      // ngspice on PATH (the exported netlists, docs/spice.md)
 };
 
 // Empty when present, else what is missing and how to get it.
@@ -32,6 +33,10 @@ inline std::string missing(Prerequisite p) {
       return std::filesystem::exists("/proc/thread-self/children")
                  ? ""
                  : "/proc/thread-self/children is not available (Linux procfs with CONFIG_PROC_CHILDREN)";
+    case Prerequisite::Ngspice:
+      return std::system("command -v ngspice >/dev/null 2>&1") == 0
+                 ? ""
+                 : "the ngspice executable cannot be found on PATH (apt-get install ngspice, or scripts/setup.sh)";
   }
   return "unknown prerequisite";
 }

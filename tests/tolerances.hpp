@@ -102,3 +102,12 @@ namespace boostdesign::tol {
 // once, so the result is the correctly rounded double; 1e-15 (≈ 4.5 ulp) is the issue's bound.
 inline constexpr double kUnitStringRel = 1e-15;
 }  // namespace boostdesign::tol
+
+// ngspice against the built-in simulator (tests/test_spice.cpp, issue 10 §5): the same ideal plant
+// and continuous comparator, ngspice's trapezoidal steps of T/200 with the switch truncation
+// against the exact event-located propagation; steady-state window of 200 target periods.
+namespace boostdesign::tol {
+inline constexpr double kSpiceVoMeanRel = 1e-3;   // mean vo
+inline constexpr double kSpiceFsRel = 1e-2;       // switching frequency
+inline constexpr double kSpiceRippleRel = 5e-2;   // vo ripple, peak to peak
+}  // namespace boostdesign::tol
