@@ -126,11 +126,12 @@ SpiceExport export_spice(const Design& design, const SpiceExportOptions& o) {
     << "; calibration: " << (cfg.hysteresis.calibration == HysteresisCalibration::Formula ? "formula" : "implementation")
     << ", for the " << (rz.continuous_comparator ? "continuous" : "sampled") << " comparator)\n"
     << "* Initial state: " << (o.start_at_equilibrium ? "x*(p)" : "power-up, iL = 0, vo = vin") << ", sigma = "
-    << (start_on ? 1 : 0) << " (the first decision has no band). The controller's stall rule is not\n"
-    << "*   modelled (a running loop never reaches it).\n"
+    << (start_on ? 1 : 0) << " (the first decision has no band, as the controller's).\n"
     << "* Comparator: u = -" << num(kBandVolts) << " s / h drives switch Slatch (VT = 0, VH = " << num(kBandVolts)
     << "): on at u > " << num(kBandVolts) << " (s < -h),\n"
-    << "*   off at u < -" << num(kBandVolts) << " (s > h); its state is node sig (1 V: sigma = 1).\n"
+    << "*   off at u < -" << num(kBandVolts) << " (s > h); its state is node sig (1 V: sigma = 1). Stall rule: after\n"
+    << "*   " << num(static_cast<double>(rz.stall_samples) * rz.period_s)
+    << " s without a switch (timers t1, t0) the band is dropped (u shifted by K) until sigma changes.\n"
     << "* .tran: maximum step T/" << num(kStepsPerPeriod) << " = " << num(e.max_step_s)
     << " s (T = 1/fs target); the switch's time-step truncation (SWtrunc) approaches each\n"
     << "*   threshold in shrinking steps, so a switching instant is located within 0.05 V of u (2.5e-5 of the band).\n"
@@ -173,7 +174,23 @@ SpiceExport export_spice(const Design& design, const SpiceExportOptions& o) {
 
   n << "* Switching law s(x) and the hysteretic latch\n";
   const std::string iL = "i(VIL)", vo = "v(out)";
-  n << "Bs u 0 V = " << num(-kBandVolts / e.h) << " * ((" << iL << " - " << num(e.x_star(0)) << ") * (" << num(M(0, 0))
+  // The stall rule (controller.hpp step 4, realization.hpp): after stall_samples samples without a
+  // switch the band is dropped until the command changes. Timers t1, t0 (1 V at the stall time)
+  // count the time since the latch entered σ = 1, σ = 0 and are reset within a nanosecond when it
+  // leaves; a stalled latch sees u shifted by ±K, so it switches at s = 0. A running loop switches
+  // twice a period and never reaches it; a diode converter in DCM does (iL clamped at 0 holds s
+  // inside the band).
+  const double t_stall = static_cast<double>(rz.stall_samples) * rz.period_s;
+  // 1 pF timers: their charge stays far below the capacitors' of the power stage, so their reset
+  // (1 ns) does not set the charge-based truncation error (chgtol) of the whole run.
+  const double c_timer = 1e-12;
+  n << "Bt1 0 t1 I = v(sig) > 0.5 ? " << num(c_timer / t_stall) << " : " << num(-c_timer / 1e-9) << " * v(t1)\n";
+  n << "Ct1 t1 0 " << num(c_timer) << " IC=0\n";
+  n << "Bt0 0 t0 I = v(sig) < 0.5 ? " << num(c_timer / t_stall) << " : " << num(-c_timer / 1e-9) << " * v(t0)\n";
+  n << "Ct0 t0 0 " << num(c_timer) << " IC=0\n";
+  n << "Bu u 0 V = v(us) + " << num(kBandVolts) << " * ((v(sig) < 0.5 && v(t0) > 1) ? 1 : 0) - " << num(kBandVolts)
+    << " * ((v(sig) > 0.5 && v(t1) > 1) ? 1 : 0)\n";
+  n << "Bs us 0 V = " << num(-kBandVolts / e.h) << " * ((" << iL << " - " << num(e.x_star(0)) << ") * (" << num(M(0, 0))
     << " * " << iL << " + " << num(M(0, 1)) << " * " << vo << ") + (" << vo << " - " << num(v_r) << ") * ("
     << num(M(1, 0)) << " * " << iL << " + " << num(M(1, 1)) << " * " << vo << "))\n";
   n << "Vone one 0 DC 1\n";
@@ -228,6 +245,9 @@ SpiceExport export_spice(const Design& design, const SpiceExportOptions& o) {
     << "set wr_singlescale\n"
     << "set wr_vecnames\n"
     << "wrdata " << spice_waveform_name(design) << " i(VIL) v(out) v(sig)\n"
+    << "* exit status 0 (batch mode exits 1 for a netlist without a dot-analysis line); a failed\n"
+    << "* measurement leaves the results file unwritten\n"
+    << "quit 0\n"
     << ".endc\n"
     << ".end\n";
   e.netlist = n.str();

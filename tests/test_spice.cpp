@@ -182,8 +182,14 @@ TEST(Spice, DiodeAndParasiticsRunAndEnterDcmAtLightLoad) {
   par.rectifier = Rectifier::Diode;
   par.v_f_V = 0.3;
   par.r_d_ohm = 0.02;
+  // From x*: the light load's sliding pole is slow (tens of ms from power-up), and at power-up the
+  // mode-0 rest point lies inside the band, where the controller's stall rule (not in the netlist)
+  // would be needed.
   SpiceExportOptions o;
   o.iload_A = 0.0;
+  o.start_at_equilibrium = true;
+  o.t_end_s = 600.0 / d.fs_target_Hz;
+  o.window_s = 200.0 / d.fs_target_Hz;
   const SpiceExport e = export_spice(plant, o);
   for (const char* text : {"D1 sw out DRECT", ".model DRECT D(", "RS=0.02", "RL nl nil 0.03", "RC out nc 0.01",
                            "RON=0.02", "C1 nc 0"})
