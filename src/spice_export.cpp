@@ -95,7 +95,9 @@ SpiceExport export_spice(const Design& design, const SpiceExportOptions& o) {
 
   e.r_on_used_ohm = par.r_on_ohm > 0.0 ? par.r_on_ohm : kIdealRon_ohm;
   const bool diode = par.rectifier == Rectifier::Diode;
-  const bool dead_time = !diode && par.t_dead_s > 0.0;
+  // Dead time is not modelled: a body diode beside the synchronous switch, with the gates delayed
+  // by a lossless line, did not converge in ngspice 39 at the switching instants (docs/spice.md).
+  const bool dead_time_ignored = !diode && par.t_dead_s > 0.0;
   const double iL0 = o.start_at_equilibrium ? e.x_star(0) : 0.0;
   const double vc0 = o.start_at_equilibrium ? e.x_star(1) : e.vin_V;
   const Matrix2& M = rz.PD;
@@ -143,7 +145,8 @@ SpiceExport export_spice(const Design& design, const SpiceExportOptions& o) {
     << (par.r_on_ohm > 0.0 ? "" : " (RON = " + num(kIdealRon_ohm) + " ohm stands for 0)") << " ohm; rectifier "
     << (diode ? "diode (v_f = " + num(par.v_f_V) + " V, r_d = " + num(par.r_d_ohm) + " ohm)"
               : std::string("synchronous (complementary switch, iL may go negative)"))
-    << (dead_time ? ", dead time " + num(par.t_dead_s) + " s (body diode)" : std::string()) << "\n\n";
+    << (dead_time_ignored ? "; dead time " + num(par.t_dead_s) + " s NOT modelled (complementary gates)" : std::string())
+    << "\n\n";
 
   n << ".options reltol=1e-6 abstol=1e-9 vntol=1e-6 itl4=100\n\n";
   n << "* Power stage\n";
@@ -161,7 +164,6 @@ SpiceExport export_spice(const Design& design, const SpiceExportOptions& o) {
     n << "D1 sw out DRECT\n";
   } else {
     n << "S2 sw out gr 0 SWPOWER\n";
-    if (dead_time) n << "DB sw out DRECT\n";
   }
   if (par.r_C_ohm > 0.0) {
     n << "C1 nc 0 " << num(c.C_F) << " IC=" << num(vc0) << "\n";
@@ -175,43 +177,34 @@ SpiceExport export_spice(const Design& design, const SpiceExportOptions& o) {
   n << "* Switching law s(x) and the hysteretic latch\n";
   const std::string iL = "i(VIL)", vo = "v(out)";
   // The stall rule (controller.hpp step 4, realization.hpp): after stall_samples samples without a
-  // switch the band is dropped until the command changes. Timers t1, t0 (1 V at the stall time)
-  // count the time since the latch entered σ = 1, σ = 0 and are reset within a nanosecond when it
-  // leaves; a stalled latch sees u shifted by ±K, so it switches at s = 0. A running loop switches
-  // twice a period and never reaches it; a diode converter in DCM does (iL clamped at 0 holds s
-  // inside the band).
+  // switch the band is dropped until the command changes. Timers t1, t0 (1 V at the stall time
+  // t_stall) count the time since the latch entered σ = 1, σ = 0 and are reset within a nanosecond
+  // when it leaves; a stalled latch sees u shifted by ±K, so it switches at s = 0. The shift ramps
+  // in over 1 % of t_stall, and every source here is continuous in the node voltages: with
+  // ternaries of v(sig) Newton did not converge at the switching instants. 1 pF timers keep their
+  // charge far below the power stage's, so their reset does not set the charge-based truncation
+  // error (chgtol) of the run. A running loop switches twice a period and never reaches t_stall; a
+  // start-up from power-up may, and a diode converter in DCM does (iL clamped at 0 holds s inside
+  // the band).
   const double t_stall = static_cast<double>(rz.stall_samples) * rz.period_s;
-  // 1 pF timers: their charge stays far below the capacitors' of the power stage, so their reset
-  // (1 ns) does not set the charge-based truncation error (chgtol) of the whole run.
-  const double c_timer = 1e-12;
-  n << "Bt1 0 t1 I = v(sig) > 0.5 ? " << num(c_timer / t_stall) << " : " << num(-c_timer / 1e-9) << " * v(t1)\n";
+  const double c_timer = 1e-12, charge = c_timer / t_stall, reset = c_timer / 1e-9;
+  n << "Bt1 0 t1 I = " << num(charge) << " * v(sig) - " << num(reset) << " * (1 - v(sig)) * v(t1)\n";
   n << "Ct1 t1 0 " << num(c_timer) << " IC=0\n";
-  n << "Bt0 0 t0 I = v(sig) < 0.5 ? " << num(c_timer / t_stall) << " : " << num(-c_timer / 1e-9) << " * v(t0)\n";
+  n << "Bt0 0 t0 I = " << num(charge) << " * (1 - v(sig)) - " << num(reset) << " * v(sig) * v(t0)\n";
   n << "Ct0 t0 0 " << num(c_timer) << " IC=0\n";
-  n << "Bu u 0 V = v(us) + " << num(kBandVolts) << " * ((v(sig) < 0.5 && v(t0) > 1) ? 1 : 0) - " << num(kBandVolts)
-    << " * ((v(sig) > 0.5 && v(t1) > 1) ? 1 : 0)\n";
+  n << "Bu u 0 V = v(us) + " << num(kBandVolts) << " * min(max(100 * (v(t0) - 1), 0), 1) - " << num(kBandVolts)
+    << " * min(max(100 * (v(t1) - 1), 0), 1)\n";
   n << "Bs us 0 V = " << num(-kBandVolts / e.h) << " * ((" << iL << " - " << num(e.x_star(0)) << ") * (" << num(M(0, 0))
     << " * " << iL << " + " << num(M(0, 1)) << " * " << vo << ") + (" << vo << " - " << num(v_r) << ") * ("
     << num(M(1, 0)) << " * " << iL << " + " << num(M(1, 1)) << " * " << vo << "))\n";
   n << "Vone one 0 DC 1\n";
   n << "Slatch one sig u 0 SWLATCH " << (start_on ? "ON" : "OFF") << "\n";
   n << "Rsig sig 0 1\n";
-  if (dead_time) {
-    // sd: sig delayed by t_dead through a matched lossless line (half amplitude); each gate turns
-    // on t_dead after its edge of sig and off at once, so both are off for t_dead at every edge.
-    n << "Esig sb 0 sig 0 1\n";
-    n << "Rsb sb sbt 50\n";
-    n << "Tdead sbt 0 sd 0 Z0=50 TD=" << num(par.t_dead_s) << "\n";
-    n << "Rsd sd 0 50\n";
-    n << "Bgm gm 0 V = (v(sig) > 0.5 && v(sd) > 0.25) ? 1 : 0\n";
-    n << "Bgr gr 0 V = (v(sig) < 0.5 && v(sd) < 0.25) ? 1 : 0\n";
-  } else {
-    n << "Bgm gm 0 V = v(sig)\n";
-    if (!diode) n << "Bgr gr 0 V = 1 - v(sig)\n";
-  }
+  n << "Bgm gm 0 V = v(sig)\n";
+  if (!diode) n << "Bgr gr 0 V = 1 - v(sig)\n";
   n << "\n.model SWLATCH SW(VT=0 VH=" << num(kBandVolts) << " RON=1e-6 ROFF=1e12)\n";
   n << ".model SWPOWER SW(VT=0.5 VH=0 RON=" << num(e.r_on_used_ohm) << " ROFF=" << num(kRoff_ohm) << ")\n";
-  if (diode || dead_time) {
+  if (diode) {
     const double I_op = std::max(std::fabs(e.x_star(0)), 1e-6);
     const double nvt = std::max(par.v_f_V, kDiodeMinVf_V) / kDiodeSlopeDivisor;
     const double is = I_op * std::exp(-std::max(par.v_f_V, kDiodeMinVf_V) / nvt);

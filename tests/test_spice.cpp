@@ -130,34 +130,37 @@ TEST(Spice, NetlistStatesTheOperatingPointAndTheLaw) {
   EXPECT_THROW(export_spice(d, {std::nullopt, -1.0}), ConfigError);
 }
 
-// Three operating points of the ideal paper design: ngspice against the built-in simulator.
+// Three operating points of the ideal paper design, from x*, and the nominal one from power-up
+// (start-up through the first decision without a band): ngspice against the built-in simulator.
 TEST(Spice, IdealPaperAgreesWithTheBuiltInSimulator) {
   BOOSTDESIGN_REQUIRE(Prerequisite::Ngspice);
   const Design& d = ideal_paper();
   const std::string dir = fresh_dir("spice_ideal");
   const struct {
     double vin, iload;
-  } points[] = {{350.0, 0.0}, {300.0, 20.0}, {400.0, 0.0}};
+    bool from_equilibrium;
+  } points[] = {{350.0, 0.0, true}, {300.0, 20.0, true}, {400.0, 0.0, true}, {350.0, 0.0, false}};
   for (const auto& p : points) {
-    SCOPED_TRACE("vin = " + std::to_string(p.vin) + " V, iLoad = " + std::to_string(p.iload) + " A");
+    SCOPED_TRACE("vin = " + std::to_string(p.vin) + " V, iLoad = " + std::to_string(p.iload) + " A" +
+                 (p.from_equilibrium ? ", from x*" : ", from power-up"));
     SpiceExportOptions o;
     o.vin_V = p.vin;
     o.iload_A = p.iload;
-    o.start_at_equilibrium = true;
+    o.start_at_equilibrium = p.from_equilibrium;
     const SpiceExport e = export_spice(d, o);
     const SpiceRun s = run_ngspice(d, e, dir);
     ASSERT_EQ(s.exit_code, 0) << s.log;
     ASSERT_TRUE(s.results.count("vo_mean") && s.results.count("fs") && s.results.count("vo_pp")) << s.log;
-    const SimResult b = builtin_run(d, e, true);
+    const SimResult b = builtin_run(d, e, p.from_equilibrium);
     ASSERT_EQ(b.status, SimStatus::Completed) << b.message;
     ASSERT_EQ(b.segments.size(), 1u);
     const SegmentMetrics& m = b.segments[0];
     const double dvo = s.results.at("vo_mean") / m.vo_mean - 1.0;
     const double dfs = s.results.at("fs") / m.fs_avg - 1.0;
     const double dpp = s.results.at("vo_pp") / m.vo_ripple_pp - 1.0;
-    std::printf("[ spice    ] vin %g V, iLoad %g A: vo_mean %.6f / %.6f V (%+.2e), fs %.1f / %.1f Hz (%+.2e), "
+    std::printf("[ spice    ] vin %g V, iLoad %g A, %s: vo_mean %.6f / %.6f V (%+.2e), fs %.1f / %.1f Hz (%+.2e), "
                 "vo_pp %.5f / %.5f V (%+.2e)\n",
-                p.vin, p.iload, s.results.at("vo_mean"), m.vo_mean, dvo, s.results.at("fs"), m.fs_avg, dfs,
+                p.vin, p.iload, p.from_equilibrium ? "from x*" : "from power-up", s.results.at("vo_mean"), m.vo_mean, dvo, s.results.at("fs"), m.fs_avg, dfs,
                 s.results.at("vo_pp"), m.vo_ripple_pp, dpp);
     EXPECT_LT(std::fabs(dvo), tol::kSpiceVoMeanRel);
     EXPECT_LT(std::fabs(dfs), tol::kSpiceFsRel);
@@ -195,6 +198,7 @@ TEST(Spice, DiodeAndParasiticsRunAndEnterDcmAtLightLoad) {
                            "RON=0.02", "C1 nc 0"})
     EXPECT_NE(e.netlist.find(text), std::string::npos) << text;
   EXPECT_EQ(e.netlist.find("S2 "), std::string::npos);  // no synchronous switch
+  EXPECT_NE(e.netlist.find("Bt0 0 t0"), std::string::npos);  // the stall rule, which DCM needs
 
   BOOSTDESIGN_REQUIRE(Prerequisite::Ngspice);
   const std::string dir = fresh_dir("spice_diode");
@@ -220,6 +224,32 @@ TEST(Spice, DiodeAndParasiticsRunAndEnterDcmAtLightLoad) {
               s.results.at("fs"), s.results.at("vo_mean"), s.results.at("il_min"), il_max, 100.0 * t_zero / t_total);
   EXPECT_GT(t_zero / t_total, 0.05);
   EXPECT_GT(s.results.at("fs"), 0.0);
+}
+
+// A synchronous rectifier with a dead time: the netlist says that the dead time is not modelled,
+// carries the on-resistance, and runs.
+TEST(Spice, DeadTimeIsStatedAsNotModelled) {
+  Design d = ideal_paper();
+  Parasitics& par = d.config.circuit.parasitics;
+  par.r_on_ohm = 0.005;
+  par.r_L_ohm = 0.02;
+  par.t_dead_s = 50e-9;
+  SpiceExportOptions o;
+  o.start_at_equilibrium = true;
+  o.t_end_s = 400.0 / d.fs_target_Hz;
+  o.window_s = 200.0 / d.fs_target_Hz;
+  const SpiceExport e = export_spice(d, o);
+  for (const char* text : {"S2 sw out gr 0 SWPOWER", "dead time 5e-08 s NOT modelled", "RON=0.005", "RL nl nil 0.02"})
+    EXPECT_NE(e.netlist.find(text), std::string::npos) << text;
+  BOOSTDESIGN_REQUIRE(Prerequisite::Ngspice);
+  const std::string dir = fresh_dir("spice_dead_time");
+  const SpiceRun s = run_ngspice(d, e, dir);
+  ASSERT_EQ(s.exit_code, 0) << s.log;
+  ASSERT_TRUE(s.results.count("fs") && s.results.count("vo_mean")) << s.log;
+  std::printf("[ spice    ] r_on 5 mOhm, r_L 20 mOhm (synchronous): fs %.1f Hz, vo_mean %.4f V\n", s.results.at("fs"),
+              s.results.at("vo_mean"));
+  EXPECT_NEAR(s.results.at("fs") / d.fs_target_Hz, 1.0, 0.1);
+  EXPECT_NEAR(s.results.at("vo_mean") / 450.0, 1.0, 0.01);
 }
 
 // The numeric comparison for the diode plant, to enable once the built-in simulator models the
