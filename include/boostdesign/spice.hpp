@@ -27,7 +27,7 @@ struct SpiceExport {
   std::string netlist;  // <name>.cir
   std::string readme;   // README.md of the output folder
   double vin_V = 0.0, iload_A = 0.0, Ro_plant_ohm = 0.0;
-  double h = 0.0;            // hysteresis half-width at p (1/s... units of s)
+  double h = 0.0;            // hysteresis half-width h(p), in the units of s(x) (the schedule's)
   double vo_offset_V = 0.0;  // calibrated reference correction at p, V
   Vector2 x_star;            // x*(p) with v_r = vo* + vo_offset, as the controller computes it
   double t_end_s = 0.0, t_window_start_s = 0.0, max_step_s = 0.0;
@@ -40,7 +40,7 @@ std::string spice_results_name(const Design& design);   // "<name>_results.txt" 
 std::string spice_waveform_name(const Design& design);  // "<name>_waveform.txt" (wrdata)
 
 // Throws ConfigError("--vin" / "--iload", value, rule) for an operating point outside the design
-// box, and for options out of range.
+// box, and ConfigError naming plant_Ro, t_end or window for those options out of range.
 SpiceExport export_spice(const Design& design, const SpiceExportOptions& options = {});
 
 }  // namespace boostdesign
