@@ -248,8 +248,8 @@ SpiceExport export_spice(const Design& design, const SpiceExportOptions& o) {
   std::ostringstream r;
   r << "# ngspice netlist of " << name << "\n\n"
     << "`" << spice_netlist_name(design) << "` is the closed loop of the design `" << name
-    << "` at vin = " << num(e.vin_V) << " V, iLoad = " << num(e.iload_A)
-    << " A, written by `boostdesign export spice` (method, elements and accuracy: docs/spice.md in the\n"
+    << "` at vin = " << num(e.vin_V) << " V, iLoad = " << num(e.iload_A) << " A,\n"
+    << "written by `boostdesign export spice` (method, elements and accuracy: docs/spice.md in the\n"
     << "boostdesign sources). The parameter estimator is left out: the controller knows p.\n\n"
     << "Run it in this folder:\n\n"
     << "    ngspice -b " << spice_netlist_name(design) << "\n\n"
@@ -257,12 +257,12 @@ SpiceExport export_spice(const Design& design, const SpiceExportOptions& o) {
     << "current directory:\n\n"
     << "- `" << spice_results_name(design) << "`: one `name = value` line per measurement over the steady-state\n"
     << "  window [" << num(e.t_window_start_s) << ", " << num(e.t_end_s) << "] s: `vo_mean` (V, time average), `vo_pp`\n"
-    << "  (V, peak to peak), `il_mean`, `il_min`, `il_max` (A), `fs` (Hz: rises of the switch command in the window\n"
-    << "  minus one, over the time between the first and the last) and `n_rise`;\n"
+    << "  (V, peak to peak), `il_mean`, `il_min`, `il_max` (A), `fs` (Hz: rises of the switch command\n"
+    << "  in the window minus one, over the time between the first and the last) and `n_rise`;\n"
     << "- `" << spice_waveform_name(design) << "`: columns time (s), i(VIL) = iL (A), v(out) = vo (V), v(sig) = sigma\n"
     << "  (1 V: switch on), one row per time point of the whole run, a header row first.\n\n"
-    << "Designed values at this point: x* = [" << num(e.x_star(0)) << " A, " << num(e.x_star(1)) << " V], h = "
-    << num(e.h) << ", target fs = " << num(design.fs_target_Hz) << " Hz.\n";
+    << "Designed values at this point: x* = [" << num(e.x_star(0)) << " A, " << num(e.x_star(1)) << " V],\n"
+    << "h = " << num(e.h) << ", target fs = " << num(design.fs_target_Hz) << " Hz.\n";
   e.readme = r.str();
   return e;
 }

@@ -252,10 +252,37 @@ TEST(Spice, DeadTimeIsStatedAsNotModelled) {
   EXPECT_NEAR(s.results.at("vo_mean") / 450.0, 1.0, 0.01);
 }
 
-// The numeric comparison for the diode plant, to enable once the built-in simulator models the
-// rectifier (issue 10: Parasitics in the plant).
+// The numeric comparison for the diode plant, ready for when the built-in simulator models the
+// rectifier (issue 10: Parasitics in the plant): flip kBuiltInSimulatorHasDiodePlant then.
+constexpr bool kBuiltInSimulatorHasDiodePlant = false;
+
 TEST(Spice, DiodePlantAgreesWithTheBuiltInSimulator) {
-  GTEST_SKIP() << "built-in simulator lacks the diode plant (Circuit::parasitics is not read by the simulator yet)";
+  if (!kBuiltInSimulatorHasDiodePlant) GTEST_SKIP() << "built-in simulator lacks the diode plant";
+  BOOSTDESIGN_REQUIRE(Prerequisite::Ngspice);
+  Config cfg = shipped("usb_3v3to5.json");
+  cfg.simulation.noise.power = 0.0;
+  cfg.simulation.event_located = true;
+  Design d = synthesized(cfg);
+  Parasitics& par = d.config.circuit.parasitics;
+  par.r_L_ohm = 0.03;
+  par.r_C_ohm = 0.01;
+  par.r_on_ohm = 0.02;
+  par.rectifier = Rectifier::Diode;
+  par.v_f_V = 0.3;
+  par.r_d_ohm = 0.02;
+  SpiceExportOptions o;
+  o.start_at_equilibrium = true;
+  const SpiceExport e = export_spice(d, o);
+  const std::string dir = fresh_dir("spice_diode_compare");
+  const SpiceRun s = run_ngspice(d, e, dir);
+  ASSERT_EQ(s.exit_code, 0) << s.log;
+  ASSERT_TRUE(s.results.count("vo_mean") && s.results.count("fs") && s.results.count("vo_pp")) << s.log;
+  const SimResult b = builtin_run(d, e, true);
+  ASSERT_EQ(b.status, SimStatus::Completed) << b.message;
+  const SegmentMetrics& m = b.segments.at(0);
+  EXPECT_LT(std::fabs(s.results.at("vo_mean") / m.vo_mean - 1.0), tol::kSpiceVoMeanRel);
+  EXPECT_LT(std::fabs(s.results.at("fs") / m.fs_avg - 1.0), tol::kSpiceFsRel);
+  EXPECT_LT(std::fabs(s.results.at("vo_pp") / m.vo_ripple_pp - 1.0), tol::kSpiceRippleRel);
 }
 
 TEST(Spice, CliWritesNetlistAndReadmeAtomicallyAndRefusesBadPoints) {
