@@ -410,6 +410,9 @@ std::string params_header(const Design& d, Precision precision) {
     e.scalar("loss_r_C", rz.loss.r_C_ohm, "capacitor ESR (Ohm)");
     e.scalar("loss_r_off", rz.loss.r_off_ohm, "r_rect - r_on + rho r_C (Ohm)");
     e.scalar("loss_r_on_path", rz.loss.r_on_path_ohm, "r_L + r_on (Ohm)");
+    e.scalar("loss_inv_rho", 1.0 / rz.loss.rho, "(Ro + r_C) / Ro: the measurement map (docs/plant.md section 3)");
+    e.scalar("loss_iload_shift_A", rz.loss.v_rect_V * rz.inv_Ro_per_ohm,
+             "v_f / Ro (A): the estimator estimates iLoad - v_f / Ro");
   }
   os << "/* start-up/stall rule: control periods without a command change before the band is dropped */\n"
      << "#define " << n.P << "_STALL_SAMPLES " << rz.stall_samples << "L\n"
@@ -839,8 +842,25 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    st->published = 0;\n"
      << "}\n\n";
 
-  const std::vector<std::string> x_vars = {"iL_meas", "vo_meas"};
-  const std::vector<std::string> pinit_vars = {"st->p_init[0]", "st->p_init[1]"};
+  // The measurement map (docs/plant.md section 3, as SwitchingController::step): the comparator on
+  // vC, the estimator on z = (vo + v_f)/rho - r_C iD, p_hat[1] shifted back by v_f / Ro.
+  const bool esr = rz.loss.r_C_ohm != 0.0;
+  const bool load_shift = rz.loss.v_rect_V != 0.0;
+  const bool measurement_map = esr || load_shift;
+  const std::vector<std::string> x_vars = {"iL_meas", measurement_map ? "vo_est" : "vo_meas"};
+  const std::vector<std::string> pinit_vars = {
+      "st->p_init[0]", load_shift ? "(st->p_init[1] - " + p + "_loss_iload_shift_A)" : "st->p_init[1]"};
+  auto map_measurement = [&](const std::string& indent) {
+    if (!measurement_map) return std::string();
+    const std::string iD = "((st->sigma == 0) ? iL_meas : " + R + "(0.0))";
+    std::string out = indent + "/* 0. measurement map: the estimator's z, the capacitor voltage behind vo (ESR) */\n" +
+                      indent + "vo_est = ((vo_meas + " + p + "_loss_v_rect_V) * " + p + "_loss_inv_rho) - (" + p +
+                      "_loss_r_C * " + iD + ");\n";
+    if (esr)
+      out += indent + "vo_meas = (vo_meas * " + p + "_loss_inv_rho) - (" + p + "_loss_r_C * (" + iD +
+             " - st->p_hat[1]));\n";
+    return out;
+  };
   auto xi_var = [](Eigen::Index k) { return "st->xi[" + std::to_string(k) + "]"; };
   const SampledEstimator& sd = rz.sampled;
   const EstimatorRealization& est = rz.estimator;
@@ -886,7 +906,9 @@ std::string controller_header(const Design& d, Precision precision) {
   os << "    BD_REAL y;         /* compensated increment */\n"
      << "    BD_REAL sum;       /* xi + y, rounded */\n"
      << "    int before;        /* the command held over the period just ended */\n"
+     << (measurement_map ? "    BD_REAL vo_est;    /* the estimator's voltage z (V) */\n" : "")
      << "    const BD_REAL (*e)[" << n.P << "_NX];\n"
+     << map_measurement("    ")
      << "    if (st->primed == 0) {\n";
   for (int k = 0; k < nxi; ++k) {
     std::vector<Term> t;
@@ -913,6 +935,7 @@ std::string controller_header(const Design& d, Precision precision) {
     for (int j = 0; j < 2; ++j) t.push_back({est.J(i, j), "", x_vars[static_cast<size_t>(j)]});
     os << "    " << p_hat_vars[i] << " = " << linear_combination(t, R + "(0.0)") << ";\n";
   }
+  if (load_shift) os << "    iload_hat = iload_hat + " << p << "_loss_iload_shift_A;\n";
   os << (scheduled ? "    /* 3. hysteresis width and reference correction from the schedule */\n"
                    : "    /* 3. fixed hysteresis width and correction (simulation.h_scheduled = false) */\n")
      << "    vo_offset = " << p << "_vo_offset_nominal_V;\n"
@@ -997,10 +1020,12 @@ std::string controller_header(const Design& d, Precision precision) {
      << "static inline int " << p << "_step_fast(" << p << "_state *st, BD_REAL iL_meas, BD_REAL vo_meas)\n"
      << "{\n"
      << "    const int before = st->sigma; /* the command held over the period just ended */\n"
-     << "    const BD_REAL s_scaled = (iL_meas * (((st->live.a_iL2 * iL_meas) + (st->live.a_iLvo * vo_meas)) - st->live.b_iL))\n"
+     << (measurement_map ? "    BD_REAL vo_est; /* the estimator's voltage z (V) */\n    BD_REAL s_scaled;\n" : "")
+     << map_measurement("    ")
+     << (measurement_map ? "    s_scaled" : "    const BD_REAL s_scaled") << " = (iL_meas * (((st->live.a_iL2 * iL_meas) + (st->live.a_iLvo * vo_meas)) - st->live.b_iL))\n"
      << "                           + (vo_meas * ((st->live.a_vo2 * vo_meas) - st->live.b_vo));\n"
      << "    st->acc.sum[before][0] += iL_meas;\n"
-     << "    st->acc.sum[before][1] += vo_meas;\n"
+     << "    st->acc.sum[before][1] += " << x_vars[1] << ";\n"
      << "    if (s_scaled <= st->thr_lo) {\n"
      << "        st->sigma = 1;\n"
      << "    } else if (s_scaled >= st->thr_hi) {\n"
@@ -1009,11 +1034,11 @@ std::string controller_header(const Design& d, Precision precision) {
      << "        /* inside the band: keep the previous command */\n"
      << "    }\n"
      << "    if (st->sigma != before) {\n"
-     << "        " << p << "_on_switch(st, iL_meas, vo_meas, s_scaled);\n"
+     << "        " << p << "_on_switch(st, iL_meas, " << x_vars[1] << ", s_scaled);\n"
      << "    }\n"
      << "    st->count -= 1L;\n"
      << "    if (st->count == 0L) {\n"
-     << "        " << p << "_block_end(st, iL_meas, vo_meas);\n"
+     << "        " << p << "_block_end(st, iL_meas, " << x_vars[1] << ");\n"
      << "    }\n"
      << "    return st->sigma;\n"
      << "}\n\n";
@@ -1076,6 +1101,7 @@ std::string controller_header(const Design& d, Precision precision) {
     for (int j = 0; j < 2; ++j) t.push_back({est.J(i, j), "", end_vars[static_cast<size_t>(j)]});
     os << "        " << p_hat_vars[i] << " = " << linear_combination(t, R + "(0.0)") << ";\n";
   }
+  if (load_shift) os << "        iload_hat = iload_hat + " << p << "_loss_iload_shift_A;\n";
   os << "        if (st->done.switched != 0) {\n"
      << "            st->idle_blocks = 0L;\n"
      << "        } else if (st->idle_blocks < " << n.P << "_STALL_BLOCKS) {\n"

@@ -46,6 +46,11 @@ SwitchingController::SwitchingController(const Design& design, EstimatorForm for
   inv_Ro_ = rz.inv_Ro_per_ohm;
   p1_floor_ = rz.p1_floor_V;
   loss_ = rz.loss;
+  r_C_ = rz.loss.r_C_ohm;
+  inv_rho_ = 1.0 / rz.loss.rho;
+  v_shift_ = rz.loss.v_rect_V;
+  iload_shift_ = v_shift_ * inv_Ro_;
+  measurement_map_ = r_C_ != 0.0 || v_shift_ != 0.0;
   p_known_ = nominal_parameters(cfg.circuit);
   h_scheduled_ = rz.h_scheduled;
   h_nominal_ = rz.h_nominal;
@@ -251,7 +256,7 @@ void SwitchingController::slow_update() {
       p1 += Dxi_[2] * b.x_end[0] + Dxi_[3] * b.x_end[1];
     }
     p_hat_[0] = p0;
-    p_hat_[1] = p1;
+    p_hat_[1] = iload_shift_ != 0.0 ? p1 + iload_shift_ : p1;
   }
   x_first_[0] = b.x_end[0];
   x_first_[1] = b.x_end[1];
@@ -284,7 +289,7 @@ void SwitchingController::init(double vin0_V, double iload0_A) {
   xi0_.fill(0.0);
   for (int i = 0; i < n_; ++i)
     xi0_[static_cast<size_t>(i)] = init_p_[static_cast<size_t>(2 * i)] * vin0_V +
-                                   init_p_[static_cast<size_t>(2 * i + 1)] * iload0_A;
+                                   init_p_[static_cast<size_t>(2 * i + 1)] * (iload0_A - iload_shift_);
   xi_ = xi0_;
   started_ = false;
   x_prev_[0] = x_prev_[1] = 0.0;

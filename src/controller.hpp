@@ -88,6 +88,10 @@ class SwitchingController {
   // Split measurements: the comparator sees (iLc, voc), the estimator (iLe, voe)
   // (noise.seen_by = controller or estimator).
   int step(double iLc_A, double voc_V, double iLe_A, double voe_V) {
+    if (measurement_map_) {  // the capacitor voltage behind vo; the estimator's shifted coordinates
+      voc_V = capacitor_voltage(iLc_A, voc_V, sigma_);
+      voe_V = estimator_voltage(iLe_A, voe_V, sigma_);
+    }
     if (split_) return step_multirate(iLc_A, voc_V, iLe_A, voe_V);
     if (form_ != EstimatorForm::None) estimate_from(iLe_A, voe_V);
     update_equilibrium();
@@ -123,7 +127,7 @@ class SwitchingController {
   // The comparator between samples (event-located switching): ≥ 0 where the comparator leaves
   // mode σ at state (iL, vo), i.e. s ≥ h in σ = 1 and s ≤ -h in σ = 0, evaluated as p̂1·(±s - h).
   double switch_condition(double iL_A, double vo_V, int sigma) const {
-    const double s = surface_scaled_at(iL_A, vo_V);
+    const double s = surface_scaled_at(iL_A, capacitor_voltage(iL_A, vo_V, sigma));
     return sigma ? s - h_scaled_ : -s - h_scaled_;
   }
   // Event-located switching: the comparator fired between samples (the band is back at once).
@@ -208,6 +212,17 @@ class SwitchingController {
     const double threshold = sigma_ == 0 ? center_ + h_v : center_ - h_v;
     (sigma_ == 0 ? mean_error_up_ : mean_error_down_) = 0.5 * (s_scaled_ - threshold);
     center_ = -(mean_error_up_ + mean_error_down_);
+  }
+  // The capacitor voltage behind a measured vo (docs/plant.md §1): vC = vo/ρ - r_C (iD - p̂2), iD =
+  // iL in σ = 0 (the mode held up to the sample); vo itself without ESR.
+  double capacitor_voltage(double iL_A, double vo_V, int sigma) const {
+    if (r_C_ == 0.0) return vo_V;
+    return vo_V * inv_rho_ - r_C_ * ((sigma == 0 ? iL_A : 0.0) - p_hat_[1]);
+  }
+  // The estimator's coordinate z = (vo + v_f)/ρ - r_C iD (docs/plant.md §3), in which the plant
+  // is x' = A_σ x + G p̃ exactly; vo itself for the ideal converter.
+  double estimator_voltage(double iL_A, double vo_V, int sigma) const {
+    return (vo_V + v_shift_) * inv_rho_ - r_C_ * (sigma == 0 ? iL_A : 0.0);
   }
   // x*(p̂) = [iL_num / p1c, v_r] with p1c = max(p̂1, p1_floor) and iL_num = v_r (v_r/Ro + p̂2)
   // (DESIGN.md §2). The division is left out of the per-step path: the comparator works on
@@ -334,6 +349,11 @@ class SwitchingController {
   double M_[4] = {0, 0, 0, 0};  // P D, row-major
   double vo_ref_ = 0, inv_Ro_ = 0, p1_floor_ = 0;
   LossCoefficients loss_;  // the lossy x* (docs/plant.md §2); lossless: u = p̂1
+  // The measurement map (docs/plant.md §3): the comparator works on vC (ESR), the estimator on z
+  // and estimates p̃2 = iLoad - v_f/Ro exactly (the diode's drop becomes part of the load); p̂2 is
+  // shifted back.
+  bool measurement_map_ = false;
+  double r_C_ = 0, inv_rho_ = 1, v_shift_ = 0, iload_shift_ = 0;
   Vector2 p_known_ = Vector2::Zero();
   bool h_scheduled_ = false;
   double h_nominal_ = 0, vo_offset_nominal_ = 0;
@@ -400,7 +420,7 @@ inline void SwitchingController::estimate_from(double iL_A, double vo_V) {
     p1 += Dxi_[2] * iL_A + Dxi_[3] * vo_V;
   }
   p_hat_[0] = p0;
-  p_hat_[1] = p1;
+  p_hat_[1] = iload_shift_ != 0.0 ? p1 + iload_shift_ : p1;
   x_prev_[0] = iL_A;
   x_prev_[1] = vo_V;
 }

@@ -63,7 +63,11 @@ Matrix2 mode_input_matrix(const Circuit& c, int mode, double Ro_ohm) {
   return G;
 }
 
-Matrix2 input_matrix(const Circuit& c) { return mode_input_matrix(c, kModeOn, c.Ro_ohm.nominal); }
+Matrix2 input_matrix(const Circuit& c) {
+  Matrix2 G;
+  G << 1.0 / c.L_H, 0.0, 0.0, -1.0 / c.C_F;
+  return G;
+}
 
 Vector2 mode_offset(const Circuit& c, int mode) {
   return {mode == kModeOff ? -rectifier_drop(c.parasitics) / c.L_H : 0.0, 0.0};

@@ -392,6 +392,7 @@ TEST(CodegenGolden, HeadersMatchTheCheckedInFiles) {
   // (tests/codegen/configs: the paper's and led_5to12's designs at slow dividers 1, 10, 100).
   const std::vector<std::string> configs = {"configs/paper.json",
                                             "configs/polynomial.json",
+                                            "configs/asbuilt_12to24.json",
                                             "tests/codegen/configs/paper_n10.json",
                                             "tests/codegen/configs/paper_n100.json",
                                             "tests/codegen/configs/led_n1.json",

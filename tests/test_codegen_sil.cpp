@@ -11,11 +11,13 @@
 // polynomial-estimator design.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "boostdesign/simulate.hpp"
+#include "codegen/golden/asbuilt_12to24_controller.h"
 #include "codegen/golden/paper_controller.h"
 #include "codegen/golden/polynomial_controller.h"
 #include "codegen/support.hpp"
@@ -51,6 +53,8 @@ class GeneratedController {
 };
 
 using PaperC = GeneratedController<bd_paper_state, bd_paper_init, bd_paper_step, bd_paper_estimate>;
+using AsBuiltC = GeneratedController<bd_asbuilt_12to24_state, bd_asbuilt_12to24_init, bd_asbuilt_12to24_step,
+                                     bd_asbuilt_12to24_estimate>;
 using PolynomialC =
     GeneratedController<bd_polynomial_state, bd_polynomial_init, bd_polynomial_step, bd_polynomial_estimate>;
 
@@ -122,7 +126,9 @@ Agreement agreement(const Design& d, const Trace& c, const Trace& ref) {
   return a;
 }
 
-void expect_agreement(const Design& d, const Trace& c, const Trace& ref, const std::string& what) {
+// vo_avg_bound_V: the cycle-averaged vo RMS difference allowed (0.1 V on the paper's 450 V).
+void expect_agreement(const Design& d, const Trace& c, const Trace& ref, const std::string& what,
+                      double vo_avg_bound_V = 0.1) {
   ASSERT_EQ(ref.result.status, SimStatus::Completed) << what << ": " << ref.result.message;
   ASSERT_EQ(c.result.status, SimStatus::Completed) << what << ": " << c.result.message;
   const Agreement a = agreement(d, c, ref);
@@ -133,7 +139,7 @@ void expect_agreement(const Design& d, const Trace& c, const Trace& ref, const s
   // Cycle-averaged: the raw samples also compare the phase of the ~1 V switching ripple, which a
   // single float rounding at a threshold tie shifts by one sample for good (docs/firmware.md);
   // the raw figure is printed above for the record.
-  EXPECT_LE(a.vo_avg_rms_V, 0.1) << what;
+  EXPECT_LE(a.vo_avg_rms_V, vo_avg_bound_V) << what;
   EXPECT_LE(a.switch_rel, 0.01) << what;
   EXPECT_LE(a.p1_rel, tol::kSilParamRel) << what;
   EXPECT_LE(a.p2_rel, tol::kSilParamRel) << what;
@@ -178,6 +184,31 @@ TEST(CodegenSil, PaperS2FloatCAgreesWithDoubleReference) {
               base.vo_avg_rms_V, base.vo_rms_V, nudged_run.result.switch_count, ref.result.switch_count);
   EXPECT_LE(base.vo_avg_rms_V, 0.1);
   EXPECT_LE(base.switch_rel, 1e-3);
+}
+
+// The as-built converter (docs/plant.md): ESR, DCR, on-resistance and a diode rectifier. The C
+// runs the measurement map (vC behind the measured vo, the estimator's z, p̂2 shifted back by
+// v_f/Ro) and the lossy x*(p̂) as the C++ reference does; the same relative bound as the paper's
+// (0.1 V of 450 V).
+TEST(CodegenSil, AsBuiltS2FloatCAgreesWithDoubleReference) {
+  const Design& d = design_from_config("asbuilt_12to24.json");
+  expect_golden_current(d);
+  const Scenario sc = scenario_s2(d.config.circuit);
+  SwitchingController ref_ctrl(d, SwitchingController::configured_form(d));
+  AsBuiltC c_ctrl;
+  const Trace ref = run(ref_ctrl, d, sc);
+  // The loop's own sensitivity, as for the paper: the double reference started 1 µA away.
+  Scenario nudged = sc;
+  nudged.has_initial_state = true;
+  nudged.iL0_A = 1e-6;
+  nudged.vo0_V = sc.vin.points.front().value;
+  SwitchingController ref2(d, SwitchingController::configured_form(d));
+  const Agreement base = agreement(d, run(ref2, d, nudged), ref);
+  std::printf("[ sil      ] as-built S2, double reference vs itself from iL0 = 1 uA: cycle-averaged vo RMS diff %.4g V\n",
+              base.vo_avg_rms_V);
+  EXPECT_LE(base.vo_avg_rms_V, 0.1 * 24.0 / 450.0 * 4.0);
+  // The C within the paper's relative bound or twice the reference's own spread, whichever is larger.
+  expect_agreement(d, run(c_ctrl, d, sc), ref, "as-built S2", std::max(0.1 * 24.0 / 450.0, 2.0 * base.vo_avg_rms_V));
 }
 
 TEST(CodegenSil, PaperCornerOfTheOperatingBox) {

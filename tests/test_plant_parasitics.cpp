@@ -240,3 +240,28 @@ TEST(PlantParasitics, MaximumGainAgreesWithABruteForceScanOfTheAveragedModel) {
   c.vo_ref_V = 1.01 * vmax;
   EXPECT_TRUE(std::isnan(bd::sigma_star(c, p, R)));
 }
+
+// The estimator on the as-built plant (ESR, DCR, on-resistance, diode in CCM): in the coordinates
+// z = (vo + v_f)/ρ - r_C iD, p̃2 = iLoad - v_f/Ro the plant is x' = A_σ x + G p̃ exactly, so p̂
+// converges to p to rounding (docs/plant.md §3); and the lossy x*(p̂) holds vo* in closed loop.
+TEST(PlantParasitics, EstimatorIsExactOnTheAsBuiltPlant) {
+  const bd::Config cfg = bd::load_config(std::string(BOOSTDESIGN_SOURCE_DIR) + "/configs/asbuilt_12to24.json");
+  const bd::DesignResult r = bd::synthesize(cfg);
+  ASSERT_EQ(r.status, bd::DesignStatus::Done) << r.message;
+  bd::Scenario sc;
+  sc.name = "constant";
+  sc.t_end_s = 0.06;
+  sc.vin.points = {{0.0, 11.0, false}};
+  sc.iload.points = {{0.0, 1.5, false}};
+  bd::SimOptions o;
+  o.noise = false;
+  const bd::SimResult res = bd::simulate(r.design, sc, o);
+  ASSERT_EQ(res.status, bd::SimStatus::Completed) << res.message;
+  const bd::SegmentMetrics& m = res.segments.back();
+  std::cout << "as-built: p1_hat_error " << m.p1_hat_error << " V, p2_hat_error " << m.p2_hat_error
+            << " A, vo_error " << m.vo_error << " V, fs " << m.fs_avg << " Hz\n";
+  EXPECT_LT(std::fabs(m.p1_hat_error), 1e-9 * 11.0);
+  EXPECT_LT(std::fabs(m.p2_hat_error), 1e-9 * 2.0);
+  EXPECT_LT(std::fabs(m.vo_error), cfg.validation.vo_tol_rel * 24.0);
+  EXPECT_NEAR(m.fs_avg, 100e3, cfg.validation.fs_tol_rel * 100e3);
+}

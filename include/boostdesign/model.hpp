@@ -71,8 +71,9 @@ inline constexpr int kModeOff = 0, kModeOn = 1, kModeDcm = 2;
 // r_rect = r_on (synchronous) or r_d (diode), v_rect = 0 (synchronous) or v_f (diode).
 // A_σ for a given load resistance (DESIGN.md §1 when every parasitic is 0).
 Matrix2 mode_matrix(const Circuit& c, int mode, double Ro_ohm);
-// G, the parameter input matrix of the design model at the nominal Ro (DESIGN.md §1). With ESR
-// the "off" mode adds ρ r_C/L iLoad to iL' (mode_input_matrix): the design model leaves it out.
+// G = [[1/L, 0], [0, -1/C]], the parameter input matrix (DESIGN.md §1) in the estimator's
+// coordinates: with z = vC - r_C iLoad + v_f/ρ = (vo + v_f)/ρ - r_C iD and p̃ = [vin, iLoad - v_f/Ro]
+// every mode is x' = A_m x + G p̃ exactly (docs/plant.md §3), whatever the parasitics.
 Matrix2 input_matrix(const Circuit& c);
 // G_m of the plant mode m at a load resistance, exact.
 Matrix2 mode_input_matrix(const Circuit& c, int mode, double Ro_ohm);
