@@ -208,6 +208,30 @@ TEST(Cli, BadRatingsAreRefusedAndNothingIsWritten) {
   EXPECT_FALSE(fs::exists(dir + "/out"));
 }
 
+// circuit.parasitics at the config boundary (issue 10): exit 2, one line naming the key, the value
+// and the rule, nothing written; a vo* beyond the lossy converter's maximum gain: exit 3 naming the
+// corner and the largest reachable vo, nothing written.
+TEST(Cli, BadParasiticsAreRefusedAndNothingIsWritten) {
+  const std::string dir = fresh_dir("cli_parasitics");
+  const CliRun neg = run_cli("synth '" + paper_with(dir, "circuit.parasitics", {{"r_L", -0.1}}) + "' -o out", dir);
+  EXPECT_EQ(neg.exit_code, 2);
+  EXPECT_NE(neg.err.find("circuit.parasitics.r_L = -0.1 \u03a9: must be \u2265 0"), std::string::npos) << neg.err;
+  EXPECT_EQ(std::count(neg.err.begin(), neg.err.end(), '\n'), 1) << neg.err;
+  EXPECT_FALSE(fs::exists(dir + "/out"));
+  const CliRun dead = run_cli("synth '" + paper_with(dir, "circuit.parasitics", {{"t_dead", 1e-5}}) + "' -o out", dir);
+  EXPECT_EQ(dead.exit_code, 2);
+  EXPECT_NE(dead.err.find("circuit.parasitics.t_dead = 1e-05 s: must be below one switching period"), std::string::npos)
+      << dead.err;
+  EXPECT_FALSE(fs::exists(dir + "/out"));
+  // 1 Ω of DCR on the paper's 300 V, 20 A corner: Io = 65 A, the gain tops out far below 450 V.
+  const CliRun gain = run_cli("synth '" + paper_with(dir, "circuit.parasitics", {{"r_L", 1.0}}) + "' -o out", dir);
+  EXPECT_EQ(gain.exit_code, 3);
+  EXPECT_NE(gain.err.find("beyond the lossy converter's maximum gain at vin = 300 V, iload = 20 A"), std::string::npos)
+      << gain.err;
+  EXPECT_NE(gain.err.find("the largest reachable vo there is"), std::string::npos) << gain.err;
+  EXPECT_FALSE(fs::exists(dir + "/out"));
+}
+
 TEST(Cli, MalformedJsonAndMissingFile) {
   const std::string dir = fresh_dir("cli_malformed");
   std::ofstream(dir + "/bad.json") << "{\n  \"name\": \"x\",\n  \"circuit\": {,\n}\n";
