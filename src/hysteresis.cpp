@@ -63,11 +63,21 @@ double HysteresisSchedule::offset(double vin, double iload) const {
   return vo_offset.empty() ? 0.0 : bilinear(*this, vo_offset, vin, iload);
 }
 
+Range scheduled_load_range(const Circuit& c) {
+  const Range& R = c.Ro_ohm;
+  if (R.min == R.max) return c.iload_A;
+  // The controller keeps Ro.nominal, so its estimator reads a load resistance Ro as the extra
+  // load vo*(1/Ro - 1/Ro.nominal) (validation's Ro corners, docs/simulator.md): the schedule
+  // covers that equivalent load, or h would be clamped at the table's edge there.
+  const double v = c.vo_ref_V, g = 1.0 / R.nominal;
+  return {c.iload_A.nominal, c.iload_A.min + v * (1.0 / R.max - g), c.iload_A.max + v * (1.0 / R.min - g)};
+}
+
 HysteresisSchedule hysteresis_schedule(const Circuit& c, const Matrix2& P, double fs_Hz, int n_vin,
                                        int n_iload) {
   HysteresisSchedule s;
   s.vin_V = grid_nodes(c.vin_V, n_vin);
-  s.iload_A = grid_nodes(c.iload_A, n_iload);
+  s.iload_A = grid_nodes(scheduled_load_range(c), n_iload);
   for (double vin : s.vin_V)
     for (double iload : s.iload_A) s.h.push_back(hysteresis_width(c, P, {vin, iload}, fs_Hz));
   return s;

@@ -19,6 +19,9 @@ double switching_frequency(const Circuit& c, const Matrix2& P, const Vector2& p,
 double hysteresis_width(const Circuit& c, const Matrix2& P, const Vector2& p, double fs_Hz);
 
 // The formula's h (hysteresis_width) at the nodes of an n_vin × n_iload grid over the box.
+// The iLoad axis of the schedule: circuit.iload, widened by the load the estimator reads at the
+// ends of an Ro range.
+Range scheduled_load_range(const Circuit& c);
 HysteresisSchedule hysteresis_schedule(const Circuit& c, const Matrix2& P, double fs_Hz, int n_vin,
                                        int n_iload);
 

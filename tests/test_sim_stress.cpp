@@ -250,18 +250,11 @@ TEST(SimStress, RoRangeValidatesAtRoMinAndRoMax) {
     if (ch.run.find("Ro=") != std::string::npos && ch.quantity != "settled")
       std::cout << "[figure]   " << ch.run << " " << ch.quantity << " = " << ch.value << " " << ch.unit
                 << " (limit " << ch.limit << ")\n";
-  // Known gap (docs/simulator.md "Ro extremes"): vo, p̂ and settling pass at every Ro corner, but
-  // fs misses the 5 % tolerance at 4 of them, because p̂2 (iLoad plus the unmodelled load, 31.25 A
-  // at Ro.min and iLoad = 20 A, -7.5 A at Ro.max and iLoad = 0) lies outside the h schedule's
-  // iLoad axis [0, 20] A and h is clamped there. The tolerance is not widened for them.
-  EXPECT_FALSE(v.pass);
-  std::vector<std::string> failed;
-  for (const bd::ValidationCheck& ch : v.checks)
-    if (!ch.pass) failed.push_back(ch.run + " " + ch.quantity);
-  EXPECT_EQ(failed, (std::vector<std::string>{"corner vin=300 V iload=20 A Ro=8 \u03a9 (min) fs_error",
-                                              "corner vin=400 V iload=20 A Ro=8 \u03a9 (min) fs_error",
-                                              "corner vin=300 V iload=0 A Ro=12 \u03a9 (max) fs_error",
-                                              "corner vin=400 V iload=0 A Ro=12 \u03a9 (max) fs_error"}));
+  // The h schedule's iLoad axis covers the load the estimator reads at the Ro ends (31.25 A at
+  // Ro.min and iLoad = 20 A, -7.5 A at Ro.max and iLoad = 0: scheduled_load_range), so fs holds
+  // its tolerance there too: every check passes.
+  EXPECT_TRUE(v.pass) << v.reason;
+  for (const bd::ValidationCheck& ch : v.checks) EXPECT_TRUE(ch.pass) << ch.run << " " << ch.quantity << " = " << ch.value;
   auto run_named = [&](const std::string& name) -> const bd::ValidationRunSummary* {
     for (const bd::ValidationRunSummary& r : v.runs)
       if (r.name == name) return &r;

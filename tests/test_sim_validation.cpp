@@ -115,25 +115,19 @@ TEST_P(ShippedConfigValidation, PassesTheDefaultValidation) {
   const bd::DesignResult r = bd::synthesize(cfg);
   ASSERT_EQ(r.status, bd::DesignStatus::Done) << r.message;
   const bd::ValidationResult v = bd::validate_design(r.design);
-  // An Ro range adds the 4 corners at Ro.min and at Ro.max (8 runs × 5 checks). There ro_range
-  // misses fs at 4 of them (h schedule clamped at the iLoad axis: SimStress.RoRangeValidatesAtRoMinAndRoMax);
-  // everything else passes.
+  // An Ro range adds the 4 corners at Ro.min and at Ro.max (8 runs × 5 checks).
   const bool ro_range = cfg.circuit.Ro_ohm.min < cfg.circuit.Ro_ohm.max;
-  EXPECT_EQ(v.checks.size(), ro_range ? 90u : 50u);
-  for (const bd::ValidationCheck& c : v.checks) {
-    if (!ro_range || c.run.find("Ro=") == std::string::npos || c.quantity != "fs_error") {
-      EXPECT_TRUE(c.pass) << GetParam() << ": " << c.run << " segment " << c.segment << " " << c.quantity << " = "
-                          << c.value;
-    }
-  }
-  if (!ro_range) {
-    EXPECT_TRUE(v.pass) << GetParam() << ": " << v.reason;
-  }
+  EXPECT_EQ(v.checks.size(), ro_range ? 90u : cfg.circuit.ratings.iL_max_A > 0.0 ? 70u : 50u);
+  for (const bd::ValidationCheck& c : v.checks)
+    EXPECT_TRUE(c.pass) << GetParam() << ": " << c.run << " segment " << c.segment << " " << c.quantity << " = "
+                        << c.value;
+  EXPECT_TRUE(v.pass) << GetParam() << ": " << v.reason;
 }
 INSTANTIATE_TEST_SUITE_P(Configs, ShippedConfigValidation,
                          ::testing::Values("paper.json", "lv_12to24.json", "ev_400to800.json", "ro_range.json",
                                            "polynomial.json", "usb_3v3to5.json", "auto_12to24.json",
-                                           "telecom_24to48.json", "led_5to12.json", "ev_500to800.json"));
+                                           "telecom_24to48.json", "led_5to12.json", "ev_500to800.json",
+                                           "asbuilt_12to24.json"));
 
 // Start-up (issue 9): every shipped design starts switching from the power-up state (iL = 0,
 // vo = vin) at every corner of its box, noise-free, and reaches vo* within the noise-free
