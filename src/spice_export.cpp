@@ -75,8 +75,11 @@ SpiceExport export_spice(const Design& design, const SpiceExportOptions& o) {
   e.h = rz.h_scheduled ? ctrl.lookup_h(e.vin_V, e.iload_A, offset) : rz.h_nominal;
   e.vo_offset_V = offset;
   const double v_r = rz.vo_ref_V + offset;
-  const double p1c = std::max(e.vin_V, rz.p1_floor_V);
-  e.x_star = Vector2(v_r * (v_r * rz.inv_Ro_per_ohm + e.iload_A) / p1c, v_r);  // DESIGN.md §2
+  // x* in the controller's form (DESIGN.md §2; the lossy converter's equivalent input voltage u,
+  // docs/plant.md §2).
+  const double Io = v_r * rz.inv_Ro_per_ohm + e.iload_A;
+  const double p1c = std::max(equivalent_input_voltage(rz.loss, e.vin_V, e.iload_A, v_r, Io), rz.p1_floor_V);
+  e.x_star = Vector2(v_r * Io / p1c, v_r);
   if (!(e.h > 0.0) || !std::isfinite(e.h))
     throw std::invalid_argument("export_spice: hysteresis width h = " + num(e.h) + " at the operating point");
 

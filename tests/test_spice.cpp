@@ -168,6 +168,50 @@ TEST(Spice, IdealPaperAgreesWithTheBuiltInSimulator) {
   }
 }
 
+// The paper's converter as built with DCR and on-resistance (synchronous, no ESR: the netlist's
+// comparator reads v(out) = vC), designed with them (lossy σ*, x*, LMI, calibration): three
+// operating points from x*, ngspice against the built-in simulator on the same lossy plant.
+TEST(Spice, LossyPaperAgreesWithTheBuiltInSimulator) {
+  BOOSTDESIGN_REQUIRE(Prerequisite::Ngspice);
+  Config cfg = shipped("paper.json");
+  cfg.simulation.event_located = true;
+  cfg.simulation.noise.power = 0.0;
+  cfg.circuit.parasitics.r_L_ohm = 0.1;
+  cfg.circuit.parasitics.r_on_ohm = 0.05;
+  const Design d = synthesized(cfg);
+  const std::string dir = fresh_dir("spice_lossy");
+  const struct {
+    double vin, iload;
+  } points[] = {{350.0, 0.0}, {300.0, 20.0}, {400.0, 0.0}};
+  for (const auto& p : points) {
+    SCOPED_TRACE("vin = " + std::to_string(p.vin) + " V, iLoad = " + std::to_string(p.iload) + " A");
+    SpiceExportOptions o;
+    o.vin_V = p.vin;
+    o.iload_A = p.iload;
+    o.start_at_equilibrium = true;
+    const SpiceExport e = export_spice(d, o);
+    EXPECT_NE(e.netlist.find("RL nl nil 0.1"), std::string::npos);
+    const SpiceRun s = run_ngspice(d, e, dir);
+    ASSERT_EQ(s.exit_code, 0) << s.log;
+    ASSERT_TRUE(s.results.count("vo_mean") && s.results.count("fs") && s.results.count("vo_pp")) << s.log;
+    const SimResult b = builtin_run(d, e, true);
+    ASSERT_EQ(b.status, SimStatus::Completed) << b.message;
+    const SegmentMetrics& m = b.segments.at(0);
+    const double dvo = s.results.at("vo_mean") / m.vo_mean - 1.0;
+    const double dfs = s.results.at("fs") / m.fs_avg - 1.0;
+    const double dpp = s.results.at("vo_pp") / m.vo_ripple_pp - 1.0;
+    std::printf("[ spice    ] lossy (r_L 0.1, r_on 0.05 Ohm) vin %g V, iLoad %g A: vo_mean %.6f / %.6f V (%+.2e), "
+                "fs %.1f / %.1f Hz (%+.2e), vo_pp %.5f / %.5f V (%+.2e)\n",
+                p.vin, p.iload, s.results.at("vo_mean"), m.vo_mean, dvo, s.results.at("fs"), m.fs_avg, dfs,
+                s.results.at("vo_pp"), m.vo_ripple_pp, dpp);
+    EXPECT_LT(std::fabs(dvo), tol::kSpiceVoMeanRel);
+    EXPECT_LT(std::fabs(dfs), tol::kSpiceFsRel);
+    EXPECT_LT(std::fabs(dpp), tol::kSpiceRippleRel);
+    // The lossy design regulates: mean vo at vo* in both.
+    EXPECT_NEAR(m.vo_mean, 450.0, 1e-3 * 450.0);
+  }
+}
+
 // A light-load converter with every parasitic and a diode rectifier: the netlist holds the device
 // models, ngspice runs it, and the diode clamps iL at 0 for part of each period (DCM).
 TEST(Spice, DiodeAndParasiticsRunAndEnterDcmAtLightLoad) {
