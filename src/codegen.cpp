@@ -16,6 +16,7 @@
 
 #include "boostdesign/model.hpp"
 #include "controller.hpp"
+#include "units.hpp"
 
 #ifndef BOOSTDESIGN_VERSION
 #error "BOOSTDESIGN_VERSION must be defined by the build (CMakeLists.txt)"
@@ -286,8 +287,29 @@ std::string banner_common(const Design& d, const Prepared& pr, const std::string
      << " * Scalar type BD_REAL: float unless the consumer defines BD_REAL and BD_REAL_IS_FLOAT\n"
      << " * (1 for float, 0 for double) before including; literals are written so that they read\n"
      << " * back exactly as the design's doubles (shortest round-trip text), with an f suffix in\n"
-     << " * float builds so that nothing is promoted to double.\n"
-     << " */\n";
+     << " * float builds so that nothing is promoted to double.\n";
+  // Only with a measurement section: the banner of a design without one stays as it was.
+  if (d.config.measurement.given) {
+    const MeasurementSettings& m = d.config.measurement;
+    const double Tc = d.config.simulation.controller_period_s;
+    auto adc = [](const AdcChannel& a, const char* range) {
+      return a.bits == 0 ? std::string("not quantized")
+                         : std::to_string(a.bits) + "-bit ADC, mid-tread, " + range + ", full scale " +
+                               format_number(a.full_scale);
+    };
+    char periods[32];
+    std::snprintf(periods, sizeof periods, "%.6g", m.delay_s / Tc);
+    os << " *\n"
+       << " * Timing assumed (config \"measurement\", docs/plant.md \"Measurement chain\"): iL and vo are\n"
+       << " * sampled together at " << format_number(m.sample_phase) << " of the control period T = "
+       << format_number(Tc) << " s after its start,\n"
+       << " * step() is called with those samples, and the sigma it returns drives the switch\n"
+       << " * " << format_number(m.delay_s) << " s (" << periods
+       << " T) after the sample (conversion and computation).\n"
+       << " * iL: " << adc(m.iL, "[-fs, fs) A") << " A; vo: " << adc(m.vo, "[0, fs) V") << " V.\n"
+       << " * The design's calibration does not model this chain (validation runs with it).\n";
+  }
+  os << " */\n";
   return os.str();
 }
 

@@ -647,6 +647,83 @@ FirmwareSettings read_firmware(const Obj& root, const SimulationSettings& sim) {
   return s;
 }
 
+// The largest steady-state inductor current over the box: iL* at every corner of (vin, iLoad, Ro)
+// (model.hpp equilibrium; a corner where vo* is out of reach is skipped, synthesis reports it).
+double max_steady_inductor_current(const Circuit& c) {
+  double worst = 0.0;
+  for (double vin : {c.vin_V.min, c.vin_V.max})
+    for (double iload : {c.iload_A.min, c.iload_A.max})
+      for (double Ro : {c.Ro_ohm.min, c.Ro_ohm.max}) {
+        const double iL = equilibrium(c, Vector2(vin, iload), Ro)(0);
+        if (std::isfinite(iL)) worst = std::max(worst, iL);
+      }
+  return worst;
+}
+
+// measurement.iL / measurement.vo: an ADC channel, both keys required when the channel is given.
+AdcChannel read_adc(const Obj& m, std::string_view key, Unit unit, double box_max, const std::string& what) {
+  AdcChannel a;
+  if (!find(m, key)) return a;
+  const Obj ch = section(m, key, {"bits", "full_scale"}, false);
+  a.bits = static_cast<int>(read_int(ch, "bits", limits::kMinAdcBits, limits::kMaxAdcBits));
+  const Number fs = read_number(ch, "full_scale", unit, kPositive);
+  const double need = (1.0 + limits::kAdcHeadroom) * box_max;
+  if (fs.value < need)
+    fail(fs.path, fs.text,
+         "must be \u2265 " + with_unit(readable(need), unit) + ": " + what + " = " + with_unit(readable(box_max), unit) +
+             " plus " + readable(100.0 * limits::kAdcHeadroom) + " % headroom (docs/plant.md \"Measurement chain\")");
+  a.full_scale = fs.value;
+  return a;
+}
+
+// The measurement chain (docs/plant.md "Measurement chain"); absent: given = false, today's loop.
+// The density noise form replaces simulation.noise.power (its power is then 0).
+MeasurementSettings read_measurement(const Obj& root, Config& cfg) {
+  MeasurementSettings s;
+  if (!find(root, "measurement")) return s;
+  const Obj m = section(root, "measurement",
+                        {"iL", "vo", "sample_phase", "delay", "comparator_delay", "noise_density_iL",
+                         "noise_density_vo", "bandwidth"},
+                        false);
+  s.given = true;
+  const Circuit& c = cfg.circuit;
+  s.iL = read_adc(m, "iL", Unit::Ampere, max_steady_inductor_current(c),
+                  "the largest steady-state iL* over the box (vin, iload, Ro corners)");
+  s.vo = read_adc(m, "vo", Unit::Volt, c.vo_ref_V, "circuit.vo_ref");
+  s.sample_phase = read_number(m, "sample_phase", Unit::None, {0.0, false, 1.0, true}, defaults::kSamplePhase).value;
+  const double Tc = cfg.simulation.controller_period_s;
+  const Number delay = read_number(m, "delay", Unit::Second, kNonNegative, defaults::kDelayPeriods * Tc);
+  const double max_delay = limits::kMaxDelayPeriods * Tc;
+  if (delay.value > max_delay * (1.0 + 1e-12))
+    fail(delay.path, delay.text,
+         "must be \u2264 " + std::to_string(limits::kMaxDelayPeriods) + " control periods = " + readable(max_delay) + " s");
+  s.delay_s = delay.value;
+  const Number cdelay = read_number(m, "comparator_delay", Unit::Second, kNonNegative, 0.0);
+  if (cdelay.value > max_delay * (1.0 + 1e-12))
+    fail(cdelay.path, cdelay.text,
+         "must be \u2264 " + std::to_string(limits::kMaxDelayPeriods) + " control periods = " + readable(max_delay) + " s");
+  s.comparator_delay_s = cdelay.value;
+  s.noise_density_iL = read_number(m, "noise_density_iL", Unit::None, kNonNegative, 0.0).value;
+  s.noise_density_vo = read_number(m, "noise_density_vo", Unit::None, kNonNegative, 0.0).value;
+  if (s.noise_density()) {
+    s.bandwidth_Hz = read_number(m, "bandwidth", Unit::Hertz, kPositive).value;
+    const Obj sim = section(root, "simulation", {"Ts", "controller_period", "event_located", "h_scheduled",
+                                                 "initial_state", "decimation", "noise"}, false);
+    const Obj noise = section(sim, "noise", {"power", "highpass", "seen_by", "seed"}, false);
+    if (find(noise, "power")) {
+      const Number power = read_number(noise, "power", Unit::None, kNonNegative);
+      if (power.value > 0.0)
+        fail(power.path, power.text,
+             "measurement.noise_density_iL / noise_density_vo also give the measurement noise: use one of the two "
+             "forms (set simulation.noise.power = 0 or drop the densities)");
+    }
+    cfg.simulation.noise.power = 0.0;  // the density form replaces the paper's
+  } else if (find(m, "bandwidth")) {
+    s.bandwidth_Hz = read_number(m, "bandwidth", Unit::Hertz, kPositive).value;
+  }
+  return s;
+}
+
 json matrix_json(const Eigen::MatrixXd& m) {
   json rows = json::array();
   for (Eigen::Index i = 0; i < m.rows(); ++i) {
@@ -674,7 +751,7 @@ Config parse_config(const json& j) {
     fail("", json_excerpt(j), std::string("must be a JSON object, not ") + type_name(j));
   check_known_keys(j, "",
                    {"name", "circuit", "controller", "estimator", "lmi", "hysteresis", "simulation",
-                    "validation", "firmware", "scenarios"});
+                    "validation", "firmware", "measurement", "scenarios"});
   const Obj root{j, ""};
   Config cfg;
   cfg.name = read_name(root);
@@ -687,6 +764,7 @@ Config parse_config(const json& j) {
   cfg.simulation = read_simulation(root, cfg);
   cfg.validation = read_validation(root);
   cfg.firmware = read_firmware(root, cfg.simulation);
+  cfg.measurement = read_measurement(root, cfg);
   cfg.extra = json::object();
   if (const json* scenarios = find(root, "scenarios")) {
     cfg.extra["scenarios"] = *scenarios;
@@ -771,6 +849,19 @@ json resolved_config(const Config& cfg) {
   if (c.ratings.vo_max_V > 0.0) ratings["vo_max"] = c.ratings.vo_max_V;
   if (c.ratings.iL_max_A > 0.0) ratings["iL_max"] = c.ratings.iL_max_A;
   if (!ratings.empty()) out["circuit"]["ratings"] = ratings;
+  // Only when given: a config without the section resolves (and hashes) as before it existed.
+  if (cfg.measurement.given) {
+    const MeasurementSettings& m = cfg.measurement;
+    json meas = {{"sample_phase", m.sample_phase}, {"delay", m.delay_s}, {"comparator_delay", m.comparator_delay_s}};
+    if (m.iL.bits > 0) meas["iL"] = {{"bits", m.iL.bits}, {"full_scale", m.iL.full_scale}};
+    if (m.vo.bits > 0) meas["vo"] = {{"bits", m.vo.bits}, {"full_scale", m.vo.full_scale}};
+    if (m.noise_density()) {
+      meas["noise_density_iL"] = m.noise_density_iL;
+      meas["noise_density_vo"] = m.noise_density_vo;
+    }
+    if (m.bandwidth_Hz > 0.0) meas["bandwidth"] = m.bandwidth_Hz;
+    out["measurement"] = meas;
+  }
   if (cfg.extra.is_object())
     for (auto it = cfg.extra.begin(); it != cfg.extra.end(); ++it) out[it.key()] = it.value();
   return out;

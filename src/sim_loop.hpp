@@ -349,6 +349,57 @@ struct PlantOutput {
 };
 PlantOutput plant_output(const Circuit& c, double Ro_ohm);
 
+// The measurement and actuation chain on the step grid (config "measurement", docs/plant.md
+// "Measurement chain"). The defaults are the ideal chain: the loop then runs exactly as before the
+// chain existed (every quantizer off, sample at the period start, decisions applied at once).
+struct MeasurementChain {
+  // Mid-tread ADC: round to the nearest LSB (half up), clamp to [lo, hi]; off: the value itself.
+  struct Quantizer {
+    bool on = false;
+    double lsb = 0, inv_lsb = 0, lo = 0, hi = 0;
+    double operator()(double v) const {
+      if (!on) return v;
+      return std::clamp(std::floor(v * inv_lsb + 0.5) * lsb, lo, hi);
+    }
+  };
+  Quantizer iL, vo;
+  int sample_offset = 0;           // steps from the control period start to the sample
+  int delay_steps = 0;             // sample to applied σ (sampled comparator), steps
+  double comparator_delay_s = 0;   // located crossing to mode change (event-located), s
+  bool noise_per_channel = false;  // density form: independent unit deviates scaled per channel
+  double noise_iL = 1.0, noise_vo = 1.0;  // scales of ν on iL and vo (A, V per unit deviate)
+};
+
+// Decisions on their way to the plant: a fixed ring (no allocation), in time order. A decision
+// taken at step k applies at step `k_apply`, at `tau_s` into that step (0 for sampled decisions).
+class PendingDecisions {
+ public:
+  // Sampled: one entry per changed decision, at most one a period over the longest delay; event-
+  // located: a few comparator events a period. A full ring is reported as chattering.
+  static constexpr int kSize = 4 * limits::kMaxDelayPeriods + 8;
+  struct Entry {
+    long k_apply = 0;
+    double tau_s = 0;
+    int sigma = 0;
+  };
+  bool push(long k_apply, double tau_s, int sigma) {
+    if (count_ == kSize) return false;
+    ring_[static_cast<size_t>((head_ + count_) % kSize)] = {k_apply, tau_s, sigma};
+    ++count_;
+    return true;
+  }
+  bool due(long k) const { return count_ > 0 && ring_[static_cast<size_t>(head_)].k_apply <= k; }
+  const Entry& front() const { return ring_[static_cast<size_t>(head_)]; }
+  void pop() {
+    head_ = (head_ + 1) % kSize;
+    --count_;
+  }
+
+ private:
+  std::array<Entry, kSize> ring_{};
+  int head_ = 0, count_ = 0;
+};
+
 struct LoopSettings {
   long n_steps = 0;
   double Ts_s = 0;
@@ -361,6 +412,7 @@ struct LoopSettings {
   int max_crossings_per_step = 16;
   double p1_guess = 0, p2_guess = 0;  // estimator initial guess
   PlantOutput plant;             // output equation and diode (the ideal converter by default)
+  MeasurementChain meas;         // ADC, sample instant, delays, per-channel noise (ideal by default)
 };
 
 template <class C, class = void>
@@ -413,15 +465,18 @@ double locate_crossing(const typename Modes::Series& series, double rem, double 
 // the rest of the step continued in the new mode. On return x_end is the state at the step's end,
 // on the time in σ = 1 during the step, rose set on a 0→1 event. Returns the number of comparator
 // events, or -1 past max_crossings events of any kind (chattering).
+// nu_iL, nu_vo: the comparator's noise on each channel over the step (the same value unless the
+// measurement chain gives per-channel densities).
 template <class Controller, class Modes>
 [[gnu::noinline]] int locate_events(Controller& ctrl, const Modes& modes, const PlantOutput& po, bool comparator,
-                                    const typename Modes::VecN& x, const Eigen::Vector2d& u, double nu_c, double Ts,
-                                    int max_crossings, int& sigma, int& mode, typename Modes::VecN& x_end, double& on,
-                                    bool& rose, typename Modes::Series& series) {
+                                    const typename Modes::VecN& x, const Eigen::Vector2d& u, double nu_iL,
+                                    double nu_vo, double Ts, int max_crossings, int& sigma, int& mode,
+                                    typename Modes::VecN& x_end, double& on, bool& rose,
+                                    typename Modes::Series& series) {
   using VecN = typename Modes::VecN;
   auto switch_value = [&](const VecN& xv, int sg, int md) {
     if constexpr (has_event_interface<Controller>::value)
-      return ctrl.switch_condition(xv(0) + nu_c, po.vo(xv, md, u) + nu_c, sg);
+      return ctrl.switch_condition(xv(0) + nu_iL, po.vo(xv, md, u) + nu_vo, sg);
     else
       return -1.0;
   };
@@ -470,6 +525,102 @@ template <class Controller, class Modes>
     x_end = Modes::eval(series, rem);
   }
   if (sigma) on += rem;
+  return switches;
+}
+// One noise value on both channels (the simulator without a measurement chain, calibration).
+template <class Controller, class Modes>
+int locate_events(Controller& ctrl, const Modes& modes, const PlantOutput& po, bool comparator,
+                  const typename Modes::VecN& x, const Eigen::Vector2d& u, double nu_c, double Ts, int max_crossings,
+                  int& sigma, int& mode, typename Modes::VecN& x_end, double& on, bool& rose,
+                  typename Modes::Series& series) {
+  return locate_events(ctrl, modes, po, comparator, x, u, nu_c, nu_c, Ts, max_crossings, sigma, mode, x_end, on,
+                       rose, series);
+}
+
+// Event-located switching with a comparator/driver propagation delay d (measurement.
+// comparator_delay): the comparator's state `comparator` flips at the located crossing τ (and
+// through ctrl.set_mode), the plant's σ and mode change at τ + d, which may lie in a later step
+// (queued in `pending`: step index and time into that step). Within the step the plant runs in
+// segments between queued changes; comparator and diode events are located in each segment as in
+// locate_events. Returns the plant's switch count in the step, or -1 past max_crossings events
+// or a full queue (chattering).
+template <class Controller, class Modes>
+[[gnu::noinline]] int locate_events_delayed(Controller& ctrl, const Modes& modes, const PlantOutput& po, long k,
+                                            double delay_s, const typename Modes::VecN& x,
+                                            const Eigen::Vector2d& u, double nu_iL, double nu_vo, double Ts,
+                                            int max_crossings, int& comparator, int& sigma, int& mode,
+                                            PendingDecisions& pending, typename Modes::VecN& x_end, double& on,
+                                            bool& rose, typename Modes::Series& series) {
+  using VecN = typename Modes::VecN;
+  auto switch_value = [&](const VecN& xv, int md) {
+    if constexpr (has_event_interface<Controller>::value)
+      return ctrl.switch_condition(xv(0) + nu_iL, po.vo(xv, md, u) + nu_vo, comparator);
+    else
+      return -1.0;
+  };
+  double t = 0.0;  // time into the step
+  VecN xs = x;
+  int crossings = 0, switches = 0;
+  on = 0.0;
+  while (true) {
+    const bool queued = pending.due(k);
+    const double te = queued ? std::max(t, std::min(pending.front().tau_s, Ts)) : Ts;
+    modes.series(mode, xs, u, series);
+    const VecN xe = Modes::eval(series, te - t);
+    const bool sw = switch_value(xe, mode) >= 0.0;
+    const bool di = po.diode && po.diode_event(xe, mode, u) > 0.0;
+    if (sw || di) {
+      if (++crossings > max_crossings) return -1;
+      const double rem = te - t;
+      double tau = rem;
+      bool take_switch = false;
+      if (sw) {
+        tau = locate_crossing<Modes>(series, rem, switch_value(xs, mode), switch_value(xe, mode),
+                                     [&](const VecN& xv) { return switch_value(xv, mode); });
+        take_switch = true;
+      }
+      if (di) {
+        const double td = locate_crossing<Modes>(series, rem, po.diode_event(xs, mode, u), po.diode_event(xe, mode, u),
+                                                 [&](const VecN& xv) { return po.diode_event(xv, mode, u); });
+        if (!sw || td < tau) {
+          tau = td;
+          take_switch = false;
+        }
+      }
+      xs = Modes::eval(series, tau);
+      if (sigma) on += tau;
+      t += tau;
+      if (take_switch) {
+        comparator = 1 - comparator;
+        if constexpr (has_event_interface<Controller>::value) ctrl.set_mode(comparator);
+        const double when = t + delay_s;  // from this step's start
+        const double whole = std::floor(when / Ts);
+        if (!pending.push(k + static_cast<long>(whole), when - whole * Ts, comparator)) return -1;
+      } else {
+        mode = mode == kModeOff ? kModeDcm : kModeOff;
+        if (mode == kModeDcm) xs(0) = 0.0;  // the diode blocks: iL is clamped at 0
+      }
+      continue;
+    }
+    if (sigma) on += te - t;
+    xs = xe;
+    t = te;
+    if (queued) {
+      const int next = pending.front().sigma;
+      pending.pop();
+      if (next != sigma) {
+        sigma = next;
+        mode = sigma;
+        ++switches;
+        if (sigma == 1) rose = true;
+        if (po.diode && mode == kModeOff && xs(0) <= 0.0) mode = kModeDcm;
+        if (mode == kModeDcm) xs(0) = 0.0;
+      }
+      continue;
+    }
+    break;
+  }
+  x_end = xs;
   return switches;
 }
 
@@ -543,6 +694,14 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
   [[maybe_unused]] bool crossed = false;
   [[maybe_unused]] const double inv_period = 1.0 / (ls.ctrl_every * ls.Ts_s);
   typename Modes::Series series;
+  // Measurement chain (docs/plant.md): decisions on their way to the plant. `decided` is the
+  // controller's (sampled) or comparator's (event-located) σ; `sigma` stays the plant's.
+  const MeasurementChain& mc = ls.meas;
+  const bool sample_delayed = !ls.event_located && mc.delay_steps > 0;
+  const bool comparator_delayed = ls.event_located && mc.comparator_delay_s > 0.0;
+  const double cdelay_whole = std::floor(mc.comparator_delay_s / ls.Ts_s);
+  PendingDecisions pending;
+  int decided = sigma;
   BlockSums blk;  // metrics of the open block
   long metrics_event = metrics.next_event();
 
@@ -558,27 +717,49 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
     }
     drive.update(k, x);
     const double nu = noise ? noise->next() : 0.0;
-    const double nu_c = ls.noise_to_controller ? nu : 0.0;
+    // Per-channel densities: a second deviate for vo, each scaled to its channel's σ.
+    const double nu_vo_raw = mc.noise_per_channel ? (noise ? noise->next() * mc.noise_vo : 0.0) : nu;
+    const double nu_iL = mc.noise_per_channel ? nu * mc.noise_iL : nu;
+    const double nu_c = ls.noise_to_controller ? nu_iL : 0.0;
+    const double nu_c_vo = ls.noise_to_controller ? nu_vo_raw : 0.0;
     int switches = 0;
     bool rose = false;
-    if (ctrl_count == 0) {
+    if (ctrl_count == mc.sample_offset) {
       int next = 0;
       if constexpr (has_event_interface<Controller>::value)
         if (ls.event_located && k > 0) ctrl.set_applied_duty(crossed ? time_on * inv_period : sigma);
       time_on = 0.0;
       crossed = false;
       const double vo_meas = ls.plant.vo(x, mode, drive.u());  // the mode up to the sample
+      // The ADC sees the noisy signals (the quantizers are the identity without a chain).
+      const double iLc = mc.iL(x(0) + nu_c), voc = mc.vo(vo_meas + nu_c_vo);
       if constexpr (has_split_step<Controller>::value) {
         if (split) {
-          const double nu_e = ls.noise_to_estimator ? nu : 0.0;
-          next = ctrl.step(x(0) + nu_c, vo_meas + nu_c, x(0) + nu_e, vo_meas + nu_e);
+          const double nu_e = ls.noise_to_estimator ? nu_iL : 0.0;
+          const double nu_e_vo = ls.noise_to_estimator ? nu_vo_raw : 0.0;
+          next = ctrl.step(iLc, voc, mc.iL(x(0) + nu_e), mc.vo(vo_meas + nu_e_vo));
         } else {
-          next = ctrl.step(x(0) + nu_c, vo_meas + nu_c);
+          next = ctrl.step(iLc, voc);
         }
       } else {
-        next = ctrl.step(x(0) + nu_c, vo_meas + nu_c);
+        next = ctrl.step(iLc, voc);
       }
-      if (next != sigma) {
+      if (sample_delayed || comparator_delayed) {
+        if (next != decided) {
+          decided = next;
+          const bool queued = sample_delayed
+                                  ? pending.push(k + mc.delay_steps, 0.0, next)
+                                  : pending.push(k + static_cast<long>(cdelay_whole),
+                                                 mc.comparator_delay_s - cdelay_whole * ls.Ts_s, next);
+          if (!queued) {
+            out.status = SimStatus::ChatteringGuard;
+            out.message = "more decisions in flight than the delay queue holds at t = " + std::to_string(k * ls.Ts_s) + " s";
+            out.steps = k;
+            metrics.finish(k, blk, out.switches);
+            return out;
+          }
+        }
+      } else if (next != sigma) {
         ++switches;
         rose = next == 1;
         sigma = next;
@@ -587,6 +768,18 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
       }
     }
     if (++ctrl_count == ls.ctrl_every) ctrl_count = 0;
+    // A sampled decision reaches the plant delay_steps after its sample (at this step's start).
+    if (sample_delayed && pending.due(k)) {
+      const int next = pending.front().sigma;
+      pending.pop();
+      if (next != sigma) {
+        ++switches;
+        rose = next == 1;
+        sigma = next;
+        mode = sigma;
+        if (ls.plant.diode && mode == kModeOff && x(0) <= 0.0) mode = kModeDcm;
+      }
+    }
 
     if (dec_count == 0) {
       if (!run_is_finite(ctrl, x)) {
@@ -610,11 +803,17 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
     bool due = ls.plant.diode && ls.plant.diode_event(x_end, mode, u) > 0.0;
     if constexpr (has_event_interface<Controller>::value)
       due = due || (ls.event_located &&
-                    ctrl.switch_condition(x_end(0) + nu_c, ls.plant.vo(x_end, mode, u) + nu_c, sigma) >= 0.0);
+                    ctrl.switch_condition(x_end(0) + nu_c, ls.plant.vo(x_end, mode, u) + nu_c_vo,
+                                          comparator_delayed ? decided : sigma) >= 0.0);
+    due = due || (comparator_delayed && pending.due(k));
     if (due) {
       double on = 0.0;
-      const int n = locate_events(ctrl, modes, ls.plant, ls.event_located, x, u, nu_c, ls.Ts_s,
-                                  ls.max_crossings_per_step, sigma, mode, x_end, on, rose, series);
+      const int n = comparator_delayed
+                        ? locate_events_delayed(ctrl, modes, ls.plant, k, mc.comparator_delay_s, x, u, nu_c, nu_c_vo,
+                                                ls.Ts_s, ls.max_crossings_per_step, decided, sigma, mode, pending,
+                                                x_end, on, rose, series)
+                        : locate_events(ctrl, modes, ls.plant, ls.event_located, x, u, nu_c, nu_c_vo, ls.Ts_s,
+                                        ls.max_crossings_per_step, sigma, mode, x_end, on, rose, series);
       if (n < 0) {
         out.status = SimStatus::ChatteringGuard;
         out.message = "more than " + std::to_string(ls.max_crossings_per_step) +
@@ -668,6 +867,7 @@ struct RunSetup {
   LoopSettings loop;
   double t_end_s = 0;
   bool noise_on = false;
+  bool noise_on_requested = true;  // SimOptions::noise (default on)
   std::uint64_t seed = 0;
   double noise_power = 0, noise_highpass_Hz = 0;
   std::vector<long> boundaries;  // segment start steps

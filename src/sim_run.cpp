@@ -13,6 +13,42 @@ namespace {
 
 long steps_for(double t_s, double Ts) { return std::lround(t_s / Ts); }
 
+// The measurement chain on the step grid (docs/plant.md "Measurement chain"): the sample instant
+// and the decision delay rounded to the nearest step, the ADCs as quantizers, the density noise
+// as unit deviates (white, no high-pass) scaled per channel to σ = density · sqrt(bandwidth).
+void set_measurement_chain(const Config& cfg, RunSetup& st) {
+  const MeasurementSettings& m = cfg.measurement;
+  LoopSettings& ls = st.loop;
+  MeasurementChain& mc = ls.meas;
+  auto quantizer = [](const AdcChannel& a, bool bipolar) {
+    MeasurementChain::Quantizer q;
+    if (a.bits == 0) return q;
+    q.on = true;
+    const double codes = std::ldexp(1.0, a.bits);
+    q.lsb = (bipolar ? 2.0 : 1.0) * a.full_scale / codes;
+    q.inv_lsb = 1.0 / q.lsb;
+    q.lo = bipolar ? -a.full_scale : 0.0;
+    q.hi = a.full_scale - q.lsb;  // the top code: 2^bits codes from lo
+    return q;
+  };
+  mc.iL = quantizer(m.iL, true);
+  mc.vo = quantizer(m.vo, false);
+  mc.sample_offset = std::min(ls.ctrl_every - 1, static_cast<int>(std::lround(m.sample_phase * ls.ctrl_every)));
+  mc.delay_steps = static_cast<int>(std::lround(m.delay_s / ls.Ts_s));
+  mc.comparator_delay_s = m.comparator_delay_s;
+  const NoiseSettings& nz = cfg.simulation.noise;
+  if (m.noise_density()) {
+    mc.noise_per_channel = true;
+    mc.noise_iL = m.noise_density_iL * std::sqrt(m.bandwidth_Hz);
+    mc.noise_vo = m.noise_density_vo * std::sqrt(m.bandwidth_Hz);
+    st.noise_power = ls.Ts_s;  // unit deviates: σ² = power / Ts = 1
+    st.noise_highpass_Hz = 0.0;
+    st.noise_on = st.noise_on_requested && nz.seen_by != NoiseSeenBy::None;
+    ls.noise_to_controller = st.noise_on && (nz.seen_by == NoiseSeenBy::Both || nz.seen_by == NoiseSeenBy::Controller);
+    ls.noise_to_estimator = st.noise_on && (nz.seen_by == NoiseSeenBy::Both || nz.seen_by == NoiseSeenBy::Estimator);
+  }
+}
+
 }  // namespace
 
 long effective_decimation(const Design& design, const Scenario& scenario, const SimOptions& options) {
@@ -75,7 +111,8 @@ RunSetup make_run_setup(const Design& design, const Scenario& sc, const SimOptio
                             " (needs Ts·‖A_σ‖∞ ≤ 4)");
   }
   const NoiseSettings& nz = ss.noise;
-  st.noise_on = options.noise.value_or(true) && nz.power > 0.0 && nz.seen_by != NoiseSeenBy::None;
+  st.noise_on_requested = options.noise.value_or(true);
+  st.noise_on = st.noise_on_requested && nz.power > 0.0 && nz.seen_by != NoiseSeenBy::None;
   if (st.noise_on) {
     ls.noise_to_controller = nz.seen_by == NoiseSeenBy::Both || nz.seen_by == NoiseSeenBy::Controller;
     ls.noise_to_estimator = nz.seen_by == NoiseSeenBy::Both || nz.seen_by == NoiseSeenBy::Estimator;
@@ -83,6 +120,7 @@ RunSetup make_run_setup(const Design& design, const Scenario& sc, const SimOptio
   st.seed = options.seed.value_or(nz.seed);
   st.noise_power = nz.power;
   st.noise_highpass_Hz = nz.highpass_Hz;
+  if (cfg.measurement.given) set_measurement_chain(cfg, st);
   // Chattering guard (issue 3): events in a window of guard_window_periods target periods.
   const double period_steps = 1.0 / (design.fs_target_Hz * ls.Ts_s);
   ls.guard_window_steps = std::max(1L, std::lround(options.guard_window_periods * period_steps));

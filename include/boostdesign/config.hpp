@@ -38,6 +38,8 @@ inline constexpr double kValidationPTolRel = 0.02;          // |p̂ - p| relativ
 // may take; the rest is the firmware's (ADC handling, communication, protection).
 inline constexpr double kFirmwareLoadLimit = 0.7;
 inline constexpr int kSlowDivider = 1;  // one rate: the slow path runs at every sample
+inline constexpr double kSamplePhase = 0.0;   // measurement.sample_phase: sample at the period start
+inline constexpr double kDelayPeriods = 1.0;  // measurement.delay: one control period when not given
 }  // namespace defaults
 
 // Bounds the validator enforces beyond signs (docs/config-reference.md).
@@ -61,6 +63,11 @@ inline constexpr double kMinInductance_H = 1e-9;   // circuit.L
 inline constexpr double kMaxInductance_H = 1.0;
 inline constexpr double kMinCapacitance_F = 1e-9;  // circuit.C
 inline constexpr double kMaxCapacitance_F = 10.0;
+// Measurement chain (docs/plant.md "Measurement chain").
+inline constexpr int kMinAdcBits = 4;           // measurement.<channel>.bits
+inline constexpr int kMaxAdcBits = 24;
+inline constexpr double kAdcHeadroom = 0.05;    // full scale ≥ (1 + this) × the box's steady-state maximum
+inline constexpr int kMaxDelayPeriods = 8;      // measurement.delay ≤ this many control periods (ring size)
 }  // namespace limits
 
 enum class LmiObjective {
@@ -155,6 +162,27 @@ struct FirmwareSettings {
   double load_limit = defaults::kFirmwareLoadLimit;  // largest load / core clock that fits
 };
 
+// One ADC channel: bits = 0 is an ideal (unquantized) channel.
+struct AdcChannel {
+  int bits = 0;             // resolution, 4…24
+  double full_scale = 0.0;  // A or V: iL bipolar [-fs, fs), vo unipolar [0, fs)
+};
+
+// The measurement and actuation chain (config section "measurement", docs/plant.md "Measurement
+// chain"). Absent section (given = false): ideal sampling at the period start, no delay, the
+// paper's noise (simulation.noise) — the simulator's behaviour before the section existed.
+struct MeasurementSettings {
+  bool given = false;
+  AdcChannel iL, vo;
+  double sample_phase = defaults::kSamplePhase;  // sample instant, fraction of the control period [0, 1)
+  double delay_s = 0.0;             // sample to applied σ, s (default one control period when given)
+  double comparator_delay_s = 0.0;  // located crossing to mode change (event-located), s
+  double noise_density_iL = 0.0;    // A/√Hz (0: none)
+  double noise_density_vo = 0.0;    // V/√Hz
+  double bandwidth_Hz = 0.0;        // noise bandwidth of both channels, Hz (needed with a density)
+  bool noise_density() const { return noise_density_iL > 0.0 || noise_density_vo > 0.0; }
+};
+
 struct Config {
   std::string name;
   Circuit circuit;
@@ -165,6 +193,7 @@ struct Config {
   SimulationSettings simulation;
   ValidationSettings validation;
   FirmwareSettings firmware;
+  MeasurementSettings measurement;
   // Sections stored raw and validated by the module that owns them: "scenarios" (custom
   // simulation scenarios, validated by `simulate`). Always a JSON object after parsing.
   nlohmann::json extra = nlohmann::json::object();
