@@ -292,22 +292,26 @@ std::string banner_common(const Design& d, const Prepared& pr, const std::string
   if (d.config.measurement.given) {
     const MeasurementSettings& m = d.config.measurement;
     const double Tc = d.config.simulation.controller_period_s;
-    auto adc = [](const AdcChannel& a, const char* range) {
+    auto adc = [](const AdcChannel& a, const char* range, const char* unit) {
       return a.bits == 0 ? std::string("not quantized")
-                         : std::to_string(a.bits) + "-bit ADC, mid-tread, " + range + ", full scale " +
-                               format_number(a.full_scale);
+                         : std::to_string(a.bits) + "-bit ADC, mid-tread, range " + range + ", fs = " +
+                               format_number(a.full_scale) + " " + unit;
     };
     char periods[32];
     std::snprintf(periods, sizeof periods, "%.6g", m.delay_s / Tc);
     os << " *\n"
-       << " * Timing assumed (config \"measurement\", docs/plant.md \"Measurement chain\"): iL and vo are\n"
-       << " * sampled together at " << format_number(m.sample_phase) << " of the control period T = "
-       << format_number(Tc) << " s after its start,\n"
-       << " * step() is called with those samples, and the sigma it returns drives the switch\n"
-       << " * " << format_number(m.delay_s) << " s (" << periods
-       << " T) after the sample (conversion and computation).\n"
-       << " * iL: " << adc(m.iL, "[-fs, fs) A") << " A; vo: " << adc(m.vo, "[0, fs) V") << " V.\n"
-       << " * The design's calibration does not model this chain (validation runs with it).\n";
+       << " * Timing assumed (config \"measurement\", docs/plant.md \"Measurement chain\"): every control\n"
+       << " * period T = " << format_number(Tc) << " s, iL and vo are sampled together "
+       << format_number(m.sample_phase * Tc) << " s (phase " << format_number(m.sample_phase)
+       << ") after the period start;\n"
+       << " * step() is called with those samples and the sigma it returns drives the switch\n"
+       << " * " << format_number(m.delay_s) << " s (" << periods << " T) after the sample (conversion and computation).\n"
+       << " * iL: " << adc(m.iL, "[-fs, fs)", "A") << ".\n"
+       << " * vo: " << adc(m.vo, "[0, fs)", "V") << ".\n";
+    if (m.comparator_delay_s > 0.0)
+      os << " * Continuous comparator: the mode changes " << format_number(m.comparator_delay_s)
+         << " s after the crossing (comparator and driver).\n";
+    os << " * The design's calibration does not model this chain (validation runs with it).\n";
   }
   os << " */\n";
   return os.str();

@@ -232,6 +232,37 @@ TEST(Cli, BadParasiticsAreRefusedAndNothingIsWritten) {
   EXPECT_FALSE(fs::exists(dir + "/out"));
 }
 
+// measurement (issue 10 §2) at the config boundary: exit 2, one line naming the key, the value and
+// the rule, nothing written.
+TEST(Cli, BadMeasurementIsRefusedAndNothingIsWritten) {
+  const std::string dir = fresh_dir("cli_measurement");
+  const nlohmann::json adc = {{"bits", 12}, {"full_scale", 128}};
+  auto refused = [&](const std::string& config, const std::string& message) {
+    const CliRun r = run_cli("synth '" + config + "' -o out", dir);
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_NE(r.err.find(message), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_TRUE(r.out.empty()) << r.out;
+    EXPECT_FALSE(fs::exists(dir + "/out")) << message;
+  };
+  refused(paper_with(dir, "measurement", {{"iL", {{"bits", 3}, {"full_scale", 128}}}}),
+          "measurement.iL.bits = 3: must be from 4 to 24");
+  refused(paper_with(dir, "measurement", {{"vo", {{"bits", 30}, {"full_scale", 512}}}}),
+          "measurement.vo.bits = 30: must be from 4 to 24");
+  refused(paper_with(dir, "measurement", {{"iL", {{"bits", 12}, {"full_scale", 90}}}}),
+          "measurement.iL.full_scale = 90 A: must be \u2265 102.375 A: the largest steady-state iL* over the box");
+  refused(paper_with(dir, "measurement", {{"vo", {{"bits", 12}, {"full_scale", "400 V"}}}}),
+          "measurement.vo.full_scale = 400 V: must be \u2265 472.5 V: circuit.vo_ref = 450 V plus 5 % headroom");
+  refused(paper_with(dir, "measurement", {{"iL", adc}, {"delay", -5e-8}}), "measurement.delay = -5e-08 s: must be \u2265 0");
+  refused(paper_with(dir, "measurement", {{"sample_phase", 1.0}}), "measurement.sample_phase = 1.0: must be \u2265 0 and < 1");
+  nlohmann::json both = nlohmann::json::parse(slurp(source_dir() + "/configs/paper.json"));
+  both["simulation"] = {{"noise", {{"power", 1e-10}}}};
+  both["measurement"] = {{"noise_density_iL", 1e-4}, {"bandwidth", 1e6}};
+  std::ofstream(dir + "/both.json") << both.dump(2);
+  refused(dir + "/both.json", "simulation.noise.power = 1e-10: measurement.noise_density_iL / noise_density_vo also give "
+                              "the measurement noise: use one of the two forms");
+}
+
 TEST(Cli, MalformedJsonAndMissingFile) {
   const std::string dir = fresh_dir("cli_malformed");
   std::ofstream(dir + "/bad.json") << "{\n  \"name\": \"x\",\n  \"circuit\": {,\n}\n";

@@ -389,7 +389,8 @@ TEST(CodegenGolden, HeadersMatchTheCheckedInFiles) {
   const bool update = std::getenv("BOOSTDESIGN_UPDATE_GOLDEN") != nullptr;
   std::vector<std::string> written;
   // The bundled configs, and the multi-rate variants the multi-rate SIL test compiles
-  // (tests/codegen/configs: the paper's and led_5to12's designs at slow dividers 1, 10, 100).
+  // (tests/codegen/configs: the paper's and led_5to12's designs at slow dividers 1, 10, 100), and
+  // the paper's with a measurement chain (12-bit ADCs, one-period delay: the banner's timing).
   const std::vector<std::string> configs = {"configs/paper.json",
                                             "configs/polynomial.json",
                                             "configs/asbuilt_12to24.json",
@@ -397,7 +398,8 @@ TEST(CodegenGolden, HeadersMatchTheCheckedInFiles) {
                                             "tests/codegen/configs/paper_n100.json",
                                             "tests/codegen/configs/led_n1.json",
                                             "tests/codegen/configs/led_n10.json",
-                                            "tests/codegen/configs/led_n100.json"};
+                                            "tests/codegen/configs/led_n100.json",
+                                            "tests/codegen/configs/paper_adc12.json"};
   for (const std::string& config : configs) {
     const Design& d = design_from_json(slurp(source_path(config)));
     const std::pair<std::string, std::string> files[] = {

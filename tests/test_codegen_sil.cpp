@@ -18,6 +18,7 @@
 
 #include "boostdesign/simulate.hpp"
 #include "codegen/golden/asbuilt_12to24_controller.h"
+#include "codegen/golden/paper_adc12_controller.h"
 #include "codegen/golden/paper_controller.h"
 #include "codegen/golden/polynomial_controller.h"
 #include "codegen/support.hpp"
@@ -55,6 +56,8 @@ class GeneratedController {
 using PaperC = GeneratedController<bd_paper_state, bd_paper_init, bd_paper_step, bd_paper_estimate>;
 using AsBuiltC = GeneratedController<bd_asbuilt_12to24_state, bd_asbuilt_12to24_init, bd_asbuilt_12to24_step,
                                      bd_asbuilt_12to24_estimate>;
+using PaperAdcC = GeneratedController<bd_paper_adc12_state, bd_paper_adc12_init, bd_paper_adc12_step,
+                                      bd_paper_adc12_estimate>;
 using PolynomialC =
     GeneratedController<bd_polynomial_state, bd_polynomial_init, bd_polynomial_step, bd_polynomial_estimate>;
 
@@ -209,6 +212,28 @@ TEST(CodegenSil, AsBuiltS2FloatCAgreesWithDoubleReference) {
   EXPECT_LE(base.vo_avg_rms_V, 0.1 * 24.0 / 450.0 * 4.0);
   // The C within the paper's relative bound or twice the reference's own spread, whichever is larger.
   expect_agreement(d, run(c_ctrl, d, sc), ref, "as-built S2", std::max(0.1 * 24.0 / 450.0, 2.0 * base.vo_avg_rms_V));
+}
+
+// The measurement chain (issue 10 §2): the paper's design with 12-bit ADCs and the default
+// one-period delay (tests/codegen/configs/paper_adc12.json). The loop drives the generated C and
+// the reference with the timing the header's banner states: iL and vo sampled at the period
+// start, quantized to whole codes, sigma applied one control period (here one step) later.
+TEST(CodegenSil, PaperWithAdcsAndOnePeriodDelay) {
+  const Design& d = design_from_json(slurp(source_path("tests/codegen/configs/paper_adc12.json")));
+  expect_golden_current(d);
+  const Scenario sc = scenario_s2(d.config.circuit);
+  const RunSetup st = make_run_setup(d, sc, SimOptions{});
+  ASSERT_TRUE(st.loop.meas.iL.on && st.loop.meas.vo.on);
+  EXPECT_EQ(st.loop.meas.iL.lsb, 256.0 / 4096.0);
+  EXPECT_EQ(st.loop.meas.vo.lsb, 512.0 / 4096.0);
+  EXPECT_EQ(st.loop.meas.sample_offset, 0);
+  EXPECT_EQ(st.loop.meas.delay_steps, st.loop.ctrl_every);  // one control period
+  EXPECT_NE(controller_header(d, Precision::Float).find("drives the switch\n * 5e-08 s (1 T) after the sample"),
+            std::string::npos);
+  SwitchingController ref_ctrl(d, SwitchingController::configured_form(d));
+  PaperAdcC c_ctrl;
+  const Trace ref = run(ref_ctrl, d, sc);
+  expect_agreement(d, run(c_ctrl, d, sc), ref, "paper S2, 12-bit ADCs, one-period delay");
 }
 
 TEST(CodegenSil, PaperCornerOfTheOperatingBox) {
