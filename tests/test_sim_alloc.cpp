@@ -100,6 +100,27 @@ const bd::Design& polynomial_design() {
   return d;
 }
 
+// The paper's design with the whole measurement chain (docs/plant.md "Measurement chain"): ADCs,
+// a mid-period sample, a two-period decision delay (the ring of pending decisions), a comparator
+// delay for the event-located runs and per-channel density noise.
+const bd::Design& measured_design() {
+  static const bd::Design d = [] {
+    bd::Design m = bd::testing::paper_design();
+    bd::MeasurementSettings& ms = m.config.measurement;
+    ms.given = true;
+    ms.iL = {12, 128.0};
+    ms.vo = {12, 512.0};
+    ms.sample_phase = 0.5;
+    ms.delay_s = 2.0 * m.config.simulation.controller_period_s;
+    ms.comparator_delay_s = 130e-9;
+    ms.noise_density_iL = 1e-5;
+    ms.noise_density_vo = 1e-5;
+    ms.bandwidth_Hz = 1e6;
+    return m;
+  }();
+  return d;
+}
+
 // Heap allocations made by one simulate() of S2 over t_end (no output sink).
 Counts allocations_for(const bd::Design& d, double t_end_s, bool noise, bool event_located) {
   const bd::Scenario s2 = bd::scenario_s2(d.config.circuit);
@@ -119,7 +140,8 @@ Counts allocations_for(const bd::Design& d, double t_end_s, bool noise, bool eve
 TEST(SimAllocation, StepLoopAllocatesNothingWhateverTheHorizon) {
   // Synthesize outside the counted region.
   const std::pair<const char*, const bd::Design*> designs[] = {{"paper (constant model)", &bd::testing::paper_design()},
-                                                               {"polynomial model", &polynomial_design()}};
+                                                               {"polynomial model", &polynomial_design()},
+                                                               {"paper with measurement chain", &measured_design()}};
   for (const auto& [name, design] : designs)
     for (const bool noise : {false, true})
       for (const bool event_located : {false, true}) {
