@@ -22,20 +22,9 @@ bool lossless_averaged(const Circuit& c) {
 // -r/L without a signed zero: the lossless matrices stay exactly today's.
 double loss_rate(double r_ohm, double L_H) { return r_ohm == 0.0 ? 0.0 : -r_ohm / L_H; }
 
-// Coefficients of a d'² - b d' + c0 = 0 for d' = 1 - σ* at output vo (docs/plant.md §2).
-struct DutyQuadratic {
-  double a = 0, b = 0, c0 = 0;
-  double discriminant() const { return b * b - 4.0 * a * c0; }
-};
+// The quadratic of σ* at load Ro and output vo (docs/plant.md §2).
 DutyQuadratic duty_quadratic(const Circuit& c, const Vector2& p, double Ro_ohm, double vo_V) {
-  const Parasitics& q = c.parasitics;
-  const double rho = esr_ratio(c, Ro_ohm);
-  const double Io = vo_V / Ro_ohm + p(1);  // = d' iL at the equilibrium
-  DutyQuadratic dq;
-  dq.a = rectifier_drop(q) + rho * (vo_V - q.r_C_ohm * p(1));
-  dq.b = p(0) - (rectifier_resistance(q) - q.r_on_ohm + rho * q.r_C_ohm) * Io;
-  dq.c0 = (q.r_L_ohm + q.r_on_ohm) * Io;
-  return dq;
+  return duty_quadratic(loss_coefficients(c, Ro_ohm), p(0), p(1), vo_V, vo_V / Ro_ohm + p(1));
 }
 
 }  // namespace
@@ -159,13 +148,15 @@ ReachCheck check_reachable(const Circuit& c) {
   return r;
 }
 
-LossCoefficients loss_coefficients(const Circuit& c) {
+LossCoefficients loss_coefficients(const Circuit& c) { return loss_coefficients(c, c.Ro_ohm.nominal); }
+
+LossCoefficients loss_coefficients(const Circuit& c, double Ro_ohm) {
   LossCoefficients k;
   if (lossless_averaged(c)) return k;
   const Parasitics& q = c.parasitics;
   k.lossy = true;
   k.v_rect_V = rectifier_drop(q);
-  k.rho = esr_ratio(c, c.Ro_ohm.nominal);
+  k.rho = esr_ratio(c, Ro_ohm);
   k.r_C_ohm = q.r_C_ohm;
   k.r_off_ohm = rectifier_resistance(q) - q.r_on_ohm + k.rho * q.r_C_ohm;
   k.r_on_path_ohm = q.r_L_ohm + q.r_on_ohm;

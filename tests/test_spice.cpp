@@ -96,6 +96,23 @@ SimResult builtin_run(const Design& d, const SpiceExport& e, bool from_equilibri
   return simulate_with(ctrl, d, sc, o, {});
 }
 
+// ngspice against the built-in simulator on the same window: mean vo, fs and vo ripple within the
+// issue's tolerances (tests/tolerances.hpp), the figures printed for the record.
+void expect_agreement(const SpiceRun& s, const SimResult& b, const std::string& label) {
+  ASSERT_EQ(b.status, SimStatus::Completed) << b.message;
+  ASSERT_EQ(b.segments.size(), 1u);
+  const SegmentMetrics& m = b.segments[0];
+  const double dvo = s.results.at("vo_mean") / m.vo_mean - 1.0;
+  const double dfs = s.results.at("fs") / m.fs_avg - 1.0;
+  const double dpp = s.results.at("vo_pp") / m.vo_ripple_pp - 1.0;
+  std::printf("[ spice    ] %s: vo_mean %.6f / %.6f V (%+.2e), fs %.1f / %.1f Hz (%+.2e), vo_pp %.5f / %.5f V (%+.2e)\n",
+              label.c_str(), s.results.at("vo_mean"), m.vo_mean, dvo, s.results.at("fs"), m.fs_avg, dfs,
+              s.results.at("vo_pp"), m.vo_ripple_pp, dpp);
+  EXPECT_LT(std::fabs(dvo), tol::kSpiceVoMeanRel);
+  EXPECT_LT(std::fabs(dfs), tol::kSpiceFsRel);
+  EXPECT_LT(std::fabs(dpp), tol::kSpiceRippleRel);
+}
+
 // Waveform rows (time, iL, vo, sig) of wrdata, header skipped.
 std::vector<std::array<double, 4>> waveform(const Design& d, const std::string& dir) {
   std::vector<std::array<double, 4>> rows;
@@ -151,20 +168,10 @@ TEST(Spice, IdealPaperAgreesWithTheBuiltInSimulator) {
     const SpiceRun s = run_ngspice(d, e, dir);
     ASSERT_EQ(s.exit_code, 0) << s.log;
     ASSERT_TRUE(s.results.count("vo_mean") && s.results.count("fs") && s.results.count("vo_pp")) << s.log;
-    const SimResult b = builtin_run(d, e, p.from_equilibrium);
-    ASSERT_EQ(b.status, SimStatus::Completed) << b.message;
-    ASSERT_EQ(b.segments.size(), 1u);
-    const SegmentMetrics& m = b.segments[0];
-    const double dvo = s.results.at("vo_mean") / m.vo_mean - 1.0;
-    const double dfs = s.results.at("fs") / m.fs_avg - 1.0;
-    const double dpp = s.results.at("vo_pp") / m.vo_ripple_pp - 1.0;
-    std::printf("[ spice    ] vin %g V, iLoad %g A, %s: vo_mean %.6f / %.6f V (%+.2e), fs %.1f / %.1f Hz (%+.2e), "
-                "vo_pp %.5f / %.5f V (%+.2e)\n",
-                p.vin, p.iload, p.from_equilibrium ? "from x*" : "from power-up", s.results.at("vo_mean"), m.vo_mean, dvo, s.results.at("fs"), m.fs_avg, dfs,
-                s.results.at("vo_pp"), m.vo_ripple_pp, dpp);
-    EXPECT_LT(std::fabs(dvo), tol::kSpiceVoMeanRel);
-    EXPECT_LT(std::fabs(dfs), tol::kSpiceFsRel);
-    EXPECT_LT(std::fabs(dpp), tol::kSpiceRippleRel);
+    char label[96];
+    std::snprintf(label, sizeof label, "vin %g V, iLoad %g A, %s", p.vin, p.iload,
+                  p.from_equilibrium ? "from x*" : "from power-up");
+    expect_agreement(s, builtin_run(d, e, p.from_equilibrium), label);
   }
 }
 
@@ -195,20 +202,12 @@ TEST(Spice, LossyPaperAgreesWithTheBuiltInSimulator) {
     ASSERT_EQ(s.exit_code, 0) << s.log;
     ASSERT_TRUE(s.results.count("vo_mean") && s.results.count("fs") && s.results.count("vo_pp")) << s.log;
     const SimResult b = builtin_run(d, e, true);
-    ASSERT_EQ(b.status, SimStatus::Completed) << b.message;
-    const SegmentMetrics& m = b.segments.at(0);
-    const double dvo = s.results.at("vo_mean") / m.vo_mean - 1.0;
-    const double dfs = s.results.at("fs") / m.fs_avg - 1.0;
-    const double dpp = s.results.at("vo_pp") / m.vo_ripple_pp - 1.0;
-    std::printf("[ spice    ] lossy (r_L 0.1, r_on 0.05 Ohm) vin %g V, iLoad %g A: vo_mean %.6f / %.6f V (%+.2e), "
-                "fs %.1f / %.1f Hz (%+.2e), vo_pp %.5f / %.5f V (%+.2e)\n",
-                p.vin, p.iload, s.results.at("vo_mean"), m.vo_mean, dvo, s.results.at("fs"), m.fs_avg, dfs,
-                s.results.at("vo_pp"), m.vo_ripple_pp, dpp);
-    EXPECT_LT(std::fabs(dvo), tol::kSpiceVoMeanRel);
-    EXPECT_LT(std::fabs(dfs), tol::kSpiceFsRel);
-    EXPECT_LT(std::fabs(dpp), tol::kSpiceRippleRel);
+    char label[96];
+    std::snprintf(label, sizeof label, "lossy (r_L 0.1, r_on 0.05 Ohm) vin %g V, iLoad %g A", p.vin, p.iload);
+    expect_agreement(s, b, label);
     // The lossy design regulates: mean vo at vo* in both.
-    EXPECT_NEAR(m.vo_mean, 450.0, 1e-3 * 450.0);
+    ASSERT_FALSE(b.segments.empty());
+    EXPECT_NEAR(b.segments[0].vo_mean, 450.0, 1e-3 * 450.0);
   }
 }
 
@@ -325,12 +324,7 @@ TEST(Spice, DiodePlantAgreesWithTheBuiltInSimulator) {
   const SpiceRun s = run_ngspice(d, e, dir);
   ASSERT_EQ(s.exit_code, 0) << s.log;
   ASSERT_TRUE(s.results.count("vo_mean") && s.results.count("fs") && s.results.count("vo_pp")) << s.log;
-  const SimResult b = builtin_run(d, e, true);
-  ASSERT_EQ(b.status, SimStatus::Completed) << b.message;
-  const SegmentMetrics& m = b.segments.at(0);
-  EXPECT_LT(std::fabs(s.results.at("vo_mean") / m.vo_mean - 1.0), tol::kSpiceVoMeanRel);
-  EXPECT_LT(std::fabs(s.results.at("fs") / m.fs_avg - 1.0), tol::kSpiceFsRel);
-  EXPECT_LT(std::fabs(s.results.at("vo_pp") / m.vo_ripple_pp - 1.0), tol::kSpiceRippleRel);
+  expect_agreement(s, builtin_run(d, e, true), "diode plant in DCM");
 }
 
 TEST(Spice, CliWritesNetlistAndReadmeAtomicallyAndRefusesBadPoints) {

@@ -121,16 +121,24 @@ struct LossCoefficients {
   double r_off_ohm = 0.0;     // r_rect - r_on + ρ r_C: the Io coefficient of b
   double r_on_path_ohm = 0.0; // r_L + r_on: the Io coefficient of c0
 };
-LossCoefficients loss_coefficients(const Circuit& c);
+LossCoefficients loss_coefficients(const Circuit& c);  // at the nominal Ro
+LossCoefficients loss_coefficients(const Circuit& c, double Ro_ohm);
+// a d'² - b d' + c0 = 0 for d' = 1 - σ* at output v (V) and Io = v/Ro + p2 (docs/plant.md §2).
+struct DutyQuadratic {
+  double a = 0.0, b = 0.0, c0 = 0.0;
+  double discriminant() const { return b * b - 4.0 * a * c0; }
+};
+inline DutyQuadratic duty_quadratic(const LossCoefficients& k, double p1, double p2, double v, double Io) {
+  return {k.v_rect_V + k.rho * (v - k.r_C_ohm * p2), p1 - k.r_off_ohm * Io, k.r_on_path_ohm * Io};
+}
 // u(p1, p2, v_r); Io = v_r inv_Ro + p2. Beyond the maximum gain (no real root) the duty of the
 // maximum gain, d' = b/(2a): the estimate p̂ of a transient may lie there.
 inline double equivalent_input_voltage(const LossCoefficients& k, double p1, double p2, double v_r, double Io) {
   if (!k.lossy) return p1;
-  const double a = k.v_rect_V + k.rho * (v_r - k.r_C_ohm * p2);
-  const double b = p1 - k.r_off_ohm * Io;
-  const double disc = b * b - 4.0 * a * (k.r_on_path_ohm * Io);
-  if (!(a > 0.0)) return p1;
-  return v_r * (b + (disc > 0.0 ? std::sqrt(disc) : 0.0)) / (2.0 * a);
+  const DutyQuadratic q = duty_quadratic(k, p1, p2, v_r, Io);
+  const double disc = q.discriminant();
+  if (!(q.a > 0.0)) return p1;
+  return v_r * (q.b + (disc > 0.0 ? std::sqrt(disc) : 0.0)) / (2.0 * q.a);
 }
 
 // x*(p) = -A(σ*)^-1 (G p + (1 - σ*) f_off) at the nominal Ro (DESIGN.md §2, not the paper's
