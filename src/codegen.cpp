@@ -259,6 +259,11 @@ Prepared prepare(const Design& d) {
     check_finite(rz.sampled.E_prev[sg], "E_prev");
     check_finite(rz.sampled.E_curr[sg], "E_curr");
   }
+  if (rz.sampled.dcm) {
+    check_finite(rz.sampled.Phi_minus_I_dcm, "Phi_dcm - I");
+    check_finite(rz.sampled.E_prev_dcm, "E_prev_dcm");
+    check_finite(rz.sampled.E_curr_dcm, "E_curr_dcm");
+  }
   const HysteresisSchedule& s = rz.schedule;
   if (s.h.size() != s.vin_V.size() * s.iload_A.size() || s.h.empty() || s.vo_offset.size() != s.h.size())
     throw std::invalid_argument("codegen: h schedule size does not match its grid");
@@ -282,8 +287,12 @@ std::string banner_common(const Design& d, const Prepared& pr, const std::string
      << " * Parameters p = [vin, iLoad]: input voltage (V), extra load current (A).\n"
      << " * Switch command sigma: 1 = switch on (inductor shorted to ground), 0 = off.\n"
      << " *\n"
-     << " * Contract (docs/firmware.md): C99 and C++11 compatible, header-only, no heap, no libm,\n"
-     << " * no division at run time (every reciprocal is precomputed here).\n"
+     << (!pr.rz->loss.lossy
+             ? " * Contract (docs/firmware.md): C99 and C++11 compatible, header-only, no heap, no libm,\n"
+               " * no division at run time (every reciprocal is precomputed here).\n"
+             : std::string(" * Contract (docs/firmware.md): C99 and C++11 compatible, header-only, no heap. The lossy\n"
+                           " * converter's u(p_hat) takes libm's sqrt and one division per step") +
+                   "; every other reciprocal\n * is precomputed here.\n")
      << " * Scalar type BD_REAL: float unless the consumer defines BD_REAL and BD_REAL_IS_FLOAT\n"
      << " * (1 for float, 0 for double) before including; literals are written so that they read\n"
      << " * back exactly as the design's doubles (shortest round-trip text), with an f suffix in\n"
@@ -485,6 +494,24 @@ std::string params_header(const Design& d, Precision precision) {
     e.matrix("est_E_curr" + std::to_string(sg), n.P + "_NXI", n.P + "_NX", rz.sampled.E_curr[sg],
              "weight of the new sample x[k] (NXI x 2), " + mode + " over the period");
   }
+  if (rz.sampled.dcm) {
+    const SampledEstimator& sd = rz.sampled;
+    os << "/* Discontinuous conduction (diode rectifier, docs/plant.md section 3): a period held off in which\n"
+       << " * iL may reach 0, iL[k-1] < max(fall, 0) + dcm_iL_threshold_A with fall = -(dcm_ramp_iL iL +\n"
+       << " * dcm_ramp_z z + dcm_ramp_p1 p_hat[0]) the off-mode fall of iL over one period, is updated with\n"
+       << " * the _dcm tables: p1 does not act on the plant while iL = 0, p2 comes from the vC row alone,\n"
+       << " * and a change of the sampled iL over the period is not read as a residual. */\n";
+    e.matrix("est_Phi_minus_I_dcm", n.P + "_NXI", n.P + "_NXI", sd.Phi_minus_I_dcm,
+             "expm(F_dcm T) - I (NXI x NXI), a period with iL = 0");
+    e.matrix("est_E_prev_dcm", n.P + "_NXI", n.P + "_NX", sd.E_prev_dcm,
+             "weight of the previous sample x[k-1] (NXI x 2), a period with iL = 0");
+    e.matrix("est_E_curr_dcm", n.P + "_NXI", n.P + "_NX", sd.E_curr_dcm,
+             "weight of the new sample x[k] (NXI x 2), a period with iL = 0");
+    e.scalar("dcm_ramp_iL", sd.ramp_iL, "T A_off[0][0]: the off-mode iL change per period per A of iL");
+    e.scalar("dcm_ramp_z", sd.ramp_z, "T A_off[0][1] (A/V): per V of z");
+    e.scalar("dcm_ramp_p1", sd.ramp_p1, "T / L (A/V): per V of p_hat[0]");
+    e.scalar("dcm_iL_threshold_A", sd.dcm_iL_threshold_A, "an iL at or below this counts as 0 (A): 3 sigma of the noise, one ADC step");
+  }
   e.matrix("est_H", n.P + "_NP", n.P + "_NXI", rz.estimator.H, "output map: p_hat = est_H xi");
   e.matrix("est_init_p", n.P + "_NXI", n.P + "_NP", rz.estimator.init_p,
            "first-sample state from the guess: xi = est_init_p p_init + est_init_x x");
@@ -632,6 +659,7 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    BD_REAL mean_error_down;   /* half the last on-switch's overshoot past c - v h (V/s) */\n"
      << "    int sigma;                 /* switch command held by the hysteresis: 1 on, 0 off */\n"
      << "    int primed;                /* 0 until the first step has initialised xi */\n"
+     << (rz.sampled.dcm ? "    int dcm;                   /* 1: the period in progress counts as DCM (iL = 0) */\n" : "")
      << "    /* multi-rate controller (step_fast / step_slow) */\n"
      << "    " << p << "_coef live;          /* read by step_fast */\n"
      << "    " << p << "_coef next;          /* written by step_slow, taken into use at the next block end */\n"
@@ -850,6 +878,7 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    st->mean_error_down = " << R << "(0.0);\n"
      << "    st->sigma = 0;\n"
      << "    st->primed = 0;\n"
+     << (rz.sampled.dcm ? "    st->dcm = 0;\n" : "")
      << "    /* multi-rate: the first sample ends a block of its own and primes xi */\n"
      << "    " << p << "_block_clear(&st->acc);\n"
      << "    " << p << "_block_clear(&st->done);\n"
@@ -915,6 +944,44 @@ std::string controller_header(const Design& d, Precision precision) {
   };
 
   const std::streampos single_rate_begin = os.tellp();
+  if (sd.dcm) {
+    os << "/* 1 if the coming period, held off from sample (iL, z) with p_hat[0] = vin_hat, counts as DCM\n"
+       << " * (params header, \"Discontinuous conduction\"): iL may reach 0 within it. */\n"
+       << "static inline int " << p << "_dcm_period(BD_REAL iL, BD_REAL z, BD_REAL vin_hat)\n"
+       << "{\n"
+       << "    BD_REAL fall = -(((" << p << "_dcm_ramp_iL * iL) + (" << p << "_dcm_ramp_z * z)) + (" << p
+       << "_dcm_ramp_p1 * vin_hat)); /* the off-mode fall of iL over one period (A) */\n"
+       << "    fall = (fall > " << R << "(0.0)) ? fall : " << R << "(0.0);\n"
+       << "    return (iL < (fall + " << p << "_dcm_iL_threshold_A)) ? 1 : 0;\n"
+       << "}\n\n"
+       << "/* The estimator update of a DCM period with the _dcm tables (out of the common path): prev = 1\n"
+       << " * the part known at the period start (with xi), prev = 0 the part of the new sample.\n"
+       << " * Compensated as in step(). */\n"
+       << n.P << "_RARE void " << p << "_dcm_update(" << p << "_state *st, BD_REAL x0, BD_REAL x1, int prev)\n"
+       << "{\n"
+       << "    BD_REAL d[" << n.P << "_NXI];\n"
+       << "    BD_REAL y;\n"
+       << "    BD_REAL sum;\n"
+       << "    int k;\n"
+       << "    int l;\n"
+       << "    for (k = 0; k < " << n.P << "_NXI; ++k) {\n"
+       << "        if (prev != 0) {\n"
+       << "            d[k] = (" << p << "_est_E_prev_dcm[k][0] * x0) + (" << p << "_est_E_prev_dcm[k][1] * x1);\n"
+       << "            for (l = 0; l < " << n.P << "_NXI; ++l) {\n"
+       << "                d[k] += " << p << "_est_Phi_minus_I_dcm[k][l] * st->xi[l];\n"
+       << "            }\n"
+       << "        } else {\n"
+       << "            d[k] = (" << p << "_est_E_curr_dcm[k][0] * x0) + (" << p << "_est_E_curr_dcm[k][1] * x1);\n"
+       << "        }\n"
+       << "    }\n"
+       << "    for (k = 0; k < " << n.P << "_NXI; ++k) {\n"
+       << "        y = d[k] - st->xi_c[k];\n"
+       << "        sum = st->xi[k] + y;\n"
+       << "        st->xi_c[k] = (sum - st->xi[k]) - y;\n"
+       << "        st->xi[k] = sum;\n"
+       << "    }\n"
+       << "}\n\n";
+  }
   os << "/* One control period: returns the switch command sigma (0 or 1) for the coming period. */\n"
      << "static inline int " << p << "_step(" << p << "_state *st, BD_REAL iL_meas, BD_REAL vo_meas)\n"
      << "{\n"
@@ -944,14 +1011,20 @@ std::string controller_header(const Design& d, Precision precision) {
   }
   os << "        st->primed = 1;\n"
      << "    } else {\n"
-     << "        /* 1. the estimator update over the period just ended, completed with the new sample */\n"
-     << "        e = (st->sigma != 0) ? " << p << "_est_E_curr1 : " << p << "_est_E_curr0;\n";
+     << "        /* 1. the estimator update over the period just ended, completed with the new sample */\n";
+  const std::string in1 = sd.dcm ? "            " : "        ";
+  if (sd.dcm)
+    os << "        if (st->dcm != 0) {\n"
+       << "            " << p << "_dcm_update(st, iL_meas, " << x_vars[1] << ", 0);\n"
+       << "        } else {\n";
+  os << in1 << "e = (st->sigma != 0) ? " << p << "_est_E_curr1 : " << p << "_est_E_curr0;\n";
   for (int k = 0; k < nxi; ++k) {
     std::vector<Term> t;
     mode_terms(k, sd.E_curr, t);
-    os << "        d" << k << " = " << linear_combination(t, R + "(0.0)") << ";\n";
+    os << in1 << "d" << k << " = " << linear_combination(t, R + "(0.0)") << ";\n";
   }
-  compensated_add("        ");
+  compensated_add(in1);
+  if (sd.dcm) os << "        }\n";
   os << "    }\n"
      << "    /* 2. estimate (DESIGN.md section 5) */\n";
   const char* p_hat_vars[2] = {"vin_hat", "iload_hat"};
@@ -1026,16 +1099,23 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    st->s_scaled = s_scaled;\n"
      << "    st->h = h;\n"
      << "    st->h_scaled = h_scaled;\n"
-     << "    /* 6. the part of the next update known now (sigma held over the coming period) */\n"
-     << "    e = (st->sigma != 0) ? " << p << "_est_E_prev1 : " << p << "_est_E_prev0;\n";
+     << "    /* 6. the part of the next update known now (sigma held over the coming period) */\n";
+  const std::string in6 = sd.dcm ? "        " : "    ";
+  if (sd.dcm)
+    os << "    st->dcm = (st->sigma == 0) ? " << p << "_dcm_period(iL_meas, " << x_vars[1] << ", vin_hat) : 0;\n"
+       << "    if (st->dcm != 0) {\n"
+       << "        " << p << "_dcm_update(st, iL_meas, " << x_vars[1] << ", 1);\n"
+       << "    } else {\n";
+  os << in6 << "e = (st->sigma != 0) ? " << p << "_est_E_prev1 : " << p << "_est_E_prev0;\n";
   for (int k = 0; k < nxi; ++k) {
     std::vector<Term> t;
     for (int l = 0; l < nxi; ++l)
       t.push_back({sd.Phi_minus_I(k, l), idx(p + "_est_Phi_minus_I", k, l), xi_var(l)});
     mode_terms(k, sd.E_prev, t);
-    os << "    d" << k << " = " << linear_combination(t, R + "(0.0)") << ";\n";
+    os << in6 << "d" << k << " = " << linear_combination(t, R + "(0.0)") << ";\n";
   }
-  compensated_add("    ");
+  compensated_add(in6);
+  if (sd.dcm) os << "    }\n";
   os << "    return st->sigma;\n"
      << "}\n\n";
   const std::streampos single_rate_end = os.tellp();

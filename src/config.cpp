@@ -764,6 +764,11 @@ Config parse_config(const json& j) {
   cfg.simulation = read_simulation(root, cfg);
   cfg.validation = read_validation(root);
   cfg.firmware = read_firmware(root, cfg.simulation);
+  // The estimator's DCM update (docs/plant.md §3) exists in the one-rate controller only.
+  if (cfg.firmware.slow_divider > 1 && cfg.circuit.parasitics.rectifier == Rectifier::Diode)
+    fail("firmware.slow_divider", std::to_string(cfg.firmware.slow_divider),
+         "must be 1 with circuit.parasitics.rectifier = \"diode\" (the multi-rate controller has no estimator "
+         "update for discontinuous conduction yet)");
   cfg.measurement = read_measurement(root, cfg);
   cfg.extra = json::object();
   if (const json* scenarios = find(root, "scenarios")) {

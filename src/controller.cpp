@@ -131,6 +131,20 @@ SwitchingController::SwitchingController(const Design& design, EstimatorForm for
     Cxi_[static_cast<size_t>(i)] = e.H(0, i);
     Cxi_[static_cast<size_t>(kMaxStates + i)] = e.H(1, i);
   }
+  dcm_ = sd.dcm;
+  if (dcm_) {
+    for (Eigen::Index i = 0; i < n; ++i) {
+      for (Eigen::Index j = 0; j < n; ++j) Fd_dcm_[static_cast<size_t>(i * n + j)] = sd.Phi_minus_I_dcm(i, j);
+      for (Eigen::Index j = 0; j < 2; ++j) {
+        Ep_dcm_[static_cast<size_t>(2 * i + j)] = sd.E_prev_dcm(i, j);
+        Ec_dcm_[static_cast<size_t>(2 * i + j)] = sd.E_curr_dcm(i, j);
+      }
+    }
+    ramp_iL_ = sd.ramp_iL;
+    ramp_z_ = sd.ramp_z;
+    ramp_p1_ = sd.ramp_p1;
+    dcm_threshold_ = sd.dcm_iL_threshold_A;
+  }
   Dxi_ = {e.J(0, 0), e.J(0, 1), e.J(1, 0), e.J(1, 1)};
   feedthrough_ = e.J.cwiseAbs().maxCoeff() > 0.0;
   for (int r2 = 0; r2 < 2; ++r2) {  // a unit row of Cξ selects one state exactly
@@ -294,6 +308,7 @@ void SwitchingController::init(double vin0_V, double iload0_A) {
   started_ = false;
   x_prev_[0] = x_prev_[1] = 0.0;
   sigma_ = 0;
+  sigma_held_ = 0;
   duty_ = 0.0;
   s_scaled_ = 0.0;
   since_switch_ = stall_samples_;  // full: the first decision has no band

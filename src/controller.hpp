@@ -112,6 +112,7 @@ class SwitchingController {
       if (shaping_) shape_timing_error(h_ * p1c_);
     }
     duty_ = sigma_;
+    sigma_held_ = sigma_;
     return sigma_;
   }
 
@@ -149,6 +150,7 @@ class SwitchingController {
   // Continue from a state held in mode σ as if it had just switched there (warm starts).
   void resume_in_mode(int sigma) {
     sigma_ = sigma;
+    sigma_held_ = sigma;
     since_switch_ = 0;
     idle_blocks_ = 0;
     live_.h = live_.h_band;
@@ -285,6 +287,38 @@ class SwitchingController {
       for (int i = 0; i < nn; ++i) xi_[i] = next[i];
     }
   }
+  // The share of the period just ended that counts as DCM (docs/plant.md §3 "Estimator in DCM"),
+  // from what was known at its start: none unless it started in "off"; all of its off part when
+  // iL may reach 0 within it, i.e. iL_{k-1} below the off-mode fall of iL over that part (on the
+  // ramp from x_{k-1} with p̂_{k-1}) plus the threshold. Counting the end of the off ramp as DCM
+  // loses that ramp's information on p1 but biases nothing (its charge to the output is below one
+  // period's fall); the generated C evaluates the same rule at the period start.
+  double dcm_share() const {
+    if (sigma_held_ != 0) return 0.0;
+    const double off = 1.0 - duty_;
+    const double fall = -(ramp_iL_ * x_prev_[0] + ramp_z_ * x_prev_[1] + ramp_p1_ * p_hat_[0]);  // A per period
+    return x_prev_[0] < std::max(fall, 0.0) * off + dcm_threshold_ ? off : 0.0;
+  }
+  // The update over a period with a share w in DCM: Fd - I, E_prev and E_curr blended by the time
+  // in each mode (off: 1 - duty - w, on: duty, dcm: w).
+  [[gnu::noinline]] void propagate_dcm(int n, double w, double iL_A, double vo_V) {
+    const double u0 = x_prev_[0], u1 = x_prev_[1], d = duty_, w_off = 1.0 - d - w;
+    double next[kMaxStates];
+    for (int i = 0; i < n; ++i) {
+      double acc = 0.0;
+      const int a = 2 * i, b = 2 * i + 1;
+      acc += (w_off * Ep0_[a] + d * Ep1_[a] + w * Ep_dcm_[a]) * u0;
+      acc += (w_off * Ep0_[b] + d * Ep1_[b] + w * Ep_dcm_[b]) * u1;
+      acc += (w_off * Ec0_[a] + d * Ec1_[a] + w * Ec_dcm_[a]) * iL_A;
+      acc += (w_off * Ec0_[b] + d * Ec1_[b] + w * Ec_dcm_[b]) * vo_V;
+      for (int j = 0; j < n; ++j) {
+        const size_t ij = static_cast<size_t>(i * n + j);
+        acc += ((1.0 - w) * Fd_[ij] + w * Fd_dcm_[ij]) * xi_[j];
+      }
+      next[i] = xi_[i] + acc;
+    }
+    for (int i = 0; i < n; ++i) xi_[i] = next[i];
+  }
   // Fast-path coefficients (split): s·p1c = x'Ax - b'x with A = p1c·sym(P D) and
   // b = (P D)'(iL_num, v_r p1c) (the single-rate surface expanded), thresholds ±h.
   struct FastCoefficients {
@@ -340,6 +374,13 @@ class SwitchingController {
   std::array<double, kMaxStates> xi_{}, xi0_{};  // state, initial ξ (padded)
   std::array<double, kMaxStates * 2> Init_{};  // ξ at first sample = xi0 + Init · x
   std::array<double, kMaxStates * 2> init_p_{};  // xi0 = init_p · p̂0, row-major n×2
+  // Discontinuous conduction (diode rectifier, docs/plant.md §3): the DCM tables, the off-mode
+  // ramp that predicts iL = 0 within a period, and the iL that counts as 0.
+  bool dcm_ = false;
+  std::array<double, kMaxStates * kMaxStates> Fd_dcm_{};  // Fd_dcm - I, row-major n×n
+  std::array<double, kMaxStates * 2> Ep_dcm_{}, Ec_dcm_{};
+  double ramp_iL_ = 0, ramp_z_ = 0, ramp_p1_ = 0, dcm_threshold_ = 0;
+  int sigma_held_ = 0;  // the command at the start of the period in progress
   int m_ = 0;  // exo-states
   int select_[2] = {-1, -1};  // p̂_i = ξ[select_i] when row i of Cξ is a unit vector
   bool feedthrough_ = false;  // Dξ ≠ 0
@@ -400,6 +441,8 @@ inline void SwitchingController::estimate_from(double iL_A, double vo_V) {
   const int n = n_;
   if (!started_) {
     start(iL_A, vo_V);
+  } else if (const double w = dcm_ ? dcm_share() : 0.0; w > 0.0) {
+    propagate_dcm(n, w, iL_A, vo_V);
   } else if (n == 4) {  // the constant model with r = 1 (m = 2 exo-states + 2 filter states)
     propagate<4>(n, iL_A, vo_V);
   } else {

@@ -271,6 +271,16 @@ EstimatorRealization filtered_estimator_realization(const Circuit& c, const ExoM
     else
       B.block(m + 2, 0, 2, 2) = theta * theta;  // the θ x part of z_1 feeding z_2'
   }
+  if (c.parasitics.rectifier == Rectifier::Diode) {
+    // DCM: the η rows with the iL row of A and G zero (design_types.hpp); the rest is σ-free.
+    Eigen::Matrix2d G_dcm = G;
+    G_dcm(0, 0) = 0.0;
+    e.dcm = true;
+    e.F_dcm = e.F;
+    e.F_dcm.block(eta, 0, 2, m) = -theta * G_dcm * C_p;
+    e.B_dcm = e.B0;
+    e.B_dcm.block(eta, 0, 2, 2) = -theta * (mode_matrix(c, kModeDcm, Ro) + theta);
+  }
   // p̂ = C_p ζ̂.
   e.H = Eigen::MatrixXd::Zero(2, n);
   e.H.block(0, 0, 2, m) = C_p;
@@ -301,6 +311,13 @@ EstimatorRealization basic_estimator_realization(const Circuit& c, const ExoMode
   e.J = exo.C_p * kappa;
   e.init_p = exo.C_p.completeOrthogonalDecomposition().pseudoInverse();
   e.init_x = -kappa;
+  if (c.parasitics.rectifier == Rectifier::Diode) {
+    Eigen::Matrix2d G_dcm = input_matrix(c);
+    G_dcm(0, 0) = 0.0;
+    e.dcm = true;
+    e.F_dcm = exo.A_p - kappa * G_dcm * exo.C_p;
+    e.B_dcm = e.F_dcm * kappa - kappa * mode_matrix(c, kModeDcm, c.Ro_ohm.nominal);
+  }
   return e;
 }
 
@@ -308,19 +325,24 @@ SampledEstimator sample_estimator(const Circuit& c, const EstimatorRealization& 
   if (!(period_s > 0.0) || !std::isfinite(period_s))
     throw std::invalid_argument("estimator: the control period must be positive and finite");
   const Eigen::Index n = est.F.rows();
+  const double Ro = c.Ro_ohm.nominal;
   SampledEstimator out;
   out.period_s = period_s;
-  for (int sigma = 0; sigma <= 1; ++sigma) {
-    // Plant and estimator as one linear system with p as a held input (Van Loan): the first two
-    // rows are the plant [Φ_σ - I | Γ_σ], the others the estimator [Ψ_σ, Fd - I | Λ_σ].
+  // Plant and estimator as one linear system with p as a held input (Van Loan): the first two
+  // rows of D, Gam are the plant [Φ - I | Γ], the others the estimator [Ψ, Fd - I | Λ].
+  auto joint = [&](const Eigen::Matrix2d& A, const Eigen::Matrix2d& G, const MatrixXd& B, const MatrixXd& F,
+                   MatrixXd& D, MatrixXd& Gam) {
     MatrixXd M = MatrixXd::Zero(2 + n, 2 + n);
-    M.topLeftCorner(2, 2) = mode_matrix(c, sigma, c.Ro_ohm.nominal);
-    M.block(2, 0, n, 2) = sigma ? est.B1 : est.B0;
-    M.bottomRightCorner(n, n) = est.F;
+    M.topLeftCorner(2, 2) = A;
+    M.block(2, 0, n, 2) = B;
+    M.bottomRightCorner(n, n) = F;
     MatrixXd Bp = MatrixXd::Zero(2 + n, 2);
-    Bp.topRows(2) = input_matrix(c);
-    MatrixXd D, Gam;
+    Bp.topRows(2) = G;
     affine_expm1(M, Bp, period_s, D, Gam);
+  };
+  for (int sigma = 0; sigma <= 1; ++sigma) {
+    MatrixXd D, Gam;
+    joint(mode_matrix(c, sigma, Ro), input_matrix(c), sigma ? est.B1 : est.B0, est.F, D, Gam);
     const Eigen::Matrix2d Phi = Eigen::Matrix2d::Identity() + D.topLeftCorner(2, 2);
     const Eigen::Matrix2d Gamma = Gam.topRows(2);
     const double det = Gamma.determinant();
@@ -330,6 +352,33 @@ SampledEstimator sample_estimator(const Circuit& c, const EstimatorRealization& 
     out.E_curr[sigma] = E_curr;
     out.E_prev[sigma] = D.block(2, 0, n, 2) - E_curr * Phi;
     if (sigma == 0) out.Phi_minus_I = D.bottomRightCorner(n, n);  // F does not depend on σ
+  }
+  if (est.dcm) {
+    // iL held: Γ = diag(0, γ), so only p2 = (x_k - Φ x_{k-1})_1 / γ is fixed by the samples, and
+    // only p2 drives the estimator (Λ's p1 column is 0): E_curr = Λ_{:,1} e_1ᵀ / γ.
+    Eigen::Matrix2d G_dcm = input_matrix(c);
+    G_dcm(0, 0) = 0.0;
+    MatrixXd D, Gam;
+    joint(mode_matrix(c, kModeDcm, Ro), G_dcm, est.B_dcm, est.F_dcm, D, Gam);
+    const Eigen::Matrix2d Phi = Eigen::Matrix2d::Identity() + D.topLeftCorner(2, 2);
+    const double gamma = Gam(1, 1);
+    if (!(std::fabs(gamma) > 1e-300) || !std::isfinite(gamma))
+      throw std::invalid_argument("estimator: the plant's input map in DCM is singular over one period");
+    out.dcm = true;
+    out.E_curr_dcm = MatrixXd::Zero(n, 2);
+    out.E_curr_dcm.col(1) = Gam.bottomRows(n).col(1) / gamma;
+    // The sampled iL of a DCM period carries no information either: a change of it (the ramp's
+    // end in the period that reaches 0, noise) must not reach the estimator as a residual. With
+    // init_x's iL column (ξ's shift that keeps z_1 = η + θx, or ζ̂ = ẑ + κx, unchanged under a
+    // change of iL) in E_curr, E_prev = Ψ - E_curr Φ takes it back with the previous sample (Φ's iL
+    // row is e_0ᵀ): the update then sees iL constant over the period.
+    out.E_curr_dcm.col(0) = est.init_x.col(0);
+    out.E_prev_dcm = D.block(2, 0, n, 2) - out.E_curr_dcm * Phi;
+    out.Phi_minus_I_dcm = D.bottomRightCorner(n, n);
+    const Eigen::Matrix2d A_off = mode_matrix(c, kModeOff, Ro);
+    out.ramp_iL = A_off(0, 0) * period_s;
+    out.ramp_z = A_off(0, 1) * period_s;
+    out.ramp_p1 = input_matrix(c)(0, 0) * period_s;
   }
   return out;
 }

@@ -10,6 +10,27 @@
 
 namespace boostdesign {
 
+namespace {
+
+// The iL at or below which a sample counts as iL = 0 (SampledEstimator::dcm_iL_threshold_A): 3σ of
+// the iL noise the estimator sees (the paper's per-step power, or the density over its
+// bandwidth) and one step of the iL ADC; a millionth of the box's largest mean iL at least, the
+// rounding of an exact noise-free run.
+double dcm_iL_threshold(const Config& cfg) {
+  const Circuit& c = cfg.circuit;
+  const NoiseSettings& nz = cfg.simulation.noise;
+  const MeasurementSettings& m = cfg.measurement;
+  const bool seen = nz.seen_by == NoiseSeenBy::Both || nz.seen_by == NoiseSeenBy::Estimator;
+  double sigma_iL = 0.0;
+  if (seen && m.noise_density()) sigma_iL = m.noise_density_iL * std::sqrt(m.bandwidth_Hz);
+  else if (seen && nz.power > 0.0 && cfg.simulation.Ts_s > 0.0) sigma_iL = std::sqrt(nz.power / cfg.simulation.Ts_s);
+  const double lsb = m.iL.bits > 0 ? 2.0 * m.iL.full_scale / std::ldexp(1.0, m.iL.bits) : 0.0;
+  const double iL_max = c.vo_ref_V * (c.vo_ref_V / c.Ro_ohm.min + c.iload_A.max) / c.vin_V.min;
+  return std::max({3.0 * sigma_iL, lsb, 1e-6 * iL_max});
+}
+
+}  // namespace
+
 ControllerRealization realize_controller(const Design& d, double period_s, bool basic) {
   const Config& cfg = d.config;
   const Circuit& c = cfg.circuit;
@@ -31,6 +52,7 @@ ControllerRealization realize_controller(const Design& d, double period_s, bool 
   r.estimator = basic ? basic_estimator_realization(c, d.exo, d.kappa)
                       : filtered_estimator_realization(c, d.exo, d.kappa, d.theta, cfg.estimator.r);
   r.sampled = sample_estimator(c, r.estimator, period_s);
+  if (r.sampled.dcm) r.sampled.dcm_iL_threshold_A = dcm_iL_threshold(cfg);
   r.stall_samples = std::max(1L, std::lround(controller_defaults::kStallPeriods / (cfg.controller.fs_Hz * period_s)));
   // The dither belongs to the calibrated sampled comparator; "formula" reproduces the paper's law.
   if (!r.continuous_comparator && cfg.hysteresis.calibration == HysteresisCalibration::Implementation) {

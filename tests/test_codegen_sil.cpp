@@ -19,6 +19,7 @@
 #include "boostdesign/simulate.hpp"
 #include "codegen/golden/asbuilt_12to24_controller.h"
 #include "codegen/golden/paper_adc12_controller.h"
+#include "codegen/golden/asbuilt_light_12to24_controller.h"
 #include "codegen/golden/paper_controller.h"
 #include "codegen/golden/polynomial_controller.h"
 #include "codegen/support.hpp"
@@ -56,6 +57,8 @@ class GeneratedController {
 using PaperC = GeneratedController<bd_paper_state, bd_paper_init, bd_paper_step, bd_paper_estimate>;
 using AsBuiltC = GeneratedController<bd_asbuilt_12to24_state, bd_asbuilt_12to24_init, bd_asbuilt_12to24_step,
                                      bd_asbuilt_12to24_estimate>;
+using AsBuiltLightC = GeneratedController<bd_asbuilt_light_12to24_state, bd_asbuilt_light_12to24_init,
+                                          bd_asbuilt_light_12to24_step, bd_asbuilt_light_12to24_estimate>;
 using PaperAdcC = GeneratedController<bd_paper_adc12_state, bd_paper_adc12_init, bd_paper_adc12_step,
                                       bd_paper_adc12_estimate>;
 using PolynomialC =
@@ -97,6 +100,7 @@ struct Agreement {
   double vo_avg_rms_V = 0;   // RMS of the difference of the cycle-averaged vo
   double switch_rel = 0;     // |count_C - count_ref| / count_ref
   double p1_rel = 0;         // max |p̂1_C - p̂1_ref| / vin scale
+  double p1_worst_t_s = 0;   // where
   double p2_rel = 0;         // max |p̂2_C - p̂2_ref| / iLoad scale
 };
 
@@ -112,7 +116,9 @@ Agreement agreement(const Design& d, const Trace& c, const Trace& ref) {
     EXPECT_EQ(c.samples[i].t_s, ref.samples[i].t_s);
     const double dv = c.samples[i].vo_V - ref.samples[i].vo_V;
     sum += dv * dv;
-    a.p1_rel = std::max(a.p1_rel, std::fabs(c.samples[i].p1_hat_V - ref.samples[i].p1_hat_V) / p1_scale);
+    const double p1_rel = std::fabs(c.samples[i].p1_hat_V - ref.samples[i].p1_hat_V) / p1_scale;
+    if (p1_rel > a.p1_rel) a.p1_worst_t_s = c.samples[i].t_s;
+    a.p1_rel = std::max(a.p1_rel, p1_rel);
     a.p2_rel = std::max(a.p2_rel, std::fabs(c.samples[i].p2_hat_A - ref.samples[i].p2_hat_A) / p2_scale);
   }
   a.vo_rms_V = n ? std::sqrt(sum / static_cast<double>(n)) : HUGE_VAL;
@@ -131,21 +137,21 @@ Agreement agreement(const Design& d, const Trace& c, const Trace& ref) {
 
 // vo_avg_bound_V: the cycle-averaged vo RMS difference allowed (0.1 V on the paper's 450 V).
 void expect_agreement(const Design& d, const Trace& c, const Trace& ref, const std::string& what,
-                      double vo_avg_bound_V = 0.1) {
+                      double vo_avg_bound_V = 0.1, double param_bound_rel = tol::kSilParamRel) {
   ASSERT_EQ(ref.result.status, SimStatus::Completed) << what << ": " << ref.result.message;
   ASSERT_EQ(c.result.status, SimStatus::Completed) << what << ": " << c.result.message;
   const Agreement a = agreement(d, c, ref);
-  std::printf("[ sil      ] %s: cycle-averaged vo RMS diff %.4g V, raw vo RMS diff %.4g V, switches C %ld ref %ld (rel %.3g), max p1 diff %.3g, p2 diff %.3g "
+  std::printf("[ sil      ] %s: cycle-averaged vo RMS diff %.4g V, raw vo RMS diff %.4g V, switches C %ld ref %ld (rel %.3g), max p1 diff %.3g (t = %.6g s), p2 diff %.3g "
               "(relative to scale), %zu samples\n",
               what.c_str(), a.vo_avg_rms_V, a.vo_rms_V, c.result.switch_count, ref.result.switch_count, a.switch_rel, a.p1_rel,
-              a.p2_rel, c.samples.size());
+              a.p1_worst_t_s, a.p2_rel, c.samples.size());
   // Cycle-averaged: the raw samples also compare the phase of the ~1 V switching ripple, which a
   // single float rounding at a threshold tie shifts by one sample for good (docs/firmware.md);
   // the raw figure is printed above for the record.
   EXPECT_LE(a.vo_avg_rms_V, vo_avg_bound_V) << what;
   EXPECT_LE(a.switch_rel, 0.01) << what;
-  EXPECT_LE(a.p1_rel, tol::kSilParamRel) << what;
-  EXPECT_LE(a.p2_rel, tol::kSilParamRel) << what;
+  EXPECT_LE(a.p1_rel, param_bound_rel) << what;
+  EXPECT_LE(a.p2_rel, param_bound_rel) << what;
   EXPECT_GT(ref.result.switch_count, 1000) << what;  // a switching run, not a stalled one
 }
 
@@ -212,6 +218,35 @@ TEST(CodegenSil, AsBuiltS2FloatCAgreesWithDoubleReference) {
   EXPECT_LE(base.vo_avg_rms_V, 0.1 * 24.0 / 450.0 * 4.0);
   // The C within the paper's relative bound or twice the reference's own spread, whichever is larger.
   expect_agreement(d, run(c_ctrl, d, sc), ref, "as-built S2", std::max(0.1 * 24.0 / 450.0, 2.0 * base.vo_avg_rms_V));
+}
+
+// The diode converter at light load (configs/asbuilt_light_12to24.json, Ro = 100 Ω): discontinuous
+// conduction at small iLoad, where the C's estimator takes the DCM update at the periods the
+// reference does (the same rule on the same samples, docs/plant.md §3). S2 runs from the DCM
+// corner (iLoad = 0) through CCM and back.
+TEST(CodegenSil, AsBuiltLightLoadInDcmFloatCAgreesWithDoubleReference) {
+  const Design& d = design_from_config("asbuilt_light_12to24.json");
+  expect_golden_current(d);
+  ASSERT_TRUE(d.realization.sampled.dcm);
+  const Scenario sc = scenario_s2(d.config.circuit);
+  SwitchingController ref_ctrl(d, SwitchingController::configured_form(d));
+  AsBuiltLightC c_ctrl;
+  const Trace ref = run(ref_ctrl, d, sc);
+  Scenario nudged = sc;
+  nudged.has_initial_state = true;
+  nudged.iL0_A = 1e-6;
+  nudged.vo0_V = sc.vin.points.front().value;
+  SwitchingController ref2(d, SwitchingController::configured_form(d));
+  const Agreement base = agreement(d, run(ref2, d, nudged), ref);
+  std::printf("[ sil      ] light-load S2, double reference vs itself from iL0 = 1 uA: cycle-averaged vo RMS diff %.4g V, "
+              "max p1 diff %.3g (t = %.6g s)\n",
+              base.vo_avg_rms_V, base.p1_rel, base.p1_worst_t_s);
+  EXPECT_LE(base.vo_avg_rms_V, 0.1 * 24.0 / 450.0 * 4.0);
+  // In DCM p1 is unobservable for most of each cycle, so p̂1 wanders with the noise the trajectory
+  // meets: the reference's own spread (1.1 % of vin) bounds the C's p̂ too.
+  EXPECT_LE(base.p1_rel, 0.03);
+  expect_agreement(d, run(c_ctrl, d, sc), ref, "light-load S2 (DCM)", std::max(0.1 * 24.0 / 450.0, 2.0 * base.vo_avg_rms_V),
+                   std::max(tol::kSilParamRel, 2.0 * base.p1_rel));
 }
 
 // The measurement chain (issue 10 §2): the paper's design with 12-bit ADCs and the default

@@ -265,3 +265,34 @@ TEST(PlantParasitics, EstimatorIsExactOnTheAsBuiltPlant) {
   EXPECT_LT(std::fabs(m.vo_error), cfg.validation.vo_tol_rel * 24.0);
   EXPECT_NEAR(m.fs_avg, 100e3, cfg.validation.fs_tol_rel * 100e3);
 }
+
+// The estimator in discontinuous conduction (docs/plant.md §3 "Estimator in DCM"): the as-built
+// converter at Ro = 100 Ω, 11 V, 0.05 A conducts discontinuously (iL_peak > 2 iL_mean: a
+// triangle that stays above 0 has iL_peak < 2 iL_mean). Its iL row says nothing on vin while
+// iL = 0, and read as "off" it would make p̂1 = vo; the DCM update keeps p̂ on p. Noise-free, the
+// only approximation is the blend of the one period a cycle that passes from "off" into DCM
+// (its share predicted on the off-mode ramp).
+TEST(PlantParasitics, EstimatorFollowsTheParametersInDiscontinuousConduction) {
+  bd::Config cfg = bd::load_config(std::string(BOOSTDESIGN_SOURCE_DIR) + "/configs/asbuilt_12to24.json");
+  cfg.circuit.Ro_ohm = fixed(100.0);
+  cfg.hysteresis.calibration = bd::HysteresisCalibration::Formula;  // the estimator is the subject
+  const bd::DesignResult r = bd::synthesize(cfg);
+  ASSERT_EQ(r.status, bd::DesignStatus::Done) << r.message;
+  ASSERT_TRUE(r.design.realization.sampled.dcm);
+  bd::Scenario sc;
+  sc.name = "constant";
+  sc.t_end_s = 0.06;
+  sc.vin.points = {{0.0, 11.0, false}};
+  sc.iload.points = {{0.0, 0.05, false}};
+  bd::SimOptions o;
+  o.noise = false;
+  const bd::SimResult res = bd::simulate(r.design, sc, o);
+  ASSERT_EQ(res.status, bd::SimStatus::Completed) << res.message;
+  const bd::SegmentMetrics& m = res.segments.back();
+  std::cout << "DCM: p1_hat_error " << m.p1_hat_error << " V, p2_hat_error " << m.p2_hat_error << " A, iL_mean "
+            << m.iL_mean << " A, iL_peak " << m.iL_peak << " A, fs " << m.fs_avg << " Hz, vo_error " << m.vo_error
+            << " V\n";
+  EXPECT_GT(m.iL_peak, 2.0 * m.iL_mean);  // discontinuous
+  EXPECT_LT(std::fabs(m.p1_hat_error), 1e-3 * 11.0);
+  EXPECT_LT(std::fabs(m.p2_hat_error), 1e-3 * 2.0);
+}

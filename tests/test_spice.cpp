@@ -295,36 +295,39 @@ TEST(Spice, DeadTimeIsStatedAsNotModelled) {
   EXPECT_NEAR(s.results.at("vo_mean") / 450.0, 1.0, 0.01);
 }
 
-// The numeric comparison for the diode plant in DCM. The built-in simulator has the diode plant now
-// (docs/plant.md), but this comparison is not yet sound: the design here is synthesized for the
-// ideal converter and its parasitics set afterwards, the netlist's comparator reads v(out) (with
-// ESR) where the controller reconstructs vC, and a design synthesized as built for this light load
-// does not calibrate (DCM, docs/plant.md "Not modelled yet"). Measured when tried: vo_mean 0.55 %,
-// fs 1.8 % apart. Issue 10 keeps it open.
-constexpr bool kDiodeComparisonSound = false;
-
-TEST(Spice, DiodePlantAgreesWithTheBuiltInSimulator) {
-  if (!kDiodeComparisonSound) GTEST_SKIP() << "the DCM comparison is not sound yet (issue 10, docs/plant.md)";
+// The diode plant in DCM (issue 10 §5): configs/asbuilt_light_12to24.json (Ro = 100 Ω) without its
+// ESR (the netlist's comparator reads v(out), which is vC only without ESR), designed as built for
+// the continuous comparator without noise. At the three points the loop conducts discontinuously
+// (checked on the built-in run: iL_peak > 2 iL_mean); ngspice against the built-in simulator on the
+// same plant, from x*.
+TEST(Spice, DiodePlantInDcmAgreesWithTheBuiltInSimulator) {
   BOOSTDESIGN_REQUIRE(Prerequisite::Ngspice);
-  Config cfg = shipped("usb_3v3to5.json");
-  cfg.simulation.noise.power = 0.0;
+  Config cfg = shipped("asbuilt_light_12to24.json");
   cfg.simulation.event_located = true;
-  Design d = synthesized(cfg);
-  Parasitics& par = d.config.circuit.parasitics;
-  par.r_L_ohm = 0.03;
-  par.r_C_ohm = 0.01;
-  par.r_on_ohm = 0.02;
-  par.rectifier = Rectifier::Diode;
-  par.v_f_V = 0.3;
-  par.r_d_ohm = 0.02;
-  SpiceExportOptions o;
-  o.start_at_equilibrium = true;
-  const SpiceExport e = export_spice(d, o);
-  const std::string dir = fresh_dir("spice_diode_compare");
-  const SpiceRun s = run_ngspice(d, e, dir);
-  ASSERT_EQ(s.exit_code, 0) << s.log;
-  ASSERT_TRUE(s.results.count("vo_mean") && s.results.count("fs") && s.results.count("vo_pp")) << s.log;
-  expect_agreement(s, builtin_run(d, e, true), "diode plant in DCM");
+  cfg.simulation.noise.power = 0.0;
+  cfg.circuit.parasitics.r_C_ohm = 0.0;
+  const Design d = synthesized(cfg);
+  const std::string dir = fresh_dir("spice_diode_dcm");
+  const struct {
+    double vin, iload;
+  } points[] = {{12.0, 0.0}, {11.0, 0.0}, {14.0, 0.0}};
+  for (const auto& p : points) {
+    SCOPED_TRACE("vin = " + std::to_string(p.vin) + " V, iLoad = " + std::to_string(p.iload) + " A");
+    SpiceExportOptions o;
+    o.vin_V = p.vin;
+    o.iload_A = p.iload;
+    o.start_at_equilibrium = true;
+    const SpiceExport e = export_spice(d, o);
+    const SpiceRun s = run_ngspice(d, e, dir);
+    ASSERT_EQ(s.exit_code, 0) << s.log;
+    ASSERT_TRUE(s.results.count("vo_mean") && s.results.count("fs") && s.results.count("vo_pp")) << s.log;
+    const SimResult b = builtin_run(d, e, true);
+    ASSERT_FALSE(b.segments.empty());
+    EXPECT_GT(b.segments[0].iL_peak, 2.0 * b.segments[0].iL_mean);  // discontinuous
+    char label[96];
+    std::snprintf(label, sizeof label, "diode in DCM, vin %g V, iLoad %g A", p.vin, p.iload);
+    expect_agreement(s, b, label);
+  }
 }
 
 TEST(Spice, CliWritesNetlistAndReadmeAtomicallyAndRefusesBadPoints) {

@@ -98,6 +98,11 @@ struct EstimatorRealization {
   Eigen::MatrixXd J;       // 2×2
   Eigen::MatrixXd init_p;  // n×2
   Eigen::MatrixXd init_x;  // n×2
+  // Discontinuous conduction (diode rectifier only, docs/plant.md §3 "Estimator in DCM"): iL is
+  // held at 0, so the iL row of the plant carries no information on p; the estimator's own
+  // model of that row is then x'_0 = 0 (A and G rows 0 zero) in F_dcm, B_dcm.
+  bool dcm = false;
+  Eigen::MatrixXd F_dcm, B_dcm;  // n×n, n×2
 };
 
 // The estimator sampled every T, exact at the samples (the method: sample_estimator,
@@ -107,6 +112,18 @@ struct SampledEstimator {
   Eigen::MatrixXd Phi_minus_I;  // n×n, Fd - I = e^{FT} - I
   Eigen::MatrixXd E_prev[2];    // n×2 per mode σ held over the period: weight of x_{k-1}
   Eigen::MatrixXd E_curr[2];    // n×2: weight of x_k
+  // A period in discontinuous conduction (EstimatorRealization::dcm): the same update with
+  // Fd_dcm - I, E_prev_dcm, E_curr_dcm, p2 taken from the vC row alone (p1 does not act on the
+  // plant while iL = 0). A period that starts in "off" and reaches iL = 0 blends the off and dcm
+  // tables by the predicted share of each (docs/plant.md §3).
+  bool dcm = false;
+  Eigen::MatrixXd Phi_minus_I_dcm, E_prev_dcm, E_curr_dcm;
+  // The off-mode ramp in the estimator's coordinates over one period, T iL' = ramp_iL iL + ramp_z
+  // z + ramp_p1 p̂1 (ramp_iL 1, the others A/V): predicts when iL reaches 0 in the coming period.
+  double ramp_iL = 0.0, ramp_z = 0.0, ramp_p1 = 0.0;
+  // A sample with iL at or below this (A) counts as iL = 0: measurement noise (3σ) and one
+  // quantization step of the iL channel, whichever is larger.
+  double dcm_iL_threshold_A = 0.0;
 };
 
 // Hysteresis (DESIGN.md §4; the formulas: src/hysteresis.hpp).
