@@ -43,6 +43,16 @@ LoopModel loop_model(const Design& d) {
   L.noise_power = s.noise.power;
   L.noise_highpass_Hz = s.noise.highpass_Hz;
   L.seed = s.noise.seed;
+  L.ctrl_every = std::max(1, static_cast<int>(std::lround(L.period_s / L.Ts_s)));
+  if (d.config.measurement.given) {
+    L.chain = true;
+    L.meas = measurement_chain(d.config, L.ctrl_every, L.Ts_s);
+    if (L.meas.noise_per_channel) {  // unit deviates (σ² = power / Ts = 1), white, as the simulator
+      L.noise = L.noise_to_comparator;
+      L.noise_power = L.Ts_s;
+      L.noise_highpass_Hz = 0.0;
+    }
+  }
   const Parasitics& q = d.config.circuit.parasitics;
   L.two_phase_plant = q.rectifier == Rectifier::Synchronous && q.r_C_ohm == 0.0;
   return L;
@@ -200,21 +210,32 @@ struct SimulationBudget {
 // The loop over whole control periods: the SwitchingController as implemented (p̂ = p, fixed h and
 // correction), exact plant flows, the simulator's noise process advanced every Ts and seen at the
 // samples (and held over each Ts step by a continuous comparator, whose crossings are located on
-// the exact series solution as in the simulator). Measures over whole cycles between the first and
-// the last 0→1 switch of the window.
+// the exact series solution as in the simulator), and the simulator's measurement chain (ADCs,
+// sample instant, decision delay, comparator delay: MeasurementChain, PendingDecisions and the
+// event location of sim_loop.hpp, as run_loop applies them). Measures over whole cycles between
+// the first and the last 0→1 switch of the plant in the window.
 SteadyState simulate_steady(const Design& d, const LoopModel& L, SwitchingController& ctrl, const Vector2& p,
                             double h, double vo_offset_V, const SimulationBudget& budget, WarmStart& warm) {
   const Circuit& c = d.config.circuit;
   const double fs = d.fs_target_Hz;
-  const int every = std::max(1, static_cast<int>(std::lround(L.period_s / L.Ts_s)));
   // Noise-free and sampled: the mode is constant over a control period, one exact step does.
   // A diode's conduction changes are located inside the steps of Ts, as in the simulator.
   const PlantOutput po = plant_output(c, c.Ro_ohm.nominal);
-  const bool fine = L.noise || L.continuous_comparator || po.diode;
+  const bool fine = L.fine_steps() || po.diode;
   const double dt = fine ? L.Ts_s : L.period_s;
-  const int substeps = fine ? every : 1;
+  const int substeps = fine ? L.ctrl_every : 1;
   const ExactModes<2> modes = converter_modes(c, dt);
   NoiseGenerator noise(L.noise ? L.noise_power : 0.0, L.noise_highpass_Hz, L.Ts_s, L.seed);
+  // The chain on the grid of dt (whole periods on the coarse grid: LoopModel::fine_steps). On the
+  // coarse grid the sample is at the period start: with the delay a whole number of periods the
+  // loop is the fine one shifted by the sample offset, and means over whole cycles do not see that.
+  const MeasurementChain& mc = L.meas;
+  const int sample_at = fine ? mc.sample_offset : 0;
+  const long delay_dt = fine ? mc.delay_steps : mc.delay_steps / L.ctrl_every;
+  const bool sample_delayed = !L.continuous_comparator && delay_dt > 0;
+  const bool comparator_delayed = L.continuous_comparator && mc.comparator_delay_s > 0.0;
+  const double cdelay_whole = std::floor(mc.comparator_delay_s / dt);
+  PendingDecisions pending;
 
   ctrl.set_known_parameters(p(0), p(1));
   ctrl.set_fixed_width(h, vo_offset_V);
@@ -234,6 +255,7 @@ SteadyState simulate_steady(const Design& d, const LoopModel& L, SwitchingContro
   }
   ctrl.resume_in_mode(sigma);
   if (warm.valid) mode = warm.mode;
+  int decided = sigma;  // the controller's (or comparator's) σ; `sigma` is the plant's
 
   const long period_samples = std::max(1L, std::lround(1.0 / (fs * L.period_s)));
   const long settle = std::lround(budget.settle_periods * period_samples);
@@ -260,20 +282,41 @@ SteadyState simulate_steady(const Design& d, const LoopModel& L, SwitchingContro
     n_last = n;
     done = k >= settle + window && rises >= 3;  // the window ends on a switch-on
   };
+  auto apply = [&](int next, long k, long g) {  // the plant takes σ = next at the start of step g
+    if (next == sigma) return;
+    sigma = next;
+    mode = po.diode && sigma == kModeOff && x(0) <= 0.0 ? kModeDcm : sigma;
+    if (sigma == 1 && k >= settle) on_rise(k, static_cast<double>(g) * dt);
+  };
+  NoiseGenerator* const source = L.noise ? &noise : nullptr;
   for (long k = 0; k < cap; ++k) {
     const bool measuring = k >= settle;
-    double nu = 0.0;
     for (int j = 0; j < substeps; ++j) {
-      const double nu_j = L.noise ? noise.next() : 0.0;
-      if (j == 0) {
-        nu = nu_j;
-        const double nc = L.noise_to_comparator ? nu : 0.0;
-        const int next = ctrl.step(x(0) + nc, po.vo(x, mode, p) + nc);
-        if (next != sigma) {
-          sigma = next;
-          mode = po.diode && sigma == kModeOff && x(0) <= 0.0 ? kModeDcm : sigma;
-          if (sigma == 1 && measuring) on_rise(k, (static_cast<double>(k) * substeps + j) * dt);
+      const long g = k * substeps + j;  // step index on the grid of dt
+      double nu_iL = 0.0, nu_vo = 0.0;
+      mc.draw_noise(source, nu_iL, nu_vo);
+      const double nc_iL = L.noise_to_comparator ? nu_iL : 0.0, nc_vo = L.noise_to_comparator ? nu_vo : 0.0;
+      if (j == sample_at) {
+        const int next = ctrl.step(mc.iL(x(0) + nc_iL), mc.vo(po.vo(x, mode, p) + nc_vo));
+        if (sample_delayed || comparator_delayed) {
+          if (next != decided) {
+            decided = next;
+            const bool queued = sample_delayed ? pending.push(g + delay_dt, 0.0, next)
+                                               : pending.push(g + static_cast<long>(cdelay_whole),
+                                                              mc.comparator_delay_s - cdelay_whole * dt, next);
+            if (!queued) {
+              out.why = "more decisions in flight than the delay queue holds";
+              return out;
+            }
+          }
+        } else {
+          apply(next, k, g);
         }
+      }
+      if (sample_delayed && pending.due(g)) {
+        const int next = pending.front().sigma;
+        pending.pop();
+        apply(next, k, g);
       }
       if (done) break;
       if (measuring) {
@@ -286,19 +329,25 @@ SteadyState simulate_steady(const Design& d, const LoopModel& L, SwitchingContro
         vo_hi = std::max(vo_hi, vo);
       }
       Vector2 x_end = modes.step(mode, x, p);
-      const double nc = L.continuous_comparator && L.noise_to_comparator ? (j == 0 ? nu : nu_j) : 0.0;
-      const bool switch_due = L.continuous_comparator &&
-                              ctrl.switch_condition(x_end(0) + nc, po.vo(x_end, mode, p) + nc, sigma) >= 0.0;
-      if (switch_due || (po.diode && po.diode_event(x_end, mode, p) > 0.0)) {
+      const double ec_iL = L.continuous_comparator ? nc_iL : 0.0, ec_vo = L.continuous_comparator ? nc_vo : 0.0;
+      const bool switch_due =
+          L.continuous_comparator &&
+          ctrl.switch_condition(x_end(0) + ec_iL, po.vo(x_end, mode, p) + ec_vo, comparator_delayed ? decided : sigma) >=
+              0.0;
+      if (switch_due || (po.diode && po.diode_event(x_end, mode, p) > 0.0) || (comparator_delayed && pending.due(g))) {
         double on = 0.0;
         bool rose = false;
-        const int crossings = locate_events(ctrl, modes, po, L.continuous_comparator, x, p, nc, dt, 16, sigma, mode,
-                                            x_end, on, rose, series);
+        const int crossings =
+            comparator_delayed
+                ? locate_events_delayed(ctrl, modes, po, g, mc.comparator_delay_s, x, p, ec_iL, ec_vo, dt, 16, decided,
+                                        sigma, mode, pending, x_end, on, rose, series)
+                : locate_events(ctrl, modes, po, L.continuous_comparator, x, p, ec_iL, ec_vo, dt, 16, sigma, mode,
+                                x_end, on, rose, series);
         if (crossings < 0) {
           out.why = "chattering: more than 16 comparator or diode events inside one simulation step";
           return out;
         }
-        if (rose && measuring) on_rise(k, (static_cast<double>(k) * substeps + j + 1) * dt);
+        if (rose && measuring) on_rise(k, static_cast<double>(g + 1) * dt);
       }
       x = x_end;
       if (!x.allFinite()) {
@@ -380,7 +429,7 @@ CalibrationResult calibrate_hysteresis(const Design& d) {
       const SimulationBudget b = budget_for(d, L, p, false);
       periods = std::max(periods, b.settle_periods + b.window_periods);
     }
-    const double step_s = L.noise || L.continuous_comparator ? L.Ts_s : L.period_s;
+    const double step_s = L.fine_steps() ? L.Ts_s : L.period_s;
     const double steps = 4.0 * static_cast<double>(d.schedule.h.size()) * periods / (d.fs_target_Hz * step_s);
     if (!(steps <= kMaxCalibrationSteps))
       throw ConfigError("hysteresis.calibration", "\"implementation\"",

@@ -8,6 +8,7 @@
 
 #include "boostdesign/design_types.hpp"
 #include "boostdesign/model.hpp"
+#include "sim_loop.hpp"
 
 namespace boostdesign {
 
@@ -17,10 +18,12 @@ struct Design;
 // [v_r (v_r/Ro + p2) / p1, v_r].
 Vector2 reference_equilibrium(const Circuit& c, const Vector2& p, double v_r);
 
-// The loop as it will run: control period, comparator, noise (from the design's config).
+// The loop as it will run: control period, comparator, noise, measurement chain (from the
+// design's config).
 struct LoopModel {
   double period_s = 0.0;          // control period T
   double Ts_s = 0.0;              // simulation step (noise is generated at this rate)
+  int ctrl_every = 1;             // T / Ts
   bool continuous_comparator = false;
   bool noise = false;
   double noise_power = 0.0, noise_highpass_Hz = 0.0;
@@ -29,9 +32,18 @@ struct LoopModel {
   // The two-phase orbit of CCM with the state measured as it is: not with a diode (a third,
   // discontinuous phase) nor with ESR (the measured vo jumps at every switching instant).
   bool two_phase_plant = true;
+  // Config "measurement" (docs/plant.md "Measurement chain"), the simulator's chain on the step
+  // grid: ADCs, sample instant, decision and comparator delays, per-channel noise scales.
+  bool chain = false;
+  MeasurementChain meas;
   SteadyStateMethod method() const {
-    return continuous_comparator && !noise && two_phase_plant ? SteadyStateMethod::PeriodicOrbit
-                                                               : SteadyStateMethod::Simulation;
+    return continuous_comparator && !noise && two_phase_plant && !chain ? SteadyStateMethod::PeriodicOrbit
+                                                                         : SteadyStateMethod::Simulation;
+  }
+  // Steps of Ts rather than whole control periods: noise is generated every Ts, a continuous
+  // comparator is located inside them, a decision delay off the period grid lands inside a period.
+  bool fine_steps() const {
+    return noise || continuous_comparator || (chain && meas.delay_steps % ctrl_every != 0);
   }
 };
 LoopModel loop_model(const Design& design);

@@ -311,7 +311,7 @@ std::string banner_common(const Design& d, const Prepared& pr, const std::string
     if (m.comparator_delay_s > 0.0)
       os << " * Continuous comparator: the mode changes " << format_number(m.comparator_delay_s)
          << " s after the crossing (comparator and driver).\n";
-    os << " * The design's calibration does not model this chain (validation runs with it).\n";
+    os << " * The design's calibration (h, vo_offset) runs its loop through this chain, as validation does.\n";
   }
   os << " */\n";
   return os.str();
@@ -524,6 +524,17 @@ std::string controller_header(const Design& d, Precision precision) {
   const std::string guard = n.P + "_CONTROLLER_H";
   const bool scheduled = rz.h_scheduled;
   const bool shaping = rz.dither_rel > 0.0;  // timing-error shaping of the sampled comparator
+  // The decision delay in whole periods (docs/plant.md "Measurement chain"): the plant's sigma at a
+  // sample is the command decided delay samples before the latest, st->applied; without a delay
+  // st->sigma itself, and nothing of the delay line is emitted.
+  const int delay = decision_delay_periods(d.config);
+  const std::string held = delay > 0 ? "st->applied" : "st->sigma";
+  const std::string delay_line =
+      delay > 0 ? "    /* the decision delay line: the plant takes a command " + std::to_string(delay) +
+                      " period(s) after it is decided */\n"
+                      "    st->decisions = ((st->decisions << 1) | (unsigned int)st->sigma) & 0x1FFU;\n"
+                      "    st->applied = (int)((st->decisions >> " + std::to_string(delay) + ") & 1U);\n"
+                : std::string();
   std::ostringstream os;
   (void)precision;  // the scalar type is chosen by the params header this one includes
   // v = max(u, p1_floor_V), u = p_hat[0] for the ideal converter, the lossy u otherwise.
@@ -545,6 +556,10 @@ std::string controller_header(const Design& d, Precision precision) {
      << " *   " << p << "_estimate(&st, &vin_hat, &iload_hat);   the estimate used by the last step\n"
      << " * Timing: the sample is taken at the start of the period and sigma applied at once; the\n"
      << " * estimator assumes sigma is held over the whole period (docs/firmware.md).\n"
+     << (delay > 0 ? " * With the decision delay of the banner (" + std::to_string(delay) +
+                         " period(s)), sigma reaches the switch that much later: the\n"
+                         " * estimator and the measurement map use the command the switch holds, st->applied.\n"
+                   : std::string())
      << " * step(), per call (DESIGN.md sections 2, 4, 5):\n"
      << " *   1. complete the estimator update over the period just ended with the new sample:\n"
      << " *      xi += est_E_curr<sigma> x (sigma the command held over that period);\n"
@@ -612,7 +627,8 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    BD_REAL sum[2][" << n.P << "_NX]; /* sum[s]: x at the samples ending a period held in mode s */\n"
      << "    BD_REAL rise[" << n.P << "_NX];   /* -x at each switch on, +x at each switch off */\n"
      << "    BD_REAL x_end[" << n.P << "_NX];  /* the block's last sample */\n"
-     << "    int sigma_end;            /* the command decided at x_end */\n"
+     << (delay > 0 ? "    int sigma_end;            /* the switch's sigma after x_end */\n"
+                   : "    int sigma_end;            /* the command decided at x_end */\n")
      << "    int switched;             /* 1: a switch inside the block */\n"
      << "} " << p << "_block;\n\n";
   os << "/* Controller state. Initialise with " << p << "_init() before the first " << p << "_step(). */\n"
@@ -631,6 +647,9 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    BD_REAL mean_error_up;     /* half the last off-switch's overshoot past c + v h (V/s) */\n"
      << "    BD_REAL mean_error_down;   /* half the last on-switch's overshoot past c - v h (V/s) */\n"
      << "    int sigma;                 /* switch command held by the hysteresis: 1 on, 0 off */\n"
+     << (delay > 0 ? "    unsigned int decisions;    /* bit i: the command decided i samples ago */\n"
+                     "    int applied;               /* the switch's sigma over the coming period */\n"
+                   : "")
      << "    int primed;                /* 0 until the first step has initialised xi */\n"
      << "    /* multi-rate controller (step_fast / step_slow) */\n"
      << "    " << p << "_coef live;          /* read by step_fast */\n"
@@ -774,15 +793,16 @@ std::string controller_header(const Design& d, Precision precision) {
   os << "/* step_fast at a switch (two a switching period: out of the common path): the on-time rise\n"
      << " * of the block and the band back at once (start-up/stall rule). */\n"
      << n.P << "_RARE void " << p << "_on_switch(" << p << "_state *st, BD_REAL iL_meas, BD_REAL vo_meas, BD_REAL s_scaled)\n"
-     << "{\n"
-     << "    if (st->sigma != 0) {\n"
-     << "        st->acc.rise[0] -= iL_meas;\n"
-     << "        st->acc.rise[1] -= vo_meas;\n"
-     << "    } else {\n"
-     << "        st->acc.rise[0] += iL_meas;\n"
-     << "        st->acc.rise[1] += vo_meas;\n"
-     << "    }\n"
-     << "    st->acc.switched = 1;\n"
+     << "{\n";
+  // The on-time rise follows the switch's sigma: here without a delay, in step_fast with one.
+  auto rise_code = [&](const std::string& in, const std::string& vo) {
+    return in + "if (" + held + " != 0) {\n" + in + "    st->acc.rise[0] -= iL_meas;\n" + in + "    st->acc.rise[1] -= " +
+           vo + ";\n" + in + "} else {\n" + in + "    st->acc.rise[0] += iL_meas;\n" + in + "    st->acc.rise[1] += " + vo +
+           ";\n" + in + "}\n";
+  };
+  if (delay == 0) os << rise_code("    ", "vo_meas");
+  else os << "    (void)iL_meas;\n    (void)vo_meas;\n";
+  os << "    st->acc.switched = 1;\n"
      << "    st->live.h = st->live.h_band;\n";
   if (!shaping) os << "    (void)s_scaled;\n";
   if (shaping)
@@ -818,7 +838,7 @@ std::string controller_header(const Design& d, Precision precision) {
      << "        st->done = st->acc;\n"
      << "        st->done.x_end[0] = iL_meas;\n"
      << "        st->done.x_end[1] = vo_meas;\n"
-     << "        st->done.sigma_end = st->sigma;\n"
+     << "        st->done.sigma_end = " << held << ";\n"
      << "        " << n.P << "_BARRIER(); /* done is complete before the slow path may read it */\n"
      << "        st->slow_pending = 1;\n"
      << "    }\n"
@@ -849,6 +869,7 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    st->mean_error_up = " << R << "(0.0);\n"
      << "    st->mean_error_down = " << R << "(0.0);\n"
      << "    st->sigma = 0;\n"
+     << (delay > 0 ? "    st->decisions = 0U;\n    st->applied = 0;\n" : "")
      << "    st->primed = 0;\n"
      << "    /* multi-rate: the first sample ends a block of its own and primes xi */\n"
      << "    " << p << "_block_clear(&st->acc);\n"
@@ -878,7 +899,7 @@ std::string controller_header(const Design& d, Precision precision) {
       "st->p_init[0]", load_shift ? "(st->p_init[1] - " + p + "_loss_iload_shift_A)" : "st->p_init[1]"};
   auto map_measurement = [&](const std::string& indent) {
     if (!measurement_map) return std::string();
-    const std::string iD = "((st->sigma == 0) ? iL_meas : " + R + "(0.0))";
+    const std::string iD = "((" + held + " == 0) ? iL_meas : " + R + "(0.0))";
     std::string out = indent + "/* 0. measurement map: the estimator's z, the capacitor voltage behind vo (ESR) */\n" +
                       indent + "vo_est = ((vo_meas + " + p + "_loss_v_rect_V) * " + p + "_loss_inv_rho) - (" + p +
                       "_loss_r_C * " + iD + ");\n";
@@ -945,7 +966,7 @@ std::string controller_header(const Design& d, Precision precision) {
   os << "        st->primed = 1;\n"
      << "    } else {\n"
      << "        /* 1. the estimator update over the period just ended, completed with the new sample */\n"
-     << "        e = (st->sigma != 0) ? " << p << "_est_E_curr1 : " << p << "_est_E_curr0;\n";
+     << "        e = (" << held << " != 0) ? " << p << "_est_E_curr1 : " << p << "_est_E_curr0;\n";
   for (int k = 0; k < nxi; ++k) {
     std::vector<Term> t;
     mode_terms(k, sd.E_curr, t);
@@ -1019,7 +1040,7 @@ std::string controller_header(const Design& d, Precision precision) {
        << "        st->since_switch = 0;\n"
        << "    }\n";
   }
-  os
+  os << delay_line
      << "    st->p_hat[0] = vin_hat;\n"
      << "    st->p_hat[1] = iload_hat;\n"
      << "    st->vin_used = v;\n"
@@ -1027,7 +1048,7 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    st->h = h;\n"
      << "    st->h_scaled = h_scaled;\n"
      << "    /* 6. the part of the next update known now (sigma held over the coming period) */\n"
-     << "    e = (st->sigma != 0) ? " << p << "_est_E_prev1 : " << p << "_est_E_prev0;\n";
+     << "    e = (" << held << " != 0) ? " << p << "_est_E_prev1 : " << p << "_est_E_prev0;\n";
   for (int k = 0; k < nxi; ++k) {
     std::vector<Term> t;
     for (int l = 0; l < nxi; ++l)
@@ -1046,12 +1067,13 @@ std::string controller_header(const Design& d, Precision precision) {
      << "static inline int " << p << "_step_fast(" << p << "_state *st, BD_REAL iL_meas, BD_REAL vo_meas)\n"
      << "{\n"
      << "    const int before = st->sigma; /* the command held over the period just ended */\n"
+     << (delay > 0 ? "    const int held = st->applied; /* the switch's sigma over the period just ended */\n" : "")
      << (measurement_map ? "    BD_REAL vo_est; /* the estimator's voltage z (V) */\n    BD_REAL s_scaled;\n" : "")
      << map_measurement("    ")
      << (measurement_map ? "    s_scaled" : "    const BD_REAL s_scaled") << " = (iL_meas * (((st->live.a_iL2 * iL_meas) + (st->live.a_iLvo * vo_meas)) - st->live.b_iL))\n"
      << "                           + (vo_meas * ((st->live.a_vo2 * vo_meas) - st->live.b_vo));\n"
-     << "    st->acc.sum[before][0] += iL_meas;\n"
-     << "    st->acc.sum[before][1] += " << x_vars[1] << ";\n"
+     << "    st->acc.sum[" << (delay > 0 ? "held" : "before") << "][0] += iL_meas;\n"
+     << "    st->acc.sum[" << (delay > 0 ? "held" : "before") << "][1] += " << x_vars[1] << ";\n"
      << "    if (s_scaled <= st->thr_lo) {\n"
      << "        st->sigma = 1;\n"
      << "    } else if (s_scaled >= st->thr_hi) {\n"
@@ -1061,8 +1083,11 @@ std::string controller_header(const Design& d, Precision precision) {
      << "    }\n"
      << "    if (st->sigma != before) {\n"
      << "        " << p << "_on_switch(st, iL_meas, " << x_vars[1] << ", s_scaled);\n"
-     << "    }\n"
-     << "    st->count -= 1L;\n"
+     << "    }\n";
+  if (delay > 0)
+    os << delay_line << "    if (st->applied != held) { /* the switch's change: the block's on-time rise */\n"
+       << rise_code("        ", x_vars[1]) << "    }\n";
+  os << "    st->count -= 1L;\n"
      << "    if (st->count == 0L) {\n"
      << "        " << p << "_block_end(st, iL_meas, " << x_vars[1] << ");\n"
      << "    }\n"

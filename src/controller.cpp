@@ -58,6 +58,7 @@ SwitchingController::SwitchingController(const Design& design, EstimatorForm for
   stall_samples_ = rz.stall_samples;
   dither_rel_ = rz.dither_rel;
   shaping_ = rz.dither_rel > 0.0;  // the calibrated sampled comparator (realization.hpp)
+  delay_periods_ = decision_delay_periods(cfg);
 
   const HysteresisSchedule& sch = rz.schedule;
   if (h_scheduled_) {
@@ -214,7 +215,7 @@ void SwitchingController::block_end(double iL_A, double vo_V) {
   done_ = acc_;
   done_.x_end[0] = iL_A;
   done_.x_end[1] = vo_V;
-  done_.sigma_end = sigma_;
+  done_.sigma_end = applied_;
   acc_ = Block{};
 }
 
@@ -294,6 +295,8 @@ void SwitchingController::init(double vin0_V, double iload0_A) {
   started_ = false;
   x_prev_[0] = x_prev_[1] = 0.0;
   sigma_ = 0;
+  decisions_ = 0;
+  applied_ = 0;
   duty_ = 0.0;
   s_scaled_ = 0.0;
   since_switch_ = stall_samples_;  // full: the first decision has no band

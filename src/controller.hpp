@@ -18,6 +18,15 @@
 
 namespace boostdesign {
 
+// The sampled decision delay in whole control periods (config measurement.delay, docs/plant.md
+// "Measurement chain"): the plant holds at a sample the command decided this many samples before
+// the latest one. 0 without a measurement section; the part of a period beyond whole periods is
+// not modelled (the mode changes inside that period).
+inline int decision_delay_periods(const Config& cfg) {
+  if (!cfg.measurement.given) return 0;
+  const double periods = std::floor(cfg.measurement.delay_s / cfg.simulation.controller_period_s + 1e-9);
+  return static_cast<int>(std::min(std::max(periods, 0.0), static_cast<double>(limits::kMaxDelayPeriods)));
+}
 
 // Estimator structure (DESIGN.md §5).
 enum class EstimatorForm {
@@ -81,6 +90,7 @@ class SwitchingController {
     dither_rel_ = 0.0;
     shaping_ = false;
     center_ = 0.0;
+    delay_periods_ = 0;  // measurement.delay is a sampled loop's; the comparator acts at once
   }
 
   // One controller period with the same measurement for comparator and estimator. Returns σ.
@@ -89,8 +99,8 @@ class SwitchingController {
   // (noise.seen_by = controller or estimator).
   int step(double iLc_A, double voc_V, double iLe_A, double voe_V) {
     if (measurement_map_) {  // the capacitor voltage behind vo; the estimator's shifted coordinates
-      voc_V = capacitor_voltage(iLc_A, voc_V, sigma_);
-      voe_V = estimator_voltage(iLe_A, voe_V, sigma_);
+      voc_V = capacitor_voltage(iLc_A, voc_V, applied_);
+      voe_V = estimator_voltage(iLe_A, voe_V, applied_);
     }
     if (split_) return step_multirate(iLc_A, voc_V, iLe_A, voe_V);
     if (form_ != EstimatorForm::None) estimate_from(iLe_A, voe_V);
@@ -111,7 +121,8 @@ class SwitchingController {
       since_switch_ = 0;
       if (shaping_) shape_timing_error(h_ * p1c_);
     }
-    duty_ = sigma_;
+    record_decision();
+    duty_ = applied_;  // the mode the plant holds over the coming period
     return sigma_;
   }
 
@@ -137,6 +148,8 @@ class SwitchingController {
   void set_mode(int sigma) {
     if (sigma == sigma_) return;
     sigma_ = sigma;
+    decisions_ = (decisions_ & ~1U) | static_cast<std::uint32_t>(sigma);
+    applied_ = static_cast<int>((decisions_ >> delay_periods_) & 1U);
     since_switch_ = 0;
     h_scaled_ = h_band_scaled_;
     if (shaping_) {
@@ -149,6 +162,8 @@ class SwitchingController {
   // Continue from a state held in mode σ as if it had just switched there (warm starts).
   void resume_in_mode(int sigma) {
     sigma_ = sigma;
+    decisions_ = sigma ? ~0U : 0U;  // held long enough that the plant has it too
+    applied_ = sigma;
     since_switch_ = 0;
     idle_blocks_ = 0;
     live_.h = live_.h_band;
@@ -213,8 +228,14 @@ class SwitchingController {
     (sigma_ == 0 ? mean_error_up_ : mean_error_down_) = 0.5 * (s_scaled_ - threshold);
     center_ = -(mean_error_up_ + mean_error_down_);
   }
+  // The latest decision into the delay line; applied_ = the one the plant holds over the coming
+  // period (the latest without a delay).
+  void record_decision() {
+    decisions_ = (decisions_ << 1) | static_cast<std::uint32_t>(sigma_);
+    applied_ = static_cast<int>((decisions_ >> delay_periods_) & 1U);
+  }
   // The capacitor voltage behind a measured vo (docs/plant.md §1): vC = vo/ρ - r_C (iD - p̂2), iD =
-  // iL in σ = 0 (the mode held up to the sample); vo itself without ESR.
+  // iL in σ = 0 (the mode the plant held up to the sample: applied_); vo itself without ESR.
   double capacitor_voltage(double iL_A, double vo_V, int sigma) const {
     if (r_C_ == 0.0) return vo_V;
     return vo_V * inv_rho_ - r_C_ * ((sigma == 0 ? iL_A : 0.0) - p_hat_[1]);
@@ -298,30 +319,34 @@ class SwitchingController {
     double sum[2][2] = {{0, 0}, {0, 0}};  // S_σ: Σ x_j over samples ending a period in mode σ
     double rise[2] = {0, 0};              // Σ ±x at switch events (+ at 1→0, - at 0→1)
     double x_end[2] = {0, 0};             // the block's last sample
-    int sigma_end = 0;                    // the command decided at it
+    int sigma_end = 0;                    // the plant's mode after it (the command decided at it without a delay)
     bool switched = false;                // a switch inside the block
   };
   int step_multirate(double iLc_A, double voc_V, double iLe_A, double voe_V) {
     const int before = sigma_;
+    const int held = applied_;  // the plant's mode over the period just ended
     const FastCoefficients& q = live_;
     s_scaled_ = iLc_A * (q.a_iL2 * iLc_A + q.a_iLvo * voc_V - q.b_iL) + voc_V * (q.a_vo2 * voc_V - q.b_vo);
-    acc_.sum[before][0] += iLe_A;
-    acc_.sum[before][1] += voe_V;
+    acc_.sum[held][0] += iLe_A;
+    acc_.sum[held][1] += voe_V;
     if (s_scaled_ <= center_ - q.h) sigma_ = 1;
     else if (s_scaled_ >= center_ + q.h) sigma_ = 0;
     if (sigma_ != before) {  // out of line in the firmware (two a switching period)
-      const double sign = sigma_ ? -1.0 : 1.0;
-      acc_.rise[0] += sign * iLe_A;
-      acc_.rise[1] += sign * voe_V;
       acc_.switched = true;
       live_.h = live_.h_band;
       if (shaping_) shape_timing_error(live_.h_unscaled * live_.p1c);  // step 6, coefficients in use
+    }
+    record_decision();
+    if (applied_ != held) {  // the plant's switch: the on-time rise of the block
+      const double sign = applied_ ? -1.0 : 1.0;
+      acc_.rise[0] += sign * iLe_A;
+      acc_.rise[1] += sign * voe_V;
     }
     if (--count_ == 0) {
       block_end(iLe_A, voe_V);
       slow_update();
     }
-    duty_ = sigma_;
+    duty_ = applied_;
     return sigma_;
   }
   void block_end(double iL_A, double vo_V);
@@ -390,6 +415,12 @@ class SwitchingController {
   Block acc_, done_;
   double x_first_[2] = {0.0, 0.0};  // the last sample of the previous block
   int sigma_first_ = 0;             // the command decided at it
+
+  // The decision delay (decision_delay_periods): bit i of decisions_ is the command decided i samples
+  // ago; applied_ the plant's σ over the coming period (at the next sample, the mode held up to it).
+  int delay_periods_ = 0;
+  std::uint32_t decisions_ = 0;
+  int applied_ = 0;
 
   double p_hat_[2] = {0.0, 0.0};
   double p1c_ = 1, iL_num_ = 0, vo_r_ = 0, h_ = 0, h_scaled_ = 0, h_band_scaled_ = 0, s_scaled_ = 0, duty_ = 0;

@@ -368,7 +368,18 @@ struct MeasurementChain {
   double comparator_delay_s = 0;   // located crossing to mode change (event-located), s
   bool noise_per_channel = false;  // density form: independent unit deviates scaled per channel
   double noise_iL = 1.0, noise_vo = 1.0;  // scales of ν on iL and vo (A, V per unit deviate)
+  // One step's noise on each channel: one deviate for both (the paper's form), or with per-channel
+  // densities a second deviate for vo, each scaled to its channel's σ. Without a generator: 0.
+  void draw_noise(NoiseGenerator* noise, double& nu_iL, double& nu_vo) const {
+    const double nu = noise ? noise->next() : 0.0;
+    nu_vo = noise_per_channel ? (noise ? noise->next() * noise_vo : 0.0) : nu;
+    nu_iL = noise_per_channel ? nu * noise_iL : nu;
+  }
 };
+// The chain of a config on the step grid of Ts with ctrl_every steps a control period; the ideal
+// chain without a "measurement" section. The density noise's scales are set here; which side sees
+// the noise stays with simulation.noise.seen_by.
+MeasurementChain measurement_chain(const Config& cfg, int ctrl_every, double Ts_s);
 
 // Decisions on their way to the plant: a fixed ring (no allocation), in time order. A decision
 // taken at step k applies at step `k_apply`, at `tau_s` into that step (0 for sampled decisions).
@@ -716,10 +727,8 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
       return out;
     }
     drive.update(k, x);
-    const double nu = noise ? noise->next() : 0.0;
-    // Per-channel densities: a second deviate for vo, each scaled to its channel's σ.
-    const double nu_vo_raw = mc.noise_per_channel ? (noise ? noise->next() * mc.noise_vo : 0.0) : nu;
-    const double nu_iL = mc.noise_per_channel ? nu * mc.noise_iL : nu;
+    double nu_iL = 0.0, nu_vo_raw = 0.0;
+    mc.draw_noise(noise, nu_iL, nu_vo_raw);
     const double nu_c = ls.noise_to_controller ? nu_iL : 0.0;
     const double nu_c_vo = ls.noise_to_controller ? nu_vo_raw : 0.0;
     int switches = 0;

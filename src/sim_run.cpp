@@ -13,13 +13,29 @@ namespace {
 
 long steps_for(double t_s, double Ts) { return std::lround(t_s / Ts); }
 
-// The measurement chain on the step grid (docs/plant.md "Measurement chain"): the sample instant
-// and the decision delay rounded to the nearest step, the ADCs as quantizers, the density noise
-// as unit deviates (white, no high-pass) scaled per channel to σ = density · sqrt(bandwidth).
+// The measurement chain's noise settings (docs/plant.md "Measurement chain"): the density form
+// as unit deviates (white, no high-pass) scaled per channel by measurement_chain.
 void set_measurement_chain(const Config& cfg, RunSetup& st) {
-  const MeasurementSettings& m = cfg.measurement;
   LoopSettings& ls = st.loop;
-  MeasurementChain& mc = ls.meas;
+  ls.meas = measurement_chain(cfg, ls.ctrl_every, ls.Ts_s);
+  const NoiseSettings& nz = cfg.simulation.noise;
+  if (ls.meas.noise_per_channel) {
+    st.noise_power = ls.Ts_s;  // unit deviates: σ² = power / Ts = 1
+    st.noise_highpass_Hz = 0.0;
+    st.noise_on = st.noise_on_requested && nz.seen_by != NoiseSeenBy::None;
+    ls.noise_to_controller = st.noise_on && (nz.seen_by == NoiseSeenBy::Both || nz.seen_by == NoiseSeenBy::Controller);
+    ls.noise_to_estimator = st.noise_on && (nz.seen_by == NoiseSeenBy::Both || nz.seen_by == NoiseSeenBy::Estimator);
+  }
+}
+
+}  // namespace
+
+// The sample instant and the decision delay rounded to the nearest step, the ADCs as quantizers,
+// the density noise as σ = density · sqrt(bandwidth) per unit deviate.
+MeasurementChain measurement_chain(const Config& cfg, int ctrl_every, double Ts_s) {
+  MeasurementChain mc;
+  if (!cfg.measurement.given) return mc;
+  const MeasurementSettings& m = cfg.measurement;
   auto quantizer = [](const AdcChannel& a, bool bipolar) {
     MeasurementChain::Quantizer q;
     if (a.bits == 0) return q;
@@ -33,23 +49,16 @@ void set_measurement_chain(const Config& cfg, RunSetup& st) {
   };
   mc.iL = quantizer(m.iL, true);
   mc.vo = quantizer(m.vo, false);
-  mc.sample_offset = std::min(ls.ctrl_every - 1, static_cast<int>(std::lround(m.sample_phase * ls.ctrl_every)));
-  mc.delay_steps = static_cast<int>(std::lround(m.delay_s / ls.Ts_s));
+  mc.sample_offset = std::min(ctrl_every - 1, static_cast<int>(std::lround(m.sample_phase * ctrl_every)));
+  mc.delay_steps = static_cast<int>(std::lround(m.delay_s / Ts_s));
   mc.comparator_delay_s = m.comparator_delay_s;
-  const NoiseSettings& nz = cfg.simulation.noise;
   if (m.noise_density()) {
     mc.noise_per_channel = true;
     mc.noise_iL = m.noise_density_iL * std::sqrt(m.bandwidth_Hz);
     mc.noise_vo = m.noise_density_vo * std::sqrt(m.bandwidth_Hz);
-    st.noise_power = ls.Ts_s;  // unit deviates: σ² = power / Ts = 1
-    st.noise_highpass_Hz = 0.0;
-    st.noise_on = st.noise_on_requested && nz.seen_by != NoiseSeenBy::None;
-    ls.noise_to_controller = st.noise_on && (nz.seen_by == NoiseSeenBy::Both || nz.seen_by == NoiseSeenBy::Controller);
-    ls.noise_to_estimator = st.noise_on && (nz.seen_by == NoiseSeenBy::Both || nz.seen_by == NoiseSeenBy::Estimator);
   }
+  return mc;
 }
-
-}  // namespace
 
 long effective_decimation(const Design& design, const Scenario& scenario, const SimOptions& options) {
   if (options.decimation > 0) return options.decimation;

@@ -390,7 +390,8 @@ TEST(CodegenGolden, HeadersMatchTheCheckedInFiles) {
   std::vector<std::string> written;
   // The bundled configs, and the multi-rate variants the multi-rate SIL test compiles
   // (tests/codegen/configs: the paper's and led_5to12's designs at slow dividers 1, 10, 100), and
-  // the paper's with a measurement chain (12-bit ADCs, one-period delay: the banner's timing).
+  // the paper's with a measurement chain (12-bit ADCs, one-period delay: the banner's timing), and
+  // asbuilt_12to24 with ADCs and a two-period delay (ESR: the measurement map on the applied σ).
   const std::vector<std::string> configs = {"configs/paper.json",
                                             "configs/polynomial.json",
                                             "configs/asbuilt_12to24.json",
@@ -399,7 +400,8 @@ TEST(CodegenGolden, HeadersMatchTheCheckedInFiles) {
                                             "tests/codegen/configs/led_n1.json",
                                             "tests/codegen/configs/led_n10.json",
                                             "tests/codegen/configs/led_n100.json",
-                                            "tests/codegen/configs/paper_adc12.json"};
+                                            "tests/codegen/configs/paper_adc12.json",
+                                            "tests/codegen/configs/asbuilt_delay.json"};
   for (const std::string& config : configs) {
     const Design& d = design_from_json(slurp(source_path(config)));
     const std::pair<std::string, std::string> files[] = {

@@ -18,6 +18,7 @@
 
 #include "boostdesign/simulate.hpp"
 #include "codegen/golden/asbuilt_12to24_controller.h"
+#include "codegen/golden/asbuilt_delay_controller.h"
 #include "codegen/golden/paper_adc12_controller.h"
 #include "codegen/golden/paper_controller.h"
 #include "codegen/golden/polynomial_controller.h"
@@ -56,6 +57,8 @@ class GeneratedController {
 using PaperC = GeneratedController<bd_paper_state, bd_paper_init, bd_paper_step, bd_paper_estimate>;
 using AsBuiltC = GeneratedController<bd_asbuilt_12to24_state, bd_asbuilt_12to24_init, bd_asbuilt_12to24_step,
                                      bd_asbuilt_12to24_estimate>;
+using AsBuiltDelayC = GeneratedController<bd_asbuilt_delay_state, bd_asbuilt_delay_init, bd_asbuilt_delay_step,
+                                          bd_asbuilt_delay_estimate>;
 using PaperAdcC = GeneratedController<bd_paper_adc12_state, bd_paper_adc12_init, bd_paper_adc12_step,
                                       bd_paper_adc12_estimate>;
 using PolynomialC =
@@ -193,6 +196,27 @@ TEST(CodegenSil, PaperS2FloatCAgreesWithDoubleReference) {
 // runs the measurement map (vC behind the measured vo, the estimator's z, p̂2 shifted back by
 // v_f/Ro) and the lossy x*(p̂) as the C++ reference does; the same relative bound as the paper's
 // (0.1 V of 450 V).
+namespace {
+
+// The loop's own sensitivity, as for the paper: the cycle-averaged vo RMS difference of the double
+// reference started iL0 away from ref's run (1 µA; with an ADC, enough to change the first code),
+// bounded by 4× the paper's relative 0.1 V.
+double reference_spread_V(const Design& d, const Scenario& sc, const Trace& ref, const std::string& what,
+                          double iL0_A = 1e-6) {
+  Scenario nudged = sc;
+  nudged.has_initial_state = true;
+  nudged.iL0_A = iL0_A;
+  nudged.vo0_V = sc.vin.points.front().value;
+  SwitchingController ref2(d, SwitchingController::configured_form(d));
+  const Agreement base = agreement(d, run(ref2, d, nudged), ref);
+  std::printf("[ sil      ] %s, double reference vs itself from iL0 = %.3g A: cycle-averaged vo RMS diff %.4g V\n",
+              what.c_str(), iL0_A, base.vo_avg_rms_V);
+  EXPECT_LE(base.vo_avg_rms_V, 0.1 * d.config.circuit.vo_ref_V / 450.0 * 4.0) << what;
+  return base.vo_avg_rms_V;
+}
+
+}  // namespace
+
 TEST(CodegenSil, AsBuiltS2FloatCAgreesWithDoubleReference) {
   const Design& d = design_from_config("asbuilt_12to24.json");
   expect_golden_current(d);
@@ -200,18 +224,9 @@ TEST(CodegenSil, AsBuiltS2FloatCAgreesWithDoubleReference) {
   SwitchingController ref_ctrl(d, SwitchingController::configured_form(d));
   AsBuiltC c_ctrl;
   const Trace ref = run(ref_ctrl, d, sc);
-  // The loop's own sensitivity, as for the paper: the double reference started 1 µA away.
-  Scenario nudged = sc;
-  nudged.has_initial_state = true;
-  nudged.iL0_A = 1e-6;
-  nudged.vo0_V = sc.vin.points.front().value;
-  SwitchingController ref2(d, SwitchingController::configured_form(d));
-  const Agreement base = agreement(d, run(ref2, d, nudged), ref);
-  std::printf("[ sil      ] as-built S2, double reference vs itself from iL0 = 1 uA: cycle-averaged vo RMS diff %.4g V\n",
-              base.vo_avg_rms_V);
-  EXPECT_LE(base.vo_avg_rms_V, 0.1 * 24.0 / 450.0 * 4.0);
   // The C within the paper's relative bound or twice the reference's own spread, whichever is larger.
-  expect_agreement(d, run(c_ctrl, d, sc), ref, "as-built S2", std::max(0.1 * 24.0 / 450.0, 2.0 * base.vo_avg_rms_V));
+  const double spread = reference_spread_V(d, sc, ref, "as-built S2");
+  expect_agreement(d, run(c_ctrl, d, sc), ref, "as-built S2", std::max(0.1 * 24.0 / 450.0, 2.0 * spread));
 }
 
 // The measurement chain (issue 10 §2): the paper's design with 12-bit ADCs and the default
@@ -234,6 +249,33 @@ TEST(CodegenSil, PaperWithAdcsAndOnePeriodDelay) {
   PaperAdcC c_ctrl;
   const Trace ref = run(ref_ctrl, d, sc);
   expect_agreement(d, run(c_ctrl, d, sc), ref, "paper S2, 12-bit ADCs, one-period delay");
+}
+
+// ESR with a decision delay (tests/codegen/configs/asbuilt_delay.json: asbuilt_12to24 with 12-bit
+// ADCs and a two-period delay): the generated C reconstructs vC and z from the σ the switch holds
+// at the sample (st->applied, decided two samples before the latest), as the reference does. Had
+// the C used its latest decision there, the two would part by the ESR step r_C iL for two samples
+// at every switch.
+TEST(CodegenSil, AsBuiltWithTwoPeriodDelay) {
+  const Design& d = design_from_json(slurp(source_path("tests/codegen/configs/asbuilt_delay.json")));
+  expect_golden_current(d);
+  ASSERT_EQ(decision_delay_periods(d.config), 2);
+  const Scenario sc = scenario_s2(d.config.circuit);
+  const RunSetup st = make_run_setup(d, sc, SimOptions{});
+  EXPECT_EQ(st.loop.meas.delay_steps, 2 * st.loop.ctrl_every);
+  const std::string header = controller_header(d, Precision::Float);
+  EXPECT_NE(header.find("st->applied = (int)((st->decisions >> 2) & 1U);"), std::string::npos);
+  EXPECT_NE(header.find("((st->applied == 0) ? iL_meas"), std::string::npos);
+  SwitchingController ref_ctrl(d, SwitchingController::configured_form(d));
+  AsBuiltDelayC c_ctrl;
+  const Trace ref = run(ref_ctrl, d, sc);
+  const std::string what = "as-built S2, 12-bit ADCs, two-period delay";
+  const double spread = reference_spread_V(d, sc, ref, what, 0.64 * st.loop.meas.iL.lsb);
+  expect_agreement(d, run(c_ctrl, d, sc), ref, what, std::max(0.1 * 24.0 / 450.0, 2.0 * spread));
+  for (const SegmentMetrics& m : ref.result.segments) {
+    EXPECT_NEAR(m.p1_hat_error, 0.0, 0.02 * m.vin_mean) << m.t_start;
+    EXPECT_NEAR(m.vo_error, 0.0, 1e-3 * d.config.circuit.vo_ref_V) << m.t_start;
+  }
 }
 
 TEST(CodegenSil, PaperCornerOfTheOperatingBox) {

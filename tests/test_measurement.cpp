@@ -253,3 +253,110 @@ TEST(Measurement, SampledDecisionDelayShiftsFsAsPredicted) {
     EXPECT_NEAR(fs / predicted, 1.0, 0.02) << periods;
   }
 }
+
+namespace {
+
+// A constant operating point p started at its equilibrium, the estimator's guess at p̂0.
+Scenario steady_at(const Circuit& c, const Vector2& p, const Vector2& p_hat0, double t_end_s) {
+  Scenario sc = steady(c, t_end_s);
+  sc.vin.points = {{0.0, p(0), false}};
+  sc.iload.points = {{0.0, p(1), false}};
+  const Vector2 xs = equilibrium(c, p);
+  sc.iL0_A = xs(0);
+  sc.vo0_V = xs(1);
+  sc.p1_guess_V = p_hat0(0);
+  sc.p2_guess_A = p_hat0(1);
+  return sc;
+}
+
+SegmentMetrics steady_metrics(const SimResult& r) {
+  EXPECT_EQ(r.status, SimStatus::Completed) << r.message;
+  return r.segments.empty() ? SegmentMetrics{} : r.segments.back();
+}
+
+}  // namespace
+
+// The calibration runs its loop through the chain (docs/calibration.md §2). Two designs, each
+// measured by the simulator at the corners and the centre of the box, started at the equilibrium
+// with p̂ = p, the controller sampled as calibrated:
+//  - paper_adc12 as shipped (12-bit ADCs, the default one-period delay, the paper's noise; noisy
+//    runs): fs within 2 % of the target, mean vo within 0.1 % (validation's noisy vo tolerance);
+//  - the paper with a two-period delay only, noise-free: fs within 1 %, mean vo within 0.05 %.
+// Without the chain in the calibration a delay τ_d alone moves fs by about −τ_d fs / (σ*(1 − σ*)):
+// −5.6 % at 400 V (σ* = 1/9) for one period, −11 % for two, which either bound catches.
+TEST(Measurement, CalibrationRunsThroughTheChain) {
+  struct Case {
+    json config;
+    bool noise;
+    double fs_tol, vo_tol;
+  };
+  json delayed = paper_json();
+  delayed["name"] = "paper_delay2";
+  delayed["simulation"] = {{"noise", {{"power", 0.0}}}};
+  delayed["measurement"] = {{"delay", 2 * 50e-9}};
+  const Case cases[] = {{json::parse(slurp(source_path("tests/codegen/configs/paper_adc12.json"))), true, 0.02, 1e-3},
+                        {delayed, false, 0.01, 5e-4}};
+  for (const Case& k : cases) {
+    const Design& d = design_from_json(k.config.dump());
+    ASSERT_EQ(d.calibration.status, CalibrationStatus::Ok) << d.calibration.message;
+    EXPECT_EQ(d.calibration.method, SteadyStateMethod::Simulation);
+    const Circuit& c = d.config.circuit;
+    SimOptions opt;
+    opt.noise = k.noise;
+    opt.event_located = false;
+    opt.steady_fraction = 0.6;
+    double worst_fs = 0.0, worst_vo = 0.0;
+    for (const Vector2& p : {Vector2(300, 0), Vector2(400, 0), Vector2(300, 20), Vector2(400, 20), Vector2(350, 10)}) {
+      const SegmentMetrics m = steady_metrics(simulate(d, steady_at(c, p, p, 10e-3), opt));
+      const double fs_dev = m.fs_avg / d.fs_target_Hz - 1.0, vo_dev = m.vo_mean / c.vo_ref_V - 1.0;
+      std::printf("[ cal-chain] %s, vin %g V, iload %g A: fs %.6g Hz (%+.3g %%), mean vo %.6g V (%+.3g %%)\n",
+                  d.config.name.c_str(), p(0), p(1), m.fs_avg, 100.0 * fs_dev, m.vo_mean, 100.0 * vo_dev);
+      EXPECT_NEAR(fs_dev, 0.0, k.fs_tol) << d.config.name << " " << p.transpose();
+      EXPECT_NEAR(vo_dev, 0.0, k.vo_tol) << d.config.name << " " << p.transpose();
+      worst_fs = std::max(worst_fs, std::fabs(fs_dev));
+      worst_vo = std::max(worst_vo, std::fabs(vo_dev));
+    }
+    std::printf("[ cal-chain] %s: worst |fs/fs* - 1| %.3g %%, worst |vo/vo* - 1| %.3g %%\n", d.config.name.c_str(),
+                100.0 * worst_fs, 100.0 * worst_vo);
+  }
+}
+
+// ESR with a decision delay (docs/plant.md "Measurement chain"): the controller reconstructs vC
+// and the estimator's z from the σ the plant holds at the sample, the command decided one period
+// before the latest. asbuilt_12to24 (ESR 20 mΩ, diode) with a one-period delay, no ADC, no noise,
+// the estimator started 1 V and 0.5 A off: p̂ settles to p within 1e-6 relative and mean vo is
+// within validation's noise-free tolerance. The same plant and chain with a controller that takes
+// its latest decision for the plant's σ (the logic before the delay was tracked: its design copy
+// has delay 0) leaves p̂2 biased by more than 5 mA and mean vo outside that tolerance.
+TEST(Measurement, EsrReconstructionUsesTheDelayedSigma) {
+  json j = json::parse(slurp(source_path("configs/asbuilt_12to24.json")));
+  j["measurement"] = json::object();  // the default delay: one control period
+  const Design& d = design_from_json(j.dump());
+  ASSERT_EQ(decision_delay_periods(d.config), 1);
+  ASSERT_GT(d.config.circuit.parasitics.r_C_ohm, 0.0);
+  Design undelayed = d;  // the controller built from it assumes σ reaches the plant at once
+  undelayed.config.measurement.delay_s = 0.0;
+  ASSERT_EQ(decision_delay_periods(undelayed.config), 0);
+  const Circuit& c = d.config.circuit;
+  const Vector2 p(c.vin_V.nominal, c.iload_A.nominal);
+  const Scenario sc = steady_at(c, p, p + Vector2(-1.0, 0.5), 20e-3);
+  SimOptions opt;
+  opt.noise = false;
+  opt.event_located = false;
+  opt.steady_fraction = 0.5;
+  auto run = [&](const Design& controller_design) {
+    SwitchingController ctrl(controller_design, SwitchingController::configured_form(controller_design));
+    return steady_metrics(simulate_with(ctrl, d, sc, opt, nullptr));
+  };
+  const SegmentMetrics tracked = run(d), latest = run(undelayed);
+  std::printf("[ esr-delay] applied sigma: p1_hat - vin %.3g V, p2_hat - iload %.3g A, vo - vo* %.3g V, fs %.6g Hz\n",
+              tracked.p1_hat_error, tracked.p2_hat_error, tracked.vo_error, tracked.fs_avg);
+  std::printf("[ esr-delay] latest decision: p1_hat - vin %.3g V, p2_hat - iload %.3g A, vo - vo* %.3g V, fs %.6g Hz\n",
+              latest.p1_hat_error, latest.p2_hat_error, latest.vo_error, latest.fs_avg);
+  EXPECT_LE(std::fabs(tracked.p1_hat_error), 1e-6 * p(0));
+  EXPECT_LE(std::fabs(tracked.p2_hat_error), 1e-6 * p(0) / c.Ro_ohm.nominal);
+  EXPECT_GT(std::fabs(latest.p2_hat_error), 5e-3);  // A: 2.5 × 10⁻³ of the iLoad range of 2 A
+  // Validation's noise-free vo tolerance (0.05 %): met with the applied σ, missed with the latest.
+  EXPECT_LE(std::fabs(tracked.vo_error), defaults::kValidationVoTolRel * c.vo_ref_V);
+  EXPECT_GT(std::fabs(latest.vo_error), defaults::kValidationVoTolRel * c.vo_ref_V);
+}

@@ -21,7 +21,7 @@
  * 5e-08 s (1 T) after the sample (conversion and computation).
  * iL: 12-bit ADC, mid-tread, range [-fs, fs), fs = 128 A.
  * vo: 12-bit ADC, mid-tread, range [0, fs), fs = 512 V.
- * The design's calibration does not model this chain (validation runs with it).
+ * The design's calibration (h, vo_offset) runs its loop through this chain, as validation does.
  */
 /*
  * API (all functions static inline; the state lives in caller-owned memory):
@@ -32,6 +32,8 @@
  *   bd_paper_adc12_estimate(&st, &vin_hat, &iload_hat);   the estimate used by the last step
  * Timing: the sample is taken at the start of the period and sigma applied at once; the
  * estimator assumes sigma is held over the whole period (docs/firmware.md).
+ * With the decision delay of the banner (1 period(s)), sigma reaches the switch that much later: the
+ * estimator and the measurement map use the command the switch holds, st->applied.
  * step(), per call (DESIGN.md sections 2, 4, 5):
  *   1. complete the estimator update over the period just ended with the new sample:
  *      xi += est_E_curr<sigma> x (sigma the command held over that period);
@@ -101,7 +103,7 @@ typedef struct bd_paper_adc12_block {
     BD_REAL sum[2][BD_PAPER_ADC12_NX]; /* sum[s]: x at the samples ending a period held in mode s */
     BD_REAL rise[BD_PAPER_ADC12_NX];   /* -x at each switch on, +x at each switch off */
     BD_REAL x_end[BD_PAPER_ADC12_NX];  /* the block's last sample */
-    int sigma_end;            /* the command decided at x_end */
+    int sigma_end;            /* the switch's sigma after x_end */
     int switched;             /* 1: a switch inside the block */
 } bd_paper_adc12_block;
 
@@ -121,6 +123,8 @@ typedef struct bd_paper_adc12_state {
     BD_REAL mean_error_up;     /* half the last off-switch's overshoot past c + v h (V/s) */
     BD_REAL mean_error_down;   /* half the last on-switch's overshoot past c - v h (V/s) */
     int sigma;                 /* switch command held by the hysteresis: 1 on, 0 off */
+    unsigned int decisions;    /* bit i: the command decided i samples ago */
+    int applied;               /* the switch's sigma over the coming period */
     int primed;                /* 0 until the first step has initialised xi */
     /* multi-rate controller (step_fast / step_slow) */
     bd_paper_adc12_coef live;          /* read by step_fast */
@@ -228,13 +232,8 @@ static inline void bd_paper_adc12_block_clear(bd_paper_adc12_block *b)
  * of the block and the band back at once (start-up/stall rule). */
 BD_PAPER_ADC12_RARE void bd_paper_adc12_on_switch(bd_paper_adc12_state *st, BD_REAL iL_meas, BD_REAL vo_meas, BD_REAL s_scaled)
 {
-    if (st->sigma != 0) {
-        st->acc.rise[0] -= iL_meas;
-        st->acc.rise[1] -= vo_meas;
-    } else {
-        st->acc.rise[0] += iL_meas;
-        st->acc.rise[1] += vo_meas;
-    }
+    (void)iL_meas;
+    (void)vo_meas;
     st->acc.switched = 1;
     st->live.h = st->live.h_band;
     /* timing-error shaping (docs/calibration.md section 5), on the undithered threshold */
@@ -270,7 +269,7 @@ BD_PAPER_ADC12_RARE void bd_paper_adc12_block_end(bd_paper_adc12_state *st, BD_R
         st->done = st->acc;
         st->done.x_end[0] = iL_meas;
         st->done.x_end[1] = vo_meas;
-        st->done.sigma_end = st->sigma;
+        st->done.sigma_end = st->applied;
         BD_PAPER_ADC12_BARRIER(); /* done is complete before the slow path may read it */
         st->slow_pending = 1;
     }
@@ -301,6 +300,8 @@ static inline void bd_paper_adc12_init(bd_paper_adc12_state *st, BD_REAL vin0, B
     st->mean_error_up = BD_PAPER_ADC12_LIT(0.0);
     st->mean_error_down = BD_PAPER_ADC12_LIT(0.0);
     st->sigma = 0;
+    st->decisions = 0U;
+    st->applied = 0;
     st->primed = 0;
     /* multi-rate: the first sample ends a block of its own and primes xi */
     bd_paper_adc12_block_clear(&st->acc);
@@ -349,7 +350,7 @@ static inline int bd_paper_adc12_step(bd_paper_adc12_state *st, BD_REAL iL_meas,
         st->primed = 1;
     } else {
         /* 1. the estimator update over the period just ended, completed with the new sample */
-        e = (st->sigma != 0) ? bd_paper_adc12_est_E_curr1 : bd_paper_adc12_est_E_curr0;
+        e = (st->applied != 0) ? bd_paper_adc12_est_E_curr1 : bd_paper_adc12_est_E_curr0;
         d0 = (e[0][0] * iL_meas) + (e[0][1] * vo_meas);
         d1 = (e[1][0] * iL_meas) + (e[1][1] * vo_meas);
         d2 = (e[2][0] * iL_meas) + (e[2][1] * vo_meas);
@@ -416,6 +417,9 @@ static inline int bd_paper_adc12_step(bd_paper_adc12_state *st, BD_REAL iL_meas,
         }
         st->center = -(st->mean_error_up + st->mean_error_down);
     }
+    /* the decision delay line: the plant takes a command 1 period(s) after it is decided */
+    st->decisions = ((st->decisions << 1) | (unsigned int)st->sigma) & 0x1FFU;
+    st->applied = (int)((st->decisions >> 1) & 1U);
     st->p_hat[0] = vin_hat;
     st->p_hat[1] = iload_hat;
     st->vin_used = v;
@@ -423,7 +427,7 @@ static inline int bd_paper_adc12_step(bd_paper_adc12_state *st, BD_REAL iL_meas,
     st->h = h;
     st->h_scaled = h_scaled;
     /* 6. the part of the next update known now (sigma held over the coming period) */
-    e = (st->sigma != 0) ? bd_paper_adc12_est_E_prev1 : bd_paper_adc12_est_E_prev0;
+    e = (st->applied != 0) ? bd_paper_adc12_est_E_prev1 : bd_paper_adc12_est_E_prev0;
     d0 = (bd_paper_adc12_est_Phi_minus_I[0][0] * st->xi[0]) + (bd_paper_adc12_est_Phi_minus_I[0][2] * st->xi[2]) + (e[0][0] * iL_meas) + (e[0][1] * vo_meas);
     d1 = (bd_paper_adc12_est_Phi_minus_I[1][1] * st->xi[1]) + (bd_paper_adc12_est_Phi_minus_I[1][3] * st->xi[3]) + (e[1][0] * iL_meas) + (e[1][1] * vo_meas);
     d2 = (bd_paper_adc12_est_Phi_minus_I[2][0] * st->xi[0]) + (bd_paper_adc12_est_Phi_minus_I[2][2] * st->xi[2]) + (e[2][0] * iL_meas) + (e[2][1] * vo_meas);
@@ -452,10 +456,11 @@ static inline int bd_paper_adc12_step(bd_paper_adc12_state *st, BD_REAL iL_meas,
 static inline int bd_paper_adc12_step_fast(bd_paper_adc12_state *st, BD_REAL iL_meas, BD_REAL vo_meas)
 {
     const int before = st->sigma; /* the command held over the period just ended */
+    const int held = st->applied; /* the switch's sigma over the period just ended */
     const BD_REAL s_scaled = (iL_meas * (((st->live.a_iL2 * iL_meas) + (st->live.a_iLvo * vo_meas)) - st->live.b_iL))
                            + (vo_meas * ((st->live.a_vo2 * vo_meas) - st->live.b_vo));
-    st->acc.sum[before][0] += iL_meas;
-    st->acc.sum[before][1] += vo_meas;
+    st->acc.sum[held][0] += iL_meas;
+    st->acc.sum[held][1] += vo_meas;
     if (s_scaled <= st->thr_lo) {
         st->sigma = 1;
     } else if (s_scaled >= st->thr_hi) {
@@ -465,6 +470,18 @@ static inline int bd_paper_adc12_step_fast(bd_paper_adc12_state *st, BD_REAL iL_
     }
     if (st->sigma != before) {
         bd_paper_adc12_on_switch(st, iL_meas, vo_meas, s_scaled);
+    }
+    /* the decision delay line: the plant takes a command 1 period(s) after it is decided */
+    st->decisions = ((st->decisions << 1) | (unsigned int)st->sigma) & 0x1FFU;
+    st->applied = (int)((st->decisions >> 1) & 1U);
+    if (st->applied != held) { /* the switch's change: the block's on-time rise */
+        if (st->applied != 0) {
+            st->acc.rise[0] -= iL_meas;
+            st->acc.rise[1] -= vo_meas;
+        } else {
+            st->acc.rise[0] += iL_meas;
+            st->acc.rise[1] += vo_meas;
+        }
     }
     st->count -= 1L;
     if (st->count == 0L) {
