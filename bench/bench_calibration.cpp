@@ -3,6 +3,8 @@
 //   PeriodicOrbit    continuous comparator, no noise (Newton on the closed-form orbit)
 //   SampledNoiseFree sampled comparator at 100 fs with its threshold dither (seeded simulation)
 //   SampledNoisy     the paper's default: sampled, with its measurement noise
+//   SampledNoisyAdc12  the same through tests/codegen/configs/paper_adc12.json's chain (12-bit
+//                      ADCs, one-period decision delay: docs/plant.md "Measurement chain")
 // Run: boostdesign_bench --benchmark_filter=Calibration
 #include <benchmark/benchmark.h>
 
@@ -16,8 +18,8 @@ namespace {
 using namespace boostdesign;
 
 // The paper design with the formula's h (the calibration's input), for one implementation.
-Design formula_design(bool event_located, double noise_power) {
-  Config cfg = load_config(BOOSTDESIGN_SOURCE_DIR "/configs/paper.json");
+Design formula_design(bool event_located, double noise_power, const char* config = BOOSTDESIGN_SOURCE_DIR "/configs/paper.json") {
+  Config cfg = load_config(config);
   cfg.simulation.event_located = event_located;
   cfg.simulation.noise.power = noise_power;
   cfg.hysteresis.calibration = HysteresisCalibration::Formula;
@@ -45,5 +47,10 @@ BENCHMARK(BM_CalibrationSampledNoiseFree)->Unit(benchmark::kMillisecond);
 
 void BM_CalibrationSampledNoisy(benchmark::State& state) { run(state, formula_design(false, 1e-10)); }
 BENCHMARK(BM_CalibrationSampledNoisy)->Unit(benchmark::kMillisecond);
+
+void BM_CalibrationSampledNoisyAdc12(benchmark::State& state) {
+  run(state, formula_design(false, 1e-10, BOOSTDESIGN_SOURCE_DIR "/tests/codegen/configs/paper_adc12.json"));
+}
+BENCHMARK(BM_CalibrationSampledNoisyAdc12)->Unit(benchmark::kMillisecond);
 
 }  // namespace

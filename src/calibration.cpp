@@ -404,6 +404,14 @@ Tolerance tolerance_for(const LoopModel& L) {
   return {4e-3, 2e-5};
 }
 
+// The controller as the loop runs it, p̂ = p known; a continuous comparator has no dither, no
+// shaping and no decision delay (use_continuous_comparator, as simulate() sets it).
+SwitchingController loop_controller(const Design& d, const LoopModel& L) {
+  SwitchingController ctrl(d, EstimatorForm::None);
+  if (L.continuous_comparator) ctrl.use_continuous_comparator();
+  return ctrl;
+}
+
 std::string node_text(const Vector2& p) {
   return "vin = " + format_number(p(0)) + " V, iload = " + format_number(p(1)) + " A";
 }
@@ -412,7 +420,7 @@ std::string node_text(const Vector2& p) {
 
 SteadyState steady_state(const Design& d, const LoopModel& L, const Vector2& p, double h, double vo_offset_V) {
   if (L.method() == SteadyStateMethod::PeriodicOrbit) return periodic_orbit(d, p, h, vo_offset_V);
-  SwitchingController ctrl(d, EstimatorForm::None);
+  SwitchingController ctrl = loop_controller(d, L);
   WarmStart warm;
   return simulate_steady(d, L, ctrl, p, h, vo_offset_V, budget_for(d, L, p, false), warm);
 }
@@ -441,7 +449,7 @@ CalibrationResult calibrate_hysteresis(const Design& d) {
   const double fs_target = d.fs_target_Hz, vo_ref = c.vo_ref_V;
   CalibrationResult res;
   res.method = L.method();
-  SwitchingController ctrl(d, EstimatorForm::None);
+  SwitchingController ctrl = loop_controller(d, L);
   const HysteresisSchedule& grid = d.schedule;
   // The previous node's solution, as h/h_formula and the correction, starts the next node's
   // iteration: neighbouring nodes need nearly the same relative change.

@@ -414,7 +414,7 @@ class SwitchingController {
   bool published_ = false;
   Block acc_, done_;
   double x_first_[2] = {0.0, 0.0};  // the last sample of the previous block
-  int sigma_first_ = 0;             // the command decided at it
+  int sigma_first_ = 0;             // the plant's mode after it (Block::sigma_end)
 
   // The decision delay (decision_delay_periods): bit i of decisions_ is the command decided i samples
   // ago; applied_ the plant's σ over the coming period (at the next sample, the mode held up to it).
