@@ -8,13 +8,10 @@ std::vector<LmiVertex> lmi_vertices(const Circuit& c) {
   const DutyBounds d = duty_bounds(c);
   std::vector<LmiVertex> v;
   const bool ro_range = c.Ro_ohm.min != c.Ro_ohm.max;
+  const std::vector<Parasitics> corners = parasitic_corners(c);
   for (double sigma : {d.sigma_star_min, d.sigma_star_max}) {
-    if (ro_range) {
-      v.push_back({sigma, c.Ro_ohm.min});
-      v.push_back({sigma, c.Ro_ohm.max});
-    } else {
-      v.push_back({sigma, c.Ro_ohm.nominal});
-    }
+    for (double Ro : ro_range ? std::vector<double>{c.Ro_ohm.min, c.Ro_ohm.max} : std::vector<double>{c.Ro_ohm.nominal})
+      for (const Parasitics& q : corners) v.push_back({sigma, Ro, q});
   }
   return v;
 }
@@ -27,7 +24,7 @@ PerUnitBase per_unit_base(const Circuit& c) {
 LmiProblem boost_lmi_problem(const Circuit& c, double alpha_per_s) {
   LmiProblem problem;
   for (const LmiVertex& v : lmi_vertices(c))
-    problem.vertices.push_back(averaged_matrix(c, v.sigma, v.Ro_ohm));
+    problem.vertices.push_back(averaged_matrix(with_parasitics(c, v.parasitics), v.sigma, v.Ro_ohm));
   problem.alpha_per_s = alpha_per_s;
   const PerUnitBase base = per_unit_base(c);
   problem.state_scale = Eigen::Vector2d(base.I_base_A, base.V_base_V);

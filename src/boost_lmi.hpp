@@ -9,7 +9,9 @@
 namespace boostdesign {
 
 // σ* ∈ {σ*min, σ*max} × Ro ∈ {Ro.min, Ro.max} (2 vertices when Ro is known, 4 when it is a
-// range: A is affine in (σ, 1/Ro), Remark 2 of the paper).
+// range: A is affine in (σ, 1/Ro), Remark 2 of the paper) × the parasitic corners (one without
+// ranges; 2^k for k parasitics given as ranges: A is affine in r_L, r_on, r_d and, at a given Ro,
+// in 1/(Ro + r_C); docs/plant.md "Parasitics given as ranges").
 std::vector<LmiVertex> lmi_vertices(const Circuit& c);
 
 // Per-unit bases: V_base = vo*, Z_base = sqrt(L/C), I_base = V_base / Z_base,

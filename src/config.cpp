@@ -329,19 +329,28 @@ std::string read_name(const Obj& root) {
   return name;
 }
 
+// One of r_L, r_C, r_on, v_f, r_d: a number (default 0) or, like Ro, {"nominal", "min", "max"}
+// (docs/plant.md "Parasitics given as ranges"); returns the nominal, the range in `range`.
+double read_parasitic(const Obj& o, std::string_view key, Unit unit, std::optional<Range>& range) {
+  const json* j = find(o, key);
+  if (j != nullptr && j->is_object()) {
+    range = read_range(o, key, unit, kNonNegative).range();
+    return range->nominal;
+  }
+  return read_number(o, key, unit, kNonNegative, 0.0).value;
+}
+
 // circuit.parasitics (docs/plant.md): every field optional, default the ideal converter.
-Parasitics read_parasitics(const Obj& circuit) {
+void read_parasitics(const Obj& circuit, Parasitics& q, ParasiticRanges& ranges) {
   const Obj o = section(circuit, "parasitics", {"r_L", "r_C", "r_on", "rectifier", "v_f", "r_d", "t_dead"}, false);
-  Parasitics q;
-  q.r_L_ohm = read_number(o, "r_L", Unit::Ohm, kNonNegative, 0.0).value;
-  q.r_C_ohm = read_number(o, "r_C", Unit::Ohm, kNonNegative, 0.0).value;
-  q.r_on_ohm = read_number(o, "r_on", Unit::Ohm, kNonNegative, 0.0).value;
+  q.r_L_ohm = read_parasitic(o, "r_L", Unit::Ohm, ranges.r_L_ohm);
+  q.r_C_ohm = read_parasitic(o, "r_C", Unit::Ohm, ranges.r_C_ohm);
+  q.r_on_ohm = read_parasitic(o, "r_on", Unit::Ohm, ranges.r_on_ohm);
   q.rectifier = read_enum(o, "rectifier", kRectifierNames, Rectifier::Synchronous);
-  q.v_f_V = read_number(o, "v_f", Unit::Volt, kNonNegative, 0.0).value;
-  q.r_d_ohm = read_number(o, "r_d", Unit::Ohm, kNonNegative, 0.0).value;
+  q.v_f_V = read_parasitic(o, "v_f", Unit::Volt, ranges.v_f_V);
+  q.r_d_ohm = read_parasitic(o, "r_d", Unit::Ohm, ranges.r_d_ohm);
   const Number t_dead = read_number(o, "t_dead", Unit::Second, kNonNegative, 0.0);
   q.t_dead_s = t_dead.value;
-  return q;
 }
 
 // circuit.ratings (optional): component limits that validation checks every run against; an
@@ -380,7 +389,7 @@ Circuit read_circuit(const Obj& root) {
   // A boost converter only steps up: σ* = 1 - vin/vo* must stay in (0, 1) (DESIGN.md §2).
   if (vin.max.value >= vo_ref.value)
     fail(vin.max.path, vin.max.text, "must be below " + vo_ref.path + " = " + vo_ref.text);
-  circuit.parasitics = read_parasitics(c);
+  read_parasitics(c, circuit.parasitics, circuit.parasitic_ranges);
   circuit.ratings = read_ratings(c, vo_ref);
   return circuit;
 }
@@ -649,14 +658,18 @@ FirmwareSettings read_firmware(const Obj& root, const SimulationSettings& sim) {
 
 // The largest steady-state inductor current over the box: iL* at every corner of (vin, iLoad, Ro)
 // (model.hpp equilibrium; a corner where vo* is out of reach is skipped, synthesis reports it).
+// With parasitic ranges, at every parasitic corner too (losses raise iL*).
 double max_steady_inductor_current(const Circuit& c) {
   double worst = 0.0;
-  for (double vin : {c.vin_V.min, c.vin_V.max})
-    for (double iload : {c.iload_A.min, c.iload_A.max})
-      for (double Ro : {c.Ro_ohm.min, c.Ro_ohm.max}) {
-        const double iL = equilibrium(c, Vector2(vin, iload), Ro)(0);
-        if (std::isfinite(iL)) worst = std::max(worst, iL);
-      }
+  for (const Parasitics& q : parasitic_corners(c)) {
+    const Circuit cq = with_parasitics(c, q);
+    for (double vin : {c.vin_V.min, c.vin_V.max})
+      for (double iload : {c.iload_A.min, c.iload_A.max})
+        for (double Ro : {c.Ro_ohm.min, c.Ro_ohm.max}) {
+          const double iL = equilibrium(cq, Vector2(vin, iload), Ro)(0);
+          if (std::isfinite(iL)) worst = std::max(worst, iL);
+        }
+  }
   return worst;
 }
 
@@ -838,11 +851,16 @@ json resolved_config(const Config& cfg) {
   };
   if (cfg.firmware.core_clock_Hz > 0.0) out["firmware"]["core_clock"] = cfg.firmware.core_clock_Hz;
   // Only when given: the resolved config of an ideal converter stays what it was.
-  if (!c.parasitics.ideal()) {
+  if (!c.parasitics.ideal() || c.parasitic_ranges.any()) {
     const Parasitics& q = c.parasitics;
-    out["circuit"]["parasitics"] = {{"r_L", q.r_L_ohm}, {"r_C", q.r_C_ohm}, {"r_on", q.r_on_ohm},
+    const ParasiticRanges& r = c.parasitic_ranges;
+    // A range as given (so that the resolved config parses back to the same ranges), else the number.
+    auto value = [](double v, const std::optional<Range>& range) { return range ? range_json(*range) : json(v); };
+    out["circuit"]["parasitics"] = {{"r_L", value(q.r_L_ohm, r.r_L_ohm)}, {"r_C", value(q.r_C_ohm, r.r_C_ohm)},
+                                    {"r_on", value(q.r_on_ohm, r.r_on_ohm)},
                                     {"rectifier", name_of(kRectifierNames, q.rectifier)},
-                                    {"v_f", q.v_f_V}, {"r_d", q.r_d_ohm}, {"t_dead", q.t_dead_s}};
+                                    {"v_f", value(q.v_f_V, r.v_f_V)}, {"r_d", value(q.r_d_ohm, r.r_d_ohm)},
+                                    {"t_dead", q.t_dead_s}};
   }
   // Only the ratings given: a config without them resolves to the same bytes as before they existed.
   json ratings = json::object();

@@ -34,6 +34,13 @@ std::string six_digits(double v) {
   return ss.str();
 }
 
+// ", r_L = 0.06 ohm, r_C = 0.03 ohm": the ranged parasitics of a corner ("" without ranges).
+std::string parasitics_text(const Circuit& c, const Parasitics& q) {
+  std::string t;
+  for (const ParasiticValue& v : ranged_parasitic_values(c, q)) t += std::string(", ") + v.key + " = " + six_digits(v.value) + " " + v.unit;
+  return t;
+}
+
 // Ipopt first; NLopt is the fallback and otherwise the independent cross-check (issue 2).
 void solve_lmi(const LmiProblem& problem, Design& d) {
   LmiSolution ipopt = solve_analytic_center_ipopt(problem);
@@ -72,7 +79,8 @@ DesignResult synthesize(const Config& cfg) {
     result.message = "circuit.vo_ref = " + six_digits(c.vo_ref_V) +
                      " V is beyond the lossy converter's maximum gain at vin = " + six_digits(reach.vin_V) +
                      " V, iload = " + six_digits(reach.iload_A) + " A, Ro = " + six_digits(reach.Ro_ohm) +
-                     " ohm: the largest reachable vo there is " + six_digits(reach.vo_max_V) +
+                     " ohm" + parasitics_text(c, reach.parasitics) + ": the largest reachable vo there is " +
+                     six_digits(reach.vo_max_V) +
                      " V (lower the parasitics, raise vin.min or lower vo_ref)";
     return result;
   }

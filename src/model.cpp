@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 namespace boostdesign {
 
@@ -28,6 +29,70 @@ DutyQuadratic duty_quadratic(const Circuit& c, const Vector2& p, double Ro_ohm, 
 }
 
 }  // namespace
+
+namespace {
+// The ranged parasitics that enter the model: v_f and r_d only with a diode rectifier.
+struct RangedField {
+  const char* key;
+  const char* unit;
+  const std::optional<Range>* range;
+  double Parasitics::*field;
+};
+std::vector<RangedField> ranged_fields(const Circuit& c) {
+  const ParasiticRanges& r = c.parasitic_ranges;
+  const bool diode = c.parasitics.rectifier == Rectifier::Diode;
+  std::vector<RangedField> out;
+  auto add = [&](const char* key, const char* unit, const std::optional<Range>& range, double Parasitics::*field) {
+    if (range.has_value()) out.push_back({key, unit, &range, field});
+  };
+  add("r_L", "ohm", r.r_L_ohm, &Parasitics::r_L_ohm);
+  add("r_C", "ohm", r.r_C_ohm, &Parasitics::r_C_ohm);
+  add("r_on", "ohm", r.r_on_ohm, &Parasitics::r_on_ohm);
+  if (diode) {
+    add("v_f", "V", r.v_f_V, &Parasitics::v_f_V);
+    add("r_d", "ohm", r.r_d_ohm, &Parasitics::r_d_ohm);
+  }
+  return out;
+}
+}  // namespace
+
+std::vector<Parasitics> parasitic_corners(const Circuit& c) {
+  std::vector<Parasitics> corners = {c.parasitics};
+  for (const RangedField& f : ranged_fields(c)) {
+    const Range& r = **f.range;
+    if (!(r.min < r.max)) continue;
+    std::vector<Parasitics> next;
+    for (Parasitics q : corners)
+      for (double v : {r.min, r.max}) {
+        q.*f.field = v;
+        next.push_back(q);
+      }
+    corners = std::move(next);
+  }
+  return corners;
+}
+
+bool parasitics_spread(const Circuit& c) { return !ranged_parasitic_values(c, c.parasitics).empty(); }
+
+Parasitics parasitic_extreme(const Circuit& c, bool high) {
+  Parasitics q = c.parasitics;
+  for (const RangedField& f : ranged_fields(c)) q.*f.field = high ? (*f.range)->max : (*f.range)->min;
+  return q;
+}
+
+Circuit with_parasitics(const Circuit& c, const Parasitics& q) {
+  Circuit out = c;
+  out.parasitics = q;
+  out.parasitic_ranges = ParasiticRanges{};
+  return out;
+}
+
+std::vector<ParasiticValue> ranged_parasitic_values(const Circuit& c, const Parasitics& q) {
+  std::vector<ParasiticValue> out;
+  for (const RangedField& f : ranged_fields(c))
+    if ((*f.range)->min < (*f.range)->max) out.push_back({f.key, f.unit, q.*f.field});
+  return out;
+}
 
 Matrix2 mode_matrix(const Circuit& c, int mode, double Ro_ohm) {
   const Parasitics& q = c.parasitics;
@@ -118,7 +183,9 @@ void for_each_corner(const Circuit& c, F&& f) {
 }
 }  // namespace
 
-DutyBounds duty_bounds(const Circuit& c) {
+namespace {
+// The duty bounds of one plant (no ranges).
+DutyBounds duty_bounds_at(const Circuit& c) {
   if (lossless_averaged(c))
     return {sigma_star(c, c.vin_V.max), sigma_star(c, c.vin_V.min), sigma_star(c, c.vin_V.nominal)};
   DutyBounds d{HUGE_VAL, -HUGE_VAL, sigma_star(c, nominal_parameters(c), c.Ro_ohm.nominal)};
@@ -129,22 +196,43 @@ DutyBounds duty_bounds(const Circuit& c) {
   });
   return d;
 }
+}  // namespace
+
+DutyBounds duty_bounds(const Circuit& c) {
+  if (!parasitics_spread(c)) return duty_bounds_at(c);
+  DutyBounds d = duty_bounds_at(with_parasitics(c, c.parasitics));  // its nominal σ*
+  for (const Parasitics& q : parasitic_corners(c)) {
+    const DutyBounds b = duty_bounds_at(with_parasitics(c, q));
+    // NaN (vo* out of reach at some corner) stays NaN, as within one plant.
+    d.sigma_star_min = std::isnan(b.sigma_star_min) ? NAN : std::min(d.sigma_star_min, b.sigma_star_min);
+    d.sigma_star_max = std::isnan(b.sigma_star_max) ? NAN : std::max(d.sigma_star_max, b.sigma_star_max);
+  }
+  return d;
+}
 
 ReachCheck check_reachable(const Circuit& c) {
   ReachCheck r;
-  if (lossless_averaged(c)) return r;
   double worst = HUGE_VAL;
-  for_each_corner(c, [&](const Vector2& p, double Ro) {
-    const double vo_max = max_output_voltage(c, p, Ro);
-    if (vo_max < worst) {
-      worst = vo_max;
-      r = {std::isfinite(sigma_star(c, p, Ro)), p(0), p(1), Ro, vo_max};
-    }
-  });
+  const std::vector<Parasitics> corners = parasitic_corners(c);
+  for (const Parasitics& q : corners) {
+    const Circuit cq = with_parasitics(c, q);
+    if (lossless_averaged(cq)) continue;
+    for_each_corner(cq, [&](const Vector2& p, double Ro) {
+      const double vo_max = max_output_voltage(cq, p, Ro);
+      if (vo_max < worst) {
+        worst = vo_max;
+        r = {std::isfinite(sigma_star(cq, p, Ro)), p(0), p(1), Ro, vo_max, q};
+      }
+    });
+  }
   // Any unreachable corner fails the check; report the corner of the lowest reachable vo.
-  for_each_corner(c, [&](const Vector2& p, double Ro) {
-    if (!std::isfinite(sigma_star(c, p, Ro))) r.reachable = false;
-  });
+  for (const Parasitics& q : corners) {
+    const Circuit cq = with_parasitics(c, q);
+    if (lossless_averaged(cq)) continue;
+    for_each_corner(cq, [&](const Vector2& p, double Ro) {
+      if (!std::isfinite(sigma_star(cq, p, Ro))) r.reachable = false;
+    });
+  }
   return r;
 }
 

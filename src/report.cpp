@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <sstream>
+#include <utility>
 
 #include "cycle_model.hpp"
 
@@ -145,7 +146,12 @@ json design_report(const DesignResult& result, const ReportOptions& o) {
                       {"residual", {d.x_star_residual(0), d.x_star_residual(1)}}};
 
   json vertices = json::array();
-  for (const LmiVertex& v : d.vertices) vertices.push_back({{"sigma", v.sigma}, {"Ro", v.Ro_ohm}});
+  for (const LmiVertex& v : d.vertices) {
+    json vertex = {{"sigma", v.sigma}, {"Ro", v.Ro_ohm}};
+    // Only with parasitic ranges: a report without them keeps its bytes.
+    for (const ParasiticValue& q : ranged_parasitic_values(d.config.circuit, v.parasitics)) vertex[q.key] = q.value;
+    vertices.push_back(std::move(vertex));
+  }
   json lmi = {{"alpha", d.config.controller.alpha_per_s},
               {"alpha_max", d.alpha_bound.alpha_max_per_s},
               {"alpha_max_upper", d.alpha_bound.alpha_upper_per_s},

@@ -873,6 +873,7 @@ struct RunSetup {
   std::vector<long> boundaries;  // segment start steps
   Eigen::Vector3d x0 = Eigen::Vector3d::Zero();  // [iL, vo, vin]
   double plant_Ro_ohm = 0;  // the plant's load resistance, Ω (SimOptions::plant_Ro_ohm or Ro.nominal)
+  Circuit plant;            // the plant's circuit: the design's, with SimOptions::plant_parasitics if set
 };
 RunSetup make_run_setup(const Design& design, const Scenario& scenario, const SimOptions& options);
 // Fills the S3 metrics from the drive's run (vin range, battery state).
@@ -895,12 +896,12 @@ SimResult simulate_with(Controller& ctrl, const Design& design, const Scenario& 
   };
   LoopOutcome outcome;
   if (scenario.pv_battery) {
-    PvBatteryDrive drive(scenario, design.config.circuit, setup.loop.Ts_s, setup.plant_Ro_ohm);
+    PvBatteryDrive drive(scenario, setup.plant, setup.loop.Ts_s, setup.plant_Ro_ohm);
     const double soc0 = drive.soc();
     outcome = run_loop(ctrl, drive, setup.x0, setup.loop, np, metrics, emit);
     result.pv_battery = drive.metrics(design.config.circuit, soc0);
   } else {
-    ProfileDrive drive(scenario, design.config.circuit, setup.loop.Ts_s, setup.loop.n_steps, setup.plant_Ro_ohm);
+    ProfileDrive drive(scenario, setup.plant, setup.loop.Ts_s, setup.loop.n_steps, setup.plant_Ro_ohm);
     outcome = run_loop(ctrl, drive, Eigen::Vector2d(setup.x0.head<2>()), setup.loop, np, metrics, emit);
   }
   finish_result(design, scenario, setup, outcome, metrics, result);

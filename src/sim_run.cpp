@@ -96,15 +96,16 @@ RunSetup make_run_setup(const Design& design, const Scenario& sc, const SimOptio
     throw ConfigError("plant_Ro", format_number(options.plant_Ro_ohm), "must be a finite number > 0 (0: Ro.nominal)");
   st.plant_Ro_ohm = options.plant_Ro_ohm > 0.0 ? options.plant_Ro_ohm : cfg.circuit.Ro_ohm.nominal;
   ls.event_located = options.event_located.value_or(ss.event_located);
-  const Parasitics& q = cfg.circuit.parasitics;
+  st.plant = options.plant_parasitics ? with_parasitics(cfg.circuit, *options.plant_parasitics) : cfg.circuit;
+  const Parasitics& q = st.plant.parasitics;
   if (sc.pv_battery && !q.ideal())
     throw ConfigError("circuit.parasitics", "given",
                       "scenario " + sc.name + " (PV array and battery) models the ideal converter only: "
                       "parasitics are not modelled there yet (docs/plant.md)");
-  ls.plant = plant_output(cfg.circuit, st.plant_Ro_ohm);
+  ls.plant = plant_output(st.plant, st.plant_Ro_ohm);
   // The diode's conduction changes are located inside steps in every mode of the simulator.
   if (ls.event_located || ls.plant.diode) {
-    const ExactModes<2> m = converter_modes(cfg.circuit, ls.Ts_s, st.plant_Ro_ohm);
+    const ExactModes<2> m = converter_modes(st.plant, ls.Ts_s, st.plant_Ro_ohm);
     if (!m.supports_series())
       throw ConfigError("simulation.Ts", format_number(ss.Ts_s),
                         std::string("too long for ") + (ls.event_located ? "event-located switching" : "locating the diode's events") +

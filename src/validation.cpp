@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <utility>
 
 #include "boostdesign/scenario.hpp"
@@ -34,14 +35,12 @@ double p_scale(const Range& r, double p) {
   return std::max({std::fabs(p), std::fabs(r.min), std::fabs(r.max), 1e-12});
 }
 
-// The load current beyond iLoad that a plant at Ro_plant draws compared with the controller's
-// model at Ro.nominal: vo (1/Ro_plant - 1/Ro.nominal). The estimator has no Ro of its own, so in
-// steady state p̂2 converges to iLoad plus this (it sees the load change as extra iLoad), and that
-// is the value p̂2 is judged against at the Ro corners. 0 at the nominal Ro.
-double unmodelled_load_A(const Circuit& c, double plant_Ro_ohm, double vo_V) {
-  if (plant_Ro_ohm == c.Ro_ohm.nominal) return 0.0;
-  return vo_V * (1.0 / plant_Ro_ohm - 1.0 / c.Ro_ohm.nominal);
-}
+// The plant of one validation run: its load and parasitics (the controller keeps the design's).
+struct PlantVariant {
+  double Ro_ohm = 0.0;                    // 0: Ro.nominal
+  std::optional<Parasitics> parasitics;   // empty: circuit.parasitics
+  std::string name;                       // run-name suffix
+};
 
 // Component ratings (circuit.ratings): every segment's peaks, whole segment, against each rating given.
 void judge_ratings(const Ratings& rt, const std::string& run, int seg, const SegmentMetrics& s,
@@ -72,7 +71,7 @@ void track_excursions(double vo_ref, const std::string& run, const SimResult& r,
 }
 
 // Every check of one run; noisy runs are judged by the noisy criteria (config.validation).
-void judge(const Design& d, const std::string& run, const SimResult& r, bool noisy, double plant_Ro_ohm,
+void judge(const Design& d, const std::string& run, const SimResult& r, bool noisy, const PlantVariant& plant,
            ValidationResult& out) {
   const Config& cfg = d.config;
   const ValidationSettings& vs = cfg.validation;
@@ -95,10 +94,12 @@ void judge(const Design& d, const std::string& run, const SimResult& r, bool noi
     out.checks.push_back({run, seg, "settled", s.settling_time, s.t_window_start - s.t_start, "s", s.settled});
     add(seg, "vo_error", s.vo_error, vo_tol * cfg.circuit.vo_ref_V, "V");
     add(seg, "fs_error", s.fs_avg - d.fs_target_Hz, fs_tol * d.fs_target_Hz, "Hz");
-    add(seg, "p1_hat_error", s.p1_hat_error, vs.p_tol_rel * p_scale(cfg.circuit.vin_V, s.vin_mean), "V");
-    const double extra_A = unmodelled_load_A(cfg.circuit, plant_Ro_ohm, s.vo_mean);
-    add(seg, "p2_hat_error", s.p2_hat_error - extra_A,
-        vs.p_tol_rel * p_scale(cfg.circuit.iload_A, s.iload_mean + extra_A), "A");
+    const Vector2 delta =
+        equivalent_parameter_offset(cfg.circuit, plant.Ro_ohm, plant.parasitics, s.vin_mean, s.iload_mean, s.vo_mean);
+    add(seg, "p1_hat_error", s.p1_hat_error - delta(0),
+        vs.p_tol_rel * p_scale(cfg.circuit.vin_V, s.vin_mean + delta(0)), "V");
+    add(seg, "p2_hat_error", s.p2_hat_error - delta(1),
+        vs.p_tol_rel * p_scale(cfg.circuit.iload_A, s.iload_mean + delta(1)), "A");
     judge_ratings(cfg.circuit.ratings, run, seg, s, out);
   }
 }
@@ -122,6 +123,25 @@ nlohmann::json excursion_json(const VoExcursion& e, double vo_ref) {
 
 }  // namespace
 
+Vector2 equivalent_parameter_offset(const Circuit& c, double plant_Ro_ohm, const std::optional<Parasitics>& plant_parasitics,
+                                    double vin_V, double iload_A, double vo_V) {
+  const double Ro = plant_Ro_ohm > 0.0 ? plant_Ro_ohm : c.Ro_ohm.nominal;
+  Vector2 delta(0.0, Ro == c.Ro_ohm.nominal ? 0.0 : vo_V * (1.0 / Ro - 1.0 / c.Ro_ohm.nominal));
+  if (!plant_parasitics) return delta;
+  const Parasitics& m = c.parasitics;
+  const Parasitics& q = *plant_parasitics;
+  const Circuit plant = with_parasitics(c, q);
+  const Vector2 p(vin_V, iload_A);
+  const double iL = equilibrium(plant, p, Ro)(0);
+  const double iD = iload_A + vo_V / Ro;
+  const double d_off = 1.0 - sigma_star(plant, p, Ro);
+  const bool diode = m.rectifier == Rectifier::Diode;
+  const double dr_rect = diode ? q.r_d_ohm - m.r_d_ohm : q.r_on_ohm - m.r_on_ohm;
+  const double dv_rect = diode ? q.v_f_V - m.v_f_V : 0.0;
+  delta(0) = -((q.r_L_ohm - m.r_L_ohm) * iL + (q.r_on_ohm - m.r_on_ohm) * (iL - iD) + dr_rect * iD + dv_rect * d_off);
+  return delta;
+}
+
 ValidationResult validate_design(const Design& d, const ValidationOptions& opt) {
   ValidationResult out;
   out.criteria = d.config.validation;
@@ -144,14 +164,24 @@ ValidationResult validate_design(const Design& d, const ValidationOptions& opt) 
   out.corner_t_end_s = std::max(5e-3, 3.0 * settle) / non_steady * opt.time_scale;
   const std::vector<Vector2> points = report_points(c);
   // An uncertain load (Ro range) is certified at Ro.min and Ro.max: the corners run there too.
-  std::vector<std::pair<double, std::string>> loads = {{0.0, ""}};  // plant Ro (0: nominal), name suffix
+  std::vector<PlantVariant> plants = {{0.0, std::nullopt, ""}};
   if (c.Ro_ohm.min < c.Ro_ohm.max) {
-    loads.push_back({c.Ro_ohm.min, " Ro=" + fmt(c.Ro_ohm.min) + " \u03a9 (min)"});
-    loads.push_back({c.Ro_ohm.max, " Ro=" + fmt(c.Ro_ohm.max) + " \u03a9 (max)"});
+    plants.push_back({c.Ro_ohm.min, std::nullopt, " Ro=" + fmt(c.Ro_ohm.min) + " \u03a9 (min)"});
+    plants.push_back({c.Ro_ohm.max, std::nullopt, " Ro=" + fmt(c.Ro_ohm.max) + " \u03a9 (max)"});
   }
+  // Parasitic ranges: the corners run on the least and the most lossy plant too, every ranged
+  // parasitic at its min, then at its max, at Ro.nominal (docs/plant.md).
+  if (parasitics_spread(c))
+    for (const bool high : {false, true}) {
+      const Parasitics q = parasitic_extreme(c, high);
+      std::string name = std::string(" parasitics ") + (high ? "(max)" : "(min)");
+      for (const ParasiticValue& v : ranged_parasitic_values(c, q))
+        name += std::string(" ") + v.key + "=" + fmt(v.value) + (std::string(v.unit) == "ohm" ? " \u03a9" : " V");
+      plants.push_back({0.0, q, name});
+    }
   // Bounded work (issue 11): refuse before the first step, naming what sets the horizons.
   {
-    const double corner_runs = static_cast<double>((points.size() - 1) * loads.size());
+    const double corner_runs = static_cast<double>((points.size() - 1) * plants.size());
     const double simulated = (s2.t_end_s + corner_runs * out.corner_t_end_s);
     const double steps = simulated / d.config.simulation.Ts_s;
     if (!(steps <= sim_limits::kMaxValidationSteps))
@@ -162,26 +192,27 @@ ValidationResult validate_design(const Design& d, const ValidationOptions& opt) 
                             format_number(sim_limits::kMaxValidationSteps) + " steps per validation");
   }
   out.vo_ref_V = c.vo_ref_V;
-  auto run = [&](const std::string& name, const Scenario& sc, double plant_Ro_ohm) {
+  auto run = [&](const std::string& name, const Scenario& sc, const PlantVariant& plant) {
     SimOptions run_options = so;
-    run_options.plant_Ro_ohm = plant_Ro_ohm;
+    run_options.plant_Ro_ohm = plant.Ro_ohm;
+    run_options.plant_parasitics = plant.parasitics;
     const SimResult r = simulate(d, sc, run_options);
     throw_if_interrupted();
     out.simulated_s += r.t_stop_s;
     out.steps += r.steps;
     out.runs.push_back({name, r.t_end_s, r.status, r.message, r.segments});
-    judge(d, name, r, noisy, plant_Ro_ohm > 0.0 ? plant_Ro_ohm : c.Ro_ohm.nominal, out);
+    judge(d, name, r, noisy, plant, out);
     const bool power_up = !sc.has_initial_state && !d.config.simulation.has_initial_state;
     track_excursions(c.vo_ref_V, name, r, power_up, out);
   };
-  run("S2", s2, 0.0);
+  run("S2", s2, plants.front());
 
   // Step/hold at each corner: from the nominal equilibrium with the estimator at the nominal
   // p, the parameters jump to the corner at t = 0 and are held.
   const Vector2 p_nom = nominal_parameters(c);
   const Vector2 x_nom = equilibrium(c, p_nom);
   // At an Ro corner the load steps from Ro.nominal to it at t = 0 with p.
-  for (const auto& [plant_Ro_ohm, load_name] : loads) {
+  for (const PlantVariant& plant : plants) {
     for (size_t i = 1; i < points.size(); ++i) {
       Scenario sc;
       sc.name = "corner";
@@ -195,7 +226,7 @@ ValidationResult validate_design(const Design& d, const ValidationOptions& opt) 
       sc.has_estimator_guess = true;
       sc.p1_guess_V = p_nom(0);
       sc.p2_guess_A = p_nom(1);
-      run("corner vin=" + fmt(points[i](0)) + " V iload=" + fmt(points[i](1)) + " A" + load_name, sc, plant_Ro_ohm);
+      run("corner vin=" + fmt(points[i](0)) + " V iload=" + fmt(points[i](1)) + " A" + plant.name, sc, plant);
     }
   }
 

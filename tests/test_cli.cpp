@@ -230,6 +230,42 @@ TEST(Cli, BadParasiticsAreRefusedAndNothingIsWritten) {
       << gain.err;
   EXPECT_NE(gain.err.find("the largest reachable vo there is"), std::string::npos) << gain.err;
   EXPECT_FALSE(fs::exists(dir + "/out"));
+  // As ranges (docs/plant.md "Parasitics given as ranges"): Ro's rules, naming the end and the rule.
+  const CliRun order = run_cli(
+      "synth '" + paper_with(dir, "circuit.parasitics", {{"r_C", {{"nominal", 0.02}, {"min", 0.03}, {"max", 0.01}}}}) +
+          "' -o out",
+      dir);
+  EXPECT_EQ(order.exit_code, 2);
+  EXPECT_NE(order.err.find("circuit.parasitics.r_C.min = 0.03 \u03a9: must be \u2264 circuit.parasitics.r_C.max = 0.01 \u03a9"),
+            std::string::npos)
+      << order.err;
+  EXPECT_EQ(std::count(order.err.begin(), order.err.end(), '\n'), 1) << order.err;
+  EXPECT_FALSE(fs::exists(dir + "/out"));
+  const CliRun low = run_cli(
+      "synth '" + paper_with(dir, "circuit.parasitics", {{"r_on", {{"nominal", 0.0}, {"min", -0.01}, {"max", 0.01}}}}) +
+          "' -o out",
+      dir);
+  EXPECT_EQ(low.exit_code, 2);
+  EXPECT_NE(low.err.find("circuit.parasitics.r_on.min = -0.01 \u03a9: must be \u2265 0"), std::string::npos) << low.err;
+  EXPECT_FALSE(fs::exists(dir + "/out"));
+  const CliRun outside = run_cli(
+      "synth '" + paper_with(dir, "circuit.parasitics", {{"r_L", {{"nominal", 0.2}, {"min", 0.0}, {"max", 0.1}}}}) +
+          "' -o out",
+      dir);
+  EXPECT_EQ(outside.exit_code, 2);
+  EXPECT_NE(outside.err.find("circuit.parasitics.r_L.nominal = 0.2 \u03a9: must lie within"), std::string::npos)
+      << outside.err;
+  EXPECT_FALSE(fs::exists(dir + "/out"));
+  // Ideal at the nominal, 1 Ω of DCR at the range's max: exit 3 naming that corner.
+  const CliRun worst = run_cli(
+      "synth '" + paper_with(dir, "circuit.parasitics", {{"r_L", {{"nominal", 0.0}, {"min", 0.0}, {"max", 1.0}}}}) +
+          "' -o out",
+      dir);
+  EXPECT_EQ(worst.exit_code, 3);
+  EXPECT_NE(worst.err.find("at vin = 300 V, iload = 20 A, Ro = 10 ohm, r_L = 1 ohm: the largest reachable vo"),
+            std::string::npos)
+      << worst.err;
+  EXPECT_FALSE(fs::exists(dir + "/out"));
 }
 
 // measurement (issue 10 §2) at the config boundary: exit 2, one line naming the key, the value and

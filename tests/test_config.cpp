@@ -251,6 +251,37 @@ std::vector<RuleCase> rule_cases() {
        "-1e-09 s", "must be \u2265 0"},
       {"ParasiticDeadTimeNotModelled", {{"/circuit/parasitics", {{"t_dead", "50 ns"}}}}, "circuit.parasitics.t_dead",
        "5e-08 s", "the dead time is not modelled yet"},
+      // parasitics as ranges (docs/plant.md "Parasitics given as ranges"): Ro's form and rules, each end ≥ 0
+      {"ParasiticRangeMinAboveMax",
+       {{"/circuit/parasitics", {{"r_L", {{"nominal", "50 m\u03a9"}, {"min", "60 m\u03a9"}, {"max", "40 m\u03a9"}}}}}},
+       "circuit.parasitics.r_L.min",
+       "60 m\u03a9",
+       "must be \u2264 circuit.parasitics.r_L.max = 40 m\u03a9"},
+      {"ParasiticRangeNegativeMin",
+       {{"/circuit/parasitics", {{"r_C", {{"nominal", 0.02}, {"min", -0.01}, {"max", 0.03}}}}}},
+       "circuit.parasitics.r_C.min",
+       "-0.01 \u03a9",
+       "must be \u2265 0"},
+      {"ParasiticRangeNominalOutside",
+       {{"/circuit/parasitics", {{"v_f", {{"nominal", 0.8}, {"min", 0.3}, {"max", 0.5}}}}}},
+       "circuit.parasitics.v_f.nominal",
+       "0.8 V",
+       "must lie within [circuit.parasitics.v_f.min, circuit.parasitics.v_f.max] = [0.3 V, 0.5 V]"},
+      {"ParasiticRangeMissingNominal",
+       {{"/circuit/parasitics", {{"r_on", {{"min", 0.01}, {"max", 0.03}}}}}},
+       "circuit.parasitics.r_on.nominal",
+       "",
+       "required field is missing"},
+      {"ParasiticRangeUnknownKey",
+       {{"/circuit/parasitics", {{"r_d", {{"nominal", 0.02}, {"min", 0.01}, {"maximum", 0.03}}}}}},
+       "circuit.parasitics.r_d.maximum",
+       "0.03",
+       "did you mean circuit.parasitics.r_d.max?"},
+      {"ParasiticRangeWrongUnit",
+       {{"/circuit/parasitics", {{"r_L", {{"nominal", "50 mV"}, {"min", 0.04}, {"max", 0.06}}}}}},
+       "circuit.parasitics.r_L.nominal",
+       "\"50 mV\"",
+       "is not \u03a9"},
       // circuit numbers
       {"LMissing",
        {{"/circuit/L", kRemove}},
@@ -955,6 +986,39 @@ TEST(Config, UnitStringsGiveSiValues) {
   EXPECT_EQ(ro.nominal, 10.0);
   EXPECT_EQ(ro.min, 8.0);
   EXPECT_NEAR(ro.max, 12.0, 12.0 * rel);
+}
+
+// circuit.parasitics as ranges: Ro's form, in SI or unit strings, the nominal in the Parasitics
+// field; resolved_config writes a range as a range and a number as a number, and reads back to the
+// same bytes; a config without ranges resolves as before they existed.
+TEST(Config, ParasiticRangesAreReadWithUnitsAndResolveAsGiven) {
+  json j = paper_json();
+  j["circuit"]["parasitics"] = {{"r_L", {{"nominal", "50 m\u03a9"}, {"min", "40 m\u03a9"}, {"max", 0.06}}},
+                                {"r_C", "20 m\u03a9"}};
+  const Config cfg = parse_config(j);
+  const Parasitics& q = cfg.circuit.parasitics;
+  const ParasiticRanges& r = cfg.circuit.parasitic_ranges;
+  ASSERT_TRUE(r.r_L_ohm.has_value());
+  EXPECT_NEAR(q.r_L_ohm, 0.05, 0.05 * tol::kUnitStringRel);
+  EXPECT_EQ(r.r_L_ohm->nominal, q.r_L_ohm);
+  EXPECT_NEAR(r.r_L_ohm->min, 0.04, 0.04 * tol::kUnitStringRel);
+  EXPECT_EQ(r.r_L_ohm->max, 0.06);
+  EXPECT_FALSE(r.r_C_ohm.has_value());
+  EXPECT_FALSE(r.r_on_ohm.has_value() || r.v_f_V.has_value() || r.r_d_ohm.has_value());
+  EXPECT_NEAR(q.r_C_ohm, 0.02, 0.02 * tol::kUnitStringRel);
+  const json out = resolved_config(cfg);
+  EXPECT_EQ(out["circuit"]["parasitics"]["r_L"], json({{"max", 0.06}, {"min", r.r_L_ohm->min}, {"nominal", q.r_L_ohm}}));
+  EXPECT_TRUE(out["circuit"]["parasitics"]["r_C"].is_number());
+  const Config again = parse_config(out);
+  ASSERT_TRUE(again.circuit.parasitic_ranges.r_L_ohm.has_value());
+  EXPECT_EQ(again.circuit.parasitic_ranges.r_L_ohm->min, r.r_L_ohm->min);
+  EXPECT_EQ(resolved_config(again).dump(2), out.dump(2));
+  // A range on the ideal converter (every nominal 0) is still written: it was given.
+  j["circuit"]["parasitics"] = {{"r_on", {{"nominal", 0}, {"min", 0}, {"max", 0.01}}}};
+  const Config zero = parse_config(j);
+  EXPECT_TRUE(zero.circuit.parasitics.ideal());
+  EXPECT_TRUE(resolved_config(zero)["circuit"]["parasitics"]["r_on"].is_object());
+  EXPECT_FALSE(resolved_config(parse_config(paper_json()))["circuit"].contains("parasitics"));
 }
 
 // circuit.ratings: optional, in SI or unit strings, each rating on its own; resolved_config

@@ -115,9 +115,20 @@ TEST_P(ShippedConfigValidation, PassesTheDefaultValidation) {
   const bd::DesignResult r = bd::synthesize(cfg);
   ASSERT_EQ(r.status, bd::DesignStatus::Done) << r.message;
   const bd::ValidationResult v = bd::validate_design(r.design);
-  // An Ro range adds the 4 corners at Ro.min and at Ro.max (8 runs × 5 checks).
+  // An Ro range adds the 4 corners at Ro.min and at Ro.max (8 runs × 5 checks); parasitic ranges add
+  // them on the least and the most lossy plant (8 runs × 7 checks with both ratings).
   const bool ro_range = cfg.circuit.Ro_ohm.min < cfg.circuit.Ro_ohm.max;
-  EXPECT_EQ(v.checks.size(), ro_range ? 90u : cfg.circuit.ratings.iL_max_A > 0.0 ? 70u : 50u);
+  const bool parasitic_ranges = bd::parasitics_spread(cfg.circuit);
+  EXPECT_EQ(v.checks.size(), ro_range ? 90u : parasitic_ranges ? 126u : cfg.circuit.ratings.iL_max_A > 0.0 ? 70u : 50u);
+  if (parasitic_ranges) {
+    size_t low = 0, high = 0;
+    for (const bd::ValidationRunSummary& run : v.runs) {
+      low += run.name.find(" parasitics (min) r_L=0.04 \u03a9 r_C=0.01 \u03a9") != std::string::npos;
+      high += run.name.find(" parasitics (max) r_L=0.06 \u03a9 r_C=0.03 \u03a9") != std::string::npos;
+    }
+    EXPECT_EQ(low, 4u);
+    EXPECT_EQ(high, 4u);
+  }
   for (const bd::ValidationCheck& c : v.checks)
     EXPECT_TRUE(c.pass) << GetParam() << ": " << c.run << " segment " << c.segment << " " << c.quantity << " = "
                         << c.value;
@@ -127,7 +138,7 @@ INSTANTIATE_TEST_SUITE_P(Configs, ShippedConfigValidation,
                          ::testing::Values("paper.json", "lv_12to24.json", "ev_400to800.json", "ro_range.json",
                                            "polynomial.json", "usb_3v3to5.json", "auto_12to24.json",
                                            "telecom_24to48.json", "led_5to12.json", "ev_500to800.json",
-                                           "asbuilt_12to24.json"));
+                                           "asbuilt_12to24.json", "asbuilt_range_12to24.json"));
 
 // Start-up (issue 9): every shipped design starts switching from the power-up state (iL = 0,
 // vo = vin) at every corner of its box, noise-free, and reaches vo* within the noise-free

@@ -77,6 +77,7 @@ struct DecayRateBound {
 struct LmiVertex {
   double sigma = 0.0;   // duty-cycle vertex σ*
   double Ro_ohm = 0.0;  // load-resistance vertex
+  Parasitics parasitics;  // parasitic vertex (a corner of their ranges; the design's values without)
 };
 
 // Parameter estimator (DESIGN.md §5; gains and realizations: src/estimator.hpp).

@@ -4,6 +4,8 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <optional>
+#include <vector>
 
 namespace boostdesign {
 
@@ -39,6 +41,17 @@ struct Parasitics {
   }
 };
 
+// The parasitics given as ranges (config: {nominal, min, max} like Ro, docs/plant.md
+// "Parasitics given as ranges"). The nominal of each is the Parasitics field itself, which the
+// controller, the calibration and the generated C use; the duty bounds, the LMI vertices and the
+// reachability check take the range ends, and validation runs the plant at them.
+struct ParasiticRanges {
+  std::optional<Range> r_L_ohm, r_C_ohm, r_on_ohm, v_f_V, r_d_ohm;
+  bool any() const {  // some parasitic was given in the range form (the resolved config keeps it)
+    return r_L_ohm || r_C_ohm || r_on_ohm || v_f_V || r_d_ohm;
+  }
+};
+
 // Component ratings (config circuit.ratings): validation checks every run against them.
 struct Ratings {
   double vo_max_V = 0.0;  // capacitor and switch voltage, V (0: not rated)
@@ -54,8 +67,28 @@ struct Circuit {
   Range iload_A;        // extra load current p2, A
   double vo_ref_V = 0.0;  // output voltage reference vo*, V
   Parasitics parasitics;  // default: the ideal converter
+  ParasiticRanges parasitic_ranges;  // default: every parasitic a single value
   Ratings ratings;        // default: not rated
 };
+
+// The plant variants the ranges span: every combination of the range ends of the ranged
+// parasitics that enter the model (v_f and r_d with a diode only; min == max counts once), the
+// others at their values. {c.parasitics} alone when nothing is spread.
+std::vector<Parasitics> parasitic_corners(const Circuit& c);
+// Some range that enters the model has min < max (then parasitic_corners has more than one).
+bool parasitics_spread(const Circuit& c);
+// Every ranged parasitic at its min (high = false) or at its max (high = true), the others at
+// their values: the least and the most lossy plant (losses raise σ*, docs/plant.md).
+Parasitics parasitic_extreme(const Circuit& c, bool high);
+// c with parasitics q and no ranges: the plant of one corner.
+Circuit with_parasitics(const Circuit& c, const Parasitics& q);
+// The ranged parasitics of q by config key, unit and value (for names and messages).
+struct ParasiticValue {
+  const char* key;   // "r_L", "r_C", "r_on", "v_f", "r_d"
+  const char* unit;  // "ohm" or "V"
+  double value;
+};
+std::vector<ParasiticValue> ranged_parasitic_values(const Circuit& c, const Parasitics& q);
 
 // The modes of the plant (docs/plant.md): 0 = off (the rectifier conducts iL), 1 = on (the
 // switch conducts iL), 2 = discontinuous conduction (diode rectifier only: iL = 0, the
@@ -101,12 +134,16 @@ struct DutyBounds {
   double sigma_star_max = 0.0;  // 1 - vin-/vo* (lossless); the largest σ* over the box otherwise
   double sigma_star_nominal = 0.0;
 };
+// Over the corners of vin × iLoad × Ro and, with parasitic ranges, over every parasitic corner
+// (σ* rises with each loss, so its extremes over the ranges are at their ends: docs/plant.md).
 DutyBounds duty_bounds(const Circuit& c);
-// The corner of vin × iLoad × Ro where vo* is furthest beyond reach, if it is anywhere.
+// The corner of vin × iLoad × Ro (× the parasitic corners) where vo* is furthest beyond reach, if
+// it is anywhere.
 struct ReachCheck {
   bool reachable = true;
   double vin_V = 0.0, iload_A = 0.0, Ro_ohm = 0.0;  // the corner of the lowest max_output_voltage
   double vo_max_V = 0.0;                             // its largest reachable vo
+  Parasitics parasitics;                             // its parasitics (a corner of their ranges)
 };
 ReachCheck check_reachable(const Circuit& c);
 

@@ -93,6 +93,9 @@ struct SimOptions {
   // > 0: the plant's load resistance, Ω (validation's Ro corners); the controller keeps its
   // design value, circuit.Ro.nominal. 0: the nominal Ro.
   double plant_Ro_ohm = 0;
+  // Set: the plant's parasitics (validation's parasitic extremes, docs/plant.md); the controller
+  // keeps the design's, circuit.parasitics. Empty: circuit.parasitics.
+  std::optional<Parasitics> plant_parasitics;
   double steady_fraction = 0.2;     // steady-state window = last fraction of each segment
   // Settling band floor relative to vo*: deviations of the cycle-averaged vo below it never count
   // in settling_time (validation sets its steady-state vo tolerance: settled into that band).

@@ -25,7 +25,9 @@ struct ValidationOptions {
 
 // One pass/fail figure: |value| ≤ limit.
 struct ValidationCheck {
-  std::string run;      // "S2", "corner vin=300 V iload=20 A" or, with an Ro range, "... Ro=8 Ω (min)"
+  // "S2", "corner vin=300 V iload=20 A" or, with an Ro range, "... Ro=8 Ω (min)", with parasitic
+  // ranges "... parasitics (max) r_L=0.06 Ω r_C=0.03 Ω"
+  std::string run;
   int segment = 0;      // index in the run's segments
   // "vo_error", "fs_error", "p1_hat_error", "p2_hat_error", "settled", "status"; with
   // circuit.ratings: "vo_peak" (limit ratings.vo_max), "iL_peak" (limit ratings.iL_max)
@@ -78,9 +80,29 @@ struct ValidationResult {
 // before the first step when the runs together would exceed sim_limits::kMaxValidationSteps
 // (a tiny estimator.lambda, a huge fs or a tiny Ts), and Interrupted (errors.hpp) after a run
 // that a signal stopped. With an Ro range (Ro.min < Ro.max) the corner runs are repeated with the
-// plant at Ro.min and at Ro.max (the controller keeps Ro.nominal). With circuit.ratings every
+// plant at Ro.min and at Ro.max (the controller keeps Ro.nominal); with parasitics given as ranges
+// (some min < max) they are repeated with the plant's ranged parasitics all at their min and all at
+// their max, at Ro.nominal (the controller keeps the nominal parasitics), p̂ judged against the
+// equivalent parameters of that plant (docs/plant.md). With circuit.ratings every
 // segment of every run is checked against them (vo_peak, iL_peak).
 ValidationResult validate_design(const Design& design, const ValidationOptions& options = {});
+
+// What p̂ settles to on a plant that differs from the controller's model, as p̂ = p + Δ
+// (docs/plant.md "Parasitics given as ranges"): the p at which the controller's averaged model has
+// the plant's mean behaviour. The estimator has no Ro and no parasitics of its own to adapt, so it
+// reads the difference as an equivalent vin and iLoad.
+// - Δ2 = vo (1/Ro_plant - 1/Ro.nominal): the load current beyond iLoad that a plant at Ro_plant
+//   draws compared with the model (mean iD = iLoad + vo/Ro_plant, exact at DC). Independent of the
+//   parasitics: in the estimator's coordinates r_C and v_f cancel out of the vC row.
+// - Δ1 = -[Δr_L īL + Δr_on (īL - īD) + Δr_rect īD + Δv_rect d'], Δ = plant - model: the off-row in
+//   the estimator's coordinates is the loop vin - (r_L + r_rect) iL - v_rect - vo (r_C cancels),
+//   the on-row vin - (r_L + r_on) iL; their means differ by the loss terms at the plant's mean
+//   currents īL (the plant's equilibrium iL*), īD = iLoad + vo/Ro_plant (the mean rectifier
+//   current) and its off-time fraction d' = 1 - σ*.
+// Both 0 on the nominal plant (plant_Ro_ohm 0 or Ro.nominal, no plant_parasitics). vo_V: the mean
+// output voltage of the run.
+Vector2 equivalent_parameter_offset(const Circuit& c, double plant_Ro_ohm, const std::optional<Parasitics>& plant_parasitics,
+                                    double vin_V, double iload_A, double vo_V);
 
 // Two lines for the synth summary: the worst overshoot and undershoot of vo, in V and % of vo*,
 // naming the run and segment they came from.
