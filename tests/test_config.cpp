@@ -276,7 +276,7 @@ std::vector<RuleCase> rule_cases() {
        {{"/circuit/parasitics", {{"r_d", {{"nominal", 0.02}, {"min", 0.01}, {"maximum", 0.03}}}}}},
        "circuit.parasitics.r_d.maximum",
        "0.03",
-       "did you mean circuit.parasitics.r_d.max?"},
+       "unknown key; allowed here: nominal, min, max"},
       {"ParasiticRangeWrongUnit",
        {{"/circuit/parasitics", {{"r_L", {{"nominal", "50 mV"}, {"min", 0.04}, {"max", 0.06}}}}}},
        "circuit.parasitics.r_L.nominal",
