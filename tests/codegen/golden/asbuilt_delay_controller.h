@@ -8,8 +8,9 @@
  * Parameters p = [vin, iLoad]: input voltage (V), extra load current (A).
  * Switch command sigma: 1 = switch on (inductor shorted to ground), 0 = off.
  *
- * Contract (docs/firmware.md): C99 and C++11 compatible, header-only, no heap, no libm,
- * no division at run time (every reciprocal is precomputed here).
+ * Contract (docs/firmware.md): C99 and C++11 compatible, header-only, no heap. The lossy
+ * converter's u(p_hat) takes libm's sqrt and one division per step; every other reciprocal
+ * is precomputed here.
  * Scalar type BD_REAL: float unless the consumer defines BD_REAL and BD_REAL_IS_FLOAT
  * (1 for float, 0 for double) before including; literals are written so that they read
  * back exactly as the design's doubles (shortest round-trip text), with an f suffix in
@@ -126,6 +127,7 @@ typedef struct bd_asbuilt_delay_state {
     unsigned int decisions;    /* bit i: the command decided i samples ago */
     int applied;               /* the switch's sigma over the coming period */
     int primed;                /* 0 until the first step has initialised xi */
+    int dcm;                   /* 1: the period in progress counts as DCM (iL = 0) */
     /* multi-rate controller (step_fast / step_slow) */
     bd_asbuilt_delay_coef live;          /* read by step_fast */
     bd_asbuilt_delay_coef next;          /* written by step_slow, taken into use at the next block end */
@@ -323,6 +325,7 @@ static inline void bd_asbuilt_delay_init(bd_asbuilt_delay_state *st, BD_REAL vin
     st->decisions = 0U;
     st->applied = 0;
     st->primed = 0;
+    st->dcm = 0;
     /* multi-rate: the first sample ends a block of its own and primes xi */
     bd_asbuilt_delay_block_clear(&st->acc);
     bd_asbuilt_delay_block_clear(&st->done);
@@ -339,6 +342,43 @@ static inline void bd_asbuilt_delay_init(bd_asbuilt_delay_state *st, BD_REAL vin
     st->thr_lo = -st->live.h;
     st->thr_hi = st->live.h;
     st->published = 0;
+}
+
+/* 1 if the coming period, held off from sample (iL, z) with p_hat[0] = vin_hat, counts as DCM
+ * (params header, "Discontinuous conduction"): iL may reach 0 within it. */
+static inline int bd_asbuilt_delay_dcm_period(BD_REAL iL, BD_REAL z, BD_REAL vin_hat)
+{
+    BD_REAL fall = -(((bd_asbuilt_delay_dcm_ramp_iL * iL) + (bd_asbuilt_delay_dcm_ramp_z * z)) + (bd_asbuilt_delay_dcm_ramp_p1 * vin_hat)); /* the off-mode fall of iL over one period (A) */
+    fall = (fall > BD_ASBUILT_DELAY_LIT(0.0)) ? fall : BD_ASBUILT_DELAY_LIT(0.0);
+    return (iL < (fall + bd_asbuilt_delay_dcm_iL_threshold_A)) ? 1 : 0;
+}
+
+/* The estimator update of a DCM period with the _dcm tables (out of the common path): prev = 1
+ * the part known at the period start (with xi), prev = 0 the part of the new sample.
+ * Compensated as in step(). */
+BD_ASBUILT_DELAY_RARE void bd_asbuilt_delay_dcm_update(bd_asbuilt_delay_state *st, BD_REAL x0, BD_REAL x1, int prev)
+{
+    BD_REAL d[BD_ASBUILT_DELAY_NXI];
+    BD_REAL y;
+    BD_REAL sum;
+    int k;
+    int l;
+    for (k = 0; k < BD_ASBUILT_DELAY_NXI; ++k) {
+        if (prev != 0) {
+            d[k] = (bd_asbuilt_delay_est_E_prev_dcm[k][0] * x0) + (bd_asbuilt_delay_est_E_prev_dcm[k][1] * x1);
+            for (l = 0; l < BD_ASBUILT_DELAY_NXI; ++l) {
+                d[k] += bd_asbuilt_delay_est_Phi_minus_I_dcm[k][l] * st->xi[l];
+            }
+        } else {
+            d[k] = (bd_asbuilt_delay_est_E_curr_dcm[k][0] * x0) + (bd_asbuilt_delay_est_E_curr_dcm[k][1] * x1);
+        }
+    }
+    for (k = 0; k < BD_ASBUILT_DELAY_NXI; ++k) {
+        y = d[k] - st->xi_c[k];
+        sum = st->xi[k] + y;
+        st->xi_c[k] = (sum - st->xi[k]) - y;
+        st->xi[k] = sum;
+    }
 }
 
 /* One control period: returns the switch command sigma (0 or 1) for the coming period. */
@@ -374,27 +414,31 @@ static inline int bd_asbuilt_delay_step(bd_asbuilt_delay_state *st, BD_REAL iL_m
         st->primed = 1;
     } else {
         /* 1. the estimator update over the period just ended, completed with the new sample */
-        e = (st->applied != 0) ? bd_asbuilt_delay_est_E_curr1 : bd_asbuilt_delay_est_E_curr0;
-        d0 = (e[0][0] * iL_meas) + (e[0][1] * vo_est);
-        d1 = (e[1][0] * iL_meas) + (e[1][1] * vo_est);
-        d2 = (e[2][0] * iL_meas) + (e[2][1] * vo_est);
-        d3 = (e[3][0] * iL_meas) + (e[3][1] * vo_est);
-        y = d0 - st->xi_c[0];
-        sum = st->xi[0] + y;
-        st->xi_c[0] = (sum - st->xi[0]) - y;
-        st->xi[0] = sum;
-        y = d1 - st->xi_c[1];
-        sum = st->xi[1] + y;
-        st->xi_c[1] = (sum - st->xi[1]) - y;
-        st->xi[1] = sum;
-        y = d2 - st->xi_c[2];
-        sum = st->xi[2] + y;
-        st->xi_c[2] = (sum - st->xi[2]) - y;
-        st->xi[2] = sum;
-        y = d3 - st->xi_c[3];
-        sum = st->xi[3] + y;
-        st->xi_c[3] = (sum - st->xi[3]) - y;
-        st->xi[3] = sum;
+        if (st->dcm != 0) {
+            bd_asbuilt_delay_dcm_update(st, iL_meas, vo_est, 0);
+        } else {
+            e = (st->applied != 0) ? bd_asbuilt_delay_est_E_curr1 : bd_asbuilt_delay_est_E_curr0;
+            d0 = (e[0][0] * iL_meas) + (e[0][1] * vo_est);
+            d1 = (e[1][0] * iL_meas) + (e[1][1] * vo_est);
+            d2 = (e[2][0] * iL_meas) + (e[2][1] * vo_est);
+            d3 = (e[3][0] * iL_meas) + (e[3][1] * vo_est);
+            y = d0 - st->xi_c[0];
+            sum = st->xi[0] + y;
+            st->xi_c[0] = (sum - st->xi[0]) - y;
+            st->xi[0] = sum;
+            y = d1 - st->xi_c[1];
+            sum = st->xi[1] + y;
+            st->xi_c[1] = (sum - st->xi[1]) - y;
+            st->xi[1] = sum;
+            y = d2 - st->xi_c[2];
+            sum = st->xi[2] + y;
+            st->xi_c[2] = (sum - st->xi[2]) - y;
+            st->xi[2] = sum;
+            y = d3 - st->xi_c[3];
+            sum = st->xi[3] + y;
+            st->xi_c[3] = (sum - st->xi[3]) - y;
+            st->xi[3] = sum;
+        }
     }
     /* 2. estimate (DESIGN.md section 5) */
     vin_hat = st->xi[0];
@@ -453,27 +497,32 @@ static inline int bd_asbuilt_delay_step(bd_asbuilt_delay_state *st, BD_REAL iL_m
     st->h = h;
     st->h_scaled = h_scaled;
     /* 6. the part of the next update known now (sigma held over the coming period) */
-    e = (st->applied != 0) ? bd_asbuilt_delay_est_E_prev1 : bd_asbuilt_delay_est_E_prev0;
-    d0 = (bd_asbuilt_delay_est_Phi_minus_I[0][0] * st->xi[0]) + (bd_asbuilt_delay_est_Phi_minus_I[0][2] * st->xi[2]) + (e[0][0] * iL_meas) + (e[0][1] * vo_est);
-    d1 = (bd_asbuilt_delay_est_Phi_minus_I[1][1] * st->xi[1]) + (bd_asbuilt_delay_est_Phi_minus_I[1][3] * st->xi[3]) + (e[1][0] * iL_meas) + (e[1][1] * vo_est);
-    d2 = (bd_asbuilt_delay_est_Phi_minus_I[2][0] * st->xi[0]) + (bd_asbuilt_delay_est_Phi_minus_I[2][2] * st->xi[2]) + (e[2][0] * iL_meas) + (e[2][1] * vo_est);
-    d3 = (bd_asbuilt_delay_est_Phi_minus_I[3][1] * st->xi[1]) + (bd_asbuilt_delay_est_Phi_minus_I[3][3] * st->xi[3]) + (e[3][0] * iL_meas) + (e[3][1] * vo_est);
-    y = d0 - st->xi_c[0];
-    sum = st->xi[0] + y;
-    st->xi_c[0] = (sum - st->xi[0]) - y;
-    st->xi[0] = sum;
-    y = d1 - st->xi_c[1];
-    sum = st->xi[1] + y;
-    st->xi_c[1] = (sum - st->xi[1]) - y;
-    st->xi[1] = sum;
-    y = d2 - st->xi_c[2];
-    sum = st->xi[2] + y;
-    st->xi_c[2] = (sum - st->xi[2]) - y;
-    st->xi[2] = sum;
-    y = d3 - st->xi_c[3];
-    sum = st->xi[3] + y;
-    st->xi_c[3] = (sum - st->xi[3]) - y;
-    st->xi[3] = sum;
+    st->dcm = (st->applied == 0) ? bd_asbuilt_delay_dcm_period(iL_meas, vo_est, vin_hat) : 0;
+    if (st->dcm != 0) {
+        bd_asbuilt_delay_dcm_update(st, iL_meas, vo_est, 1);
+    } else {
+        e = (st->applied != 0) ? bd_asbuilt_delay_est_E_prev1 : bd_asbuilt_delay_est_E_prev0;
+        d0 = (bd_asbuilt_delay_est_Phi_minus_I[0][0] * st->xi[0]) + (bd_asbuilt_delay_est_Phi_minus_I[0][2] * st->xi[2]) + (e[0][0] * iL_meas) + (e[0][1] * vo_est);
+        d1 = (bd_asbuilt_delay_est_Phi_minus_I[1][1] * st->xi[1]) + (bd_asbuilt_delay_est_Phi_minus_I[1][3] * st->xi[3]) + (e[1][0] * iL_meas) + (e[1][1] * vo_est);
+        d2 = (bd_asbuilt_delay_est_Phi_minus_I[2][0] * st->xi[0]) + (bd_asbuilt_delay_est_Phi_minus_I[2][2] * st->xi[2]) + (e[2][0] * iL_meas) + (e[2][1] * vo_est);
+        d3 = (bd_asbuilt_delay_est_Phi_minus_I[3][1] * st->xi[1]) + (bd_asbuilt_delay_est_Phi_minus_I[3][3] * st->xi[3]) + (e[3][0] * iL_meas) + (e[3][1] * vo_est);
+        y = d0 - st->xi_c[0];
+        sum = st->xi[0] + y;
+        st->xi_c[0] = (sum - st->xi[0]) - y;
+        st->xi[0] = sum;
+        y = d1 - st->xi_c[1];
+        sum = st->xi[1] + y;
+        st->xi_c[1] = (sum - st->xi[1]) - y;
+        st->xi[1] = sum;
+        y = d2 - st->xi_c[2];
+        sum = st->xi[2] + y;
+        st->xi_c[2] = (sum - st->xi[2]) - y;
+        st->xi[2] = sum;
+        y = d3 - st->xi_c[3];
+        sum = st->xi[3] + y;
+        st->xi_c[3] = (sum - st->xi[3]) - y;
+        st->xi[3] = sum;
+    }
     return st->sigma;
 }
 

@@ -8,8 +8,9 @@
  * Parameters p = [vin, iLoad]: input voltage (V), extra load current (A).
  * Switch command sigma: 1 = switch on (inductor shorted to ground), 0 = off.
  *
- * Contract (docs/firmware.md): C99 and C++11 compatible, header-only, no heap, no libm,
- * no division at run time (every reciprocal is precomputed here).
+ * Contract (docs/firmware.md): C99 and C++11 compatible, header-only, no heap. The lossy
+ * converter's u(p_hat) takes libm's sqrt and one division per step; every other reciprocal
+ * is precomputed here.
  * Scalar type BD_REAL: float unless the consumer defines BD_REAL and BD_REAL_IS_FLOAT
  * (1 for float, 0 for double) before including; literals are written so that they read
  * back exactly as the design's doubles (shortest round-trip text), with an f suffix in
@@ -284,6 +285,47 @@ static const BD_REAL bd_asbuilt_delay_est_E_curr1[BD_ASBUILT_DELAY_NXI][BD_ASBUI
     { -BD_ASBUILT_DELAY_LIT(0.8776184152923463), BD_ASBUILT_DELAY_LIT(0.0) },
     { BD_ASBUILT_DELAY_LIT(0.0), -BD_ASBUILT_DELAY_LIT(1.157870646949473) }
 };
+
+/* Discontinuous conduction (diode rectifier, docs/plant.md section 3): a period held off in which
+ * iL may reach 0, iL[k-1] < max(fall, 0) + dcm_iL_threshold_A with fall = -(dcm_ramp_iL iL +
+ * dcm_ramp_z z + dcm_ramp_p1 p_hat[0]) the off-mode fall of iL over one period, is updated with
+ * the _dcm tables: p1 does not act on the plant while iL = 0, p2 comes from the vC row alone,
+ * and a change of the sampled iL over the period is not read as a residual. */
+/* expm(F_dcm T) - I (NXI x NXI), a period with iL = 0 */
+static const BD_REAL bd_asbuilt_delay_est_Phi_minus_I_dcm[BD_ASBUILT_DELAY_NXI][BD_ASBUILT_DELAY_NXI] = {
+    { BD_ASBUILT_DELAY_LIT(0.0), BD_ASBUILT_DELAY_LIT(0.0), BD_ASBUILT_DELAY_LIT(9.397650391617714e-09), BD_ASBUILT_DELAY_LIT(0.0) },
+    { BD_ASBUILT_DELAY_LIT(0.0), -BD_ASBUILT_DELAY_LIT(4.999166729164583e-08), BD_ASBUILT_DELAY_LIT(0.0), -BD_ASBUILT_DELAY_LIT(9.397650234990207e-08) },
+    { BD_ASBUILT_DELAY_LIT(0.0), BD_ASBUILT_DELAY_LIT(0.0), -BD_ASBUILT_DELAY_LIT(0.0004998750208307294), BD_ASBUILT_DELAY_LIT(0.0) },
+    { BD_ASBUILT_DELAY_LIT(0.0), BD_ASBUILT_DELAY_LIT(1.0635638563818706), BD_ASBUILT_DELAY_LIT(0.0), -BD_ASBUILT_DELAY_LIT(0.0004999250041667708) }
+};
+
+/* weight of the previous sample x[k-1] (NXI x 2), a period with iL = 0 */
+static const BD_REAL bd_asbuilt_delay_est_E_prev_dcm[BD_ASBUILT_DELAY_NXI][BD_ASBUILT_DELAY_NX] = {
+    { BD_ASBUILT_DELAY_LIT(4.6988251958088567e-05), BD_ASBUILT_DELAY_LIT(0.0) },
+    { BD_ASBUILT_DELAY_LIT(0.0), -BD_ASBUILT_DELAY_LIT(0.0002349259999909364) },
+    { BD_ASBUILT_DELAY_LIT(4997.500624895846), BD_ASBUILT_DELAY_LIT(0.0) },
+    { BD_ASBUILT_DELAY_LIT(0.0), -BD_ASBUILT_DELAY_LIT(1.1577467862750612) }
+};
+
+/* weight of the new sample x[k] (NXI x 2), a period with iL = 0 */
+static const BD_REAL bd_asbuilt_delay_est_E_curr_dcm[BD_ASBUILT_DELAY_NXI][BD_ASBUILT_DELAY_NX] = {
+    { BD_ASBUILT_DELAY_LIT(0.0), BD_ASBUILT_DELAY_LIT(0.0) },
+    { BD_ASBUILT_DELAY_LIT(0.0), -BD_ASBUILT_DELAY_LIT(0.00023496516083595996) },
+    { -BD_ASBUILT_DELAY_LIT(5000.0), BD_ASBUILT_DELAY_LIT(0.0) },
+    { BD_ASBUILT_DELAY_LIT(0.0), -BD_ASBUILT_DELAY_LIT(1.1578706469494735) }
+};
+
+/* T A_off[0][0]: the off-mode iL change per period per A of iL */
+static const BD_REAL bd_asbuilt_delay_dcm_ramp_iL = -BD_ASBUILT_DELAY_LIT(0.00019134211882500187);
+
+/* T A_off[0][1] (A/V): per V of z */
+static const BD_REAL bd_asbuilt_delay_dcm_ramp_z = -BD_ASBUILT_DELAY_LIT(0.002120297430611794);
+
+/* T / L (A/V): per V of p_hat[0] */
+static const BD_REAL bd_asbuilt_delay_dcm_ramp_p1 = BD_ASBUILT_DELAY_LIT(0.002127659574468085);
+
+/* an iL at or below this counts as 0 (A): 3 sigma of the noise, one ADC step */
+static const BD_REAL bd_asbuilt_delay_dcm_iL_threshold_A = BD_ASBUILT_DELAY_LIT(0.09486832980505137);
 
 /* output map: p_hat = est_H xi */
 static const BD_REAL bd_asbuilt_delay_est_H[BD_ASBUILT_DELAY_NP][BD_ASBUILT_DELAY_NXI] = {
