@@ -44,7 +44,7 @@ LoopModel loop_model(const Design& d) {
   L.noise_highpass_Hz = s.noise.highpass_Hz;
   L.seed = s.noise.seed;
   const Parasitics& q = d.config.circuit.parasitics;
-  L.two_phase_plant = q.rectifier == Rectifier::Synchronous && q.r_C_ohm == 0.0;
+  L.two_phase_plant = q.rectifier == Rectifier::Synchronous && q.r_C_ohm == 0.0 && q.t_dead_s == 0.0;
   return L;
 }
 
@@ -190,6 +190,7 @@ struct WarmStart {
   Vector2 x = Vector2::Zero();
   int sigma = 1;
   int mode = kModeOn;  // the plant's (docs/plant.md)
+  double dead_left_s = 0.0;  // a dead time running on at the stop
 };
 
 struct SimulationBudget {
@@ -210,7 +211,7 @@ SteadyState simulate_steady(const Design& d, const LoopModel& L, SwitchingContro
   // Noise-free and sampled: the mode is constant over a control period, one exact step does.
   // A diode's conduction changes are located inside the steps of Ts, as in the simulator.
   const PlantOutput po = plant_output(c, c.Ro_ohm.nominal);
-  const bool fine = L.noise || L.continuous_comparator || po.diode;
+  const bool fine = L.noise || L.continuous_comparator || po.events;
   const double dt = fine ? L.Ts_s : L.period_s;
   const int substeps = fine ? every : 1;
   const ExactModes<2> modes = converter_modes(c, dt);
@@ -221,6 +222,7 @@ SteadyState simulate_steady(const Design& d, const LoopModel& L, SwitchingContro
   ctrl.init(p(0), p(1));
   Vector2 x;
   int sigma = 1, mode = kModeOn;
+  double dead_left = 0.0;
   if (warm.valid) {
     x = warm.x;
     sigma = warm.sigma;
@@ -233,7 +235,10 @@ SteadyState simulate_steady(const Design& d, const LoopModel& L, SwitchingContro
     x = xs - b1 * (r1 > 0.0 ? h / r1 : 0.0);
   }
   ctrl.resume_in_mode(sigma);
-  if (warm.valid) mode = warm.mode;
+  if (warm.valid) {
+    mode = warm.mode;
+    dead_left = warm.dead_left_s;
+  }
 
   const long period_samples = std::max(1L, std::lround(1.0 / (fs * L.period_s)));
   const long settle = std::lround(budget.settle_periods * period_samples);
@@ -271,7 +276,8 @@ SteadyState simulate_steady(const Design& d, const LoopModel& L, SwitchingContro
         const int next = ctrl.step(x(0) + nc, po.vo(x, mode, p) + nc);
         if (next != sigma) {
           sigma = next;
-          mode = po.diode && sigma == kModeOff && x(0) <= 0.0 ? kModeDcm : sigma;
+          mode = po.mode_at_switch(sigma, x(0));
+          dead_left = po.t_dead_s;
           if (sigma == 1 && measuring) on_rise(k, (static_cast<double>(k) * substeps + j) * dt);
         }
       }
@@ -289,11 +295,11 @@ SteadyState simulate_steady(const Design& d, const LoopModel& L, SwitchingContro
       const double nc = L.continuous_comparator && L.noise_to_comparator ? (j == 0 ? nu : nu_j) : 0.0;
       const bool switch_due = L.continuous_comparator &&
                               ctrl.switch_condition(x_end(0) + nc, po.vo(x_end, mode, p) + nc, sigma) >= 0.0;
-      if (switch_due || (po.diode && po.diode_event(x_end, mode, p) > 0.0)) {
+      if (switch_due || dead_left > 0.0 || (po.events && po.diode_event(x_end, mode, p) > 0.0)) {
         double on = 0.0;
         bool rose = false;
         const int crossings = locate_events(ctrl, modes, po, L.continuous_comparator, x, p, nc, dt, 16, sigma, mode,
-                                            x_end, on, rose, series);
+                                            dead_left, x_end, on, rose, series);
         if (crossings < 0) {
           out.why = "chattering: more than 16 comparator or diode events inside one simulation step";
           return out;
@@ -312,6 +318,7 @@ SteadyState simulate_steady(const Design& d, const LoopModel& L, SwitchingContro
   warm.x = x;
   warm.sigma = sigma;
   warm.mode = mode;
+  warm.dead_left_s = dead_left;
   if (rises < 3 || !(t_last > t_first)) {
     out.why = "the loop does not switch (" + std::to_string(rises) + " switch-ons in the window)";
     return out;

@@ -27,7 +27,8 @@ struct LoopModel {
   bool noise_to_comparator = false;
   unsigned seed = 1;
   // The two-phase orbit of CCM with the state measured as it is: not with a diode (a third,
-  // discontinuous phase) nor with ESR (the measured vo jumps at every switching instant).
+  // discontinuous phase), a dead time (body-diode phases) nor with ESR (the measured vo jumps at
+  // every switching instant).
   bool two_phase_plant = true;
   SteadyStateMethod method() const {
     return continuous_comparator && !noise && two_phase_plant ? SteadyStateMethod::PeriodicOrbit

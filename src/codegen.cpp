@@ -435,7 +435,10 @@ std::string params_header(const Design& d, Precision precision) {
     e.scalar("loss_rho", rz.loss.rho, "Ro / (Ro + r_C)");
     e.scalar("loss_r_C", rz.loss.r_C_ohm, "capacitor ESR (Ohm)");
     e.scalar("loss_r_off", rz.loss.r_off_ohm, "r_rect - r_on + rho r_C (Ohm)");
-    e.scalar("loss_r_on_path", rz.loss.r_on_path_ohm, "r_L + r_on (Ohm)");
+    e.scalar("loss_r_on_path", rz.loss.r_on_path_ohm,
+             rz.loss.v_dead_V != 0.0 ? "r_L + r_on + 2 t_dead fs (r_d - r_on) (Ohm)" : "r_L + r_on (Ohm)");
+    if (rz.loss.v_dead_V != 0.0)
+      e.scalar("loss_v_dead_V", rz.loss.v_dead_V, "2 t_dead fs v_f: the body diodes' mean drop, b = p1 - r_off Io - v_dead (V)");
     e.scalar("loss_inv_rho", 1.0 / rz.loss.rho, "(Ro + r_C) / Ro: the measurement map (docs/plant.md section 3)");
     e.scalar("loss_iload_shift_A", rz.loss.v_rect_V * rz.inv_Ro_per_ohm,
              "v_f / Ro (A): the estimator estimates iLoad - v_f / Ro");
@@ -662,7 +665,8 @@ std::string controller_header(const Design& d, Precision precision) {
        << "{\n"
        << "    BD_REAL io = (v_r * " << p << "_inv_Ro) + iload_hat;\n"
        << "    BD_REAL a = " << p << "_loss_v_rect_V + (" << p << "_loss_rho * (v_r - (" << p << "_loss_r_C * iload_hat)));\n"
-       << "    BD_REAL b = vin_hat - (" << p << "_loss_r_off * io);\n"
+       << "    BD_REAL b = vin_hat - (" << p << "_loss_r_off * io)"
+       << (rz.loss.v_dead_V != 0.0 ? " - " + p + "_loss_v_dead_V" : std::string()) << ";\n"
        << "    BD_REAL disc = (b * b) - ((" << R << "(4.0) * a) * (" << p << "_loss_r_on_path * io));\n"
        << "    if (!(a > " << R << "(0.0))) return vin_hat;\n"
        << "    return (v_r * (b + ((disc > " << R << "(0.0)) ? " << n.P << "_SQRT" << "(disc) : " << R << "(0.0)))) / (" << R << "(2.0) * a);\n"

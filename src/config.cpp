@@ -393,10 +393,11 @@ ControllerSettings read_controller(const Obj& root) {
   return s;
 }
 
-// circuit.parasitics.t_dead against the switching period: both switches are off for t_dead at
-// every switching instant, twice a period. The simulator does not model the dead time yet, so
-// only 0 is accepted (docs/plant.md "Not modelled").
-void check_dead_time(const Circuit& c, const ControllerSettings& ctrl) {
+// circuit.parasitics.t_dead against the switching period: both switches are off for t_dead after
+// every change of the switch command, twice a period, and a body diode conducts (docs/plant.md).
+// A diode rectifier has no second gate, so no dead time. The averaged model counts 2 t_dead a
+// period at controller.fs (docs/plant.md §2).
+void check_dead_time(Circuit& c, const ControllerSettings& ctrl) {
   const double t_dead = c.parasitics.t_dead_s;
   if (t_dead == 0.0) return;
   const std::string path = "circuit.parasitics.t_dead";
@@ -404,7 +405,9 @@ void check_dead_time(const Circuit& c, const ControllerSettings& ctrl) {
   const double period = 1.0 / ctrl.fs_Hz;
   if (t_dead >= period)
     fail(path, text, "must be below one switching period 1/controller.fs = " + with_unit(readable(period), Unit::Second));
-  fail(path, text, "the dead time is not modelled yet: only 0 is accepted (docs/plant.md)");
+  if (c.parasitics.rectifier == Rectifier::Diode)
+    fail(path, text, "applies to the synchronous rectifier only (circuit.parasitics.rectifier = \"diode\" has no dead time)");
+  c.parasitics.t_dead_fs_Hz = ctrl.fs_Hz;
 }
 
 // Per channel ζ = [p, p', …, p^(k)]: an integrator chain (superdiagonal ones), p = first

@@ -17,8 +17,10 @@ double esr_ratio(const Circuit& c, double Ro_ohm) { return Ro_ohm / (Ro_ohm + c.
 bool lossless_averaged(const Circuit& c) {
   const Parasitics& q = c.parasitics;
   return q.r_L_ohm == 0.0 && q.r_C_ohm == 0.0 && q.r_on_ohm == 0.0 && rectifier_resistance(q) == 0.0 &&
-         rectifier_drop(q) == 0.0;
+         rectifier_drop(q) == 0.0 && q.t_dead_s == 0.0;
 }
+// The rectifier path of an "off"-like mode: the rectifier itself, or its body diode in a dead time.
+bool off_like(int mode) { return mode == kModeOff || mode == kModeBodyHigh; }
 // -r/L without a signed zero: the lossless matrices stay exactly today's.
 double loss_rate(double r_ohm, double L_H) { return r_ohm == 0.0 ? 0.0 : -r_ohm / L_H; }
 
@@ -34,11 +36,11 @@ Matrix2 mode_matrix(const Circuit& c, int mode, double Ro_ohm) {
   const double rho = esr_ratio(c, Ro_ohm);
   const double vC_rate = -1.0 / ((Ro_ohm + q.r_C_ohm) * c.C_F);
   Matrix2 A;
-  if (mode == kModeOff)
-    A << loss_rate(q.r_L_ohm + rectifier_resistance(q) + rho * q.r_C_ohm, c.L_H), -rho / c.L_H, rho / c.C_F,
-        vC_rate;
-  else if (mode == kModeOn)
-    A << loss_rate(q.r_L_ohm + q.r_on_ohm, c.L_H), 0.0, 0.0, vC_rate;
+  if (off_like(mode))
+    A << loss_rate(q.r_L_ohm + (mode == kModeOff ? rectifier_resistance(q) : q.r_d_ohm) + rho * q.r_C_ohm, c.L_H),
+        -rho / c.L_H, rho / c.C_F, vC_rate;
+  else if (mode == kModeOn || mode == kModeBodyLow)
+    A << loss_rate(q.r_L_ohm + (mode == kModeOn ? q.r_on_ohm : q.r_d_ohm), c.L_H), 0.0, 0.0, vC_rate;
   else
     A << 0.0, 0.0, 0.0, vC_rate;
   return A;
@@ -47,7 +49,7 @@ Matrix2 mode_matrix(const Circuit& c, int mode, double Ro_ohm) {
 Matrix2 mode_input_matrix(const Circuit& c, int mode, double Ro_ohm) {
   const double rho = esr_ratio(c, Ro_ohm);
   Matrix2 G;
-  G << (mode == kModeDcm ? 0.0 : 1.0 / c.L_H), (mode == kModeOff ? rho * c.parasitics.r_C_ohm / c.L_H : 0.0),
+  G << (mode == kModeDcm ? 0.0 : 1.0 / c.L_H), (off_like(mode) ? rho * c.parasitics.r_C_ohm / c.L_H : 0.0),
       0.0, -rho / c.C_F;
   return G;
 }
@@ -59,6 +61,10 @@ Matrix2 input_matrix(const Circuit& c) {
 }
 
 Vector2 mode_offset(const Circuit& c, int mode) {
+  // The body diodes: the rectifier's drop opposes iL > 0, the switch's (switch node at -v_f) drives
+  // iL < 0 back towards 0.
+  if (mode == kModeBodyHigh) return {-c.parasitics.v_f_V / c.L_H, 0.0};
+  if (mode == kModeBodyLow) return {c.parasitics.v_f_V / c.L_H, 0.0};
   return {mode == kModeOff ? -rectifier_drop(c.parasitics) / c.L_H : 0.0, 0.0};
 }
 
@@ -73,7 +79,7 @@ Matrix2 averaged_matrix(const Circuit& c, double sigma_bar, double Ro_ohm) {
 double output_voltage(const Circuit& c, double Ro_ohm, int mode, double iL_A, double vC_V, double iload_A) {
   const double r_C = c.parasitics.r_C_ohm;
   if (r_C == 0.0) return vC_V;
-  const double iD = mode == kModeOff ? iL_A : 0.0;
+  const double iD = off_like(mode) ? iL_A : 0.0;
   return esr_ratio(c, Ro_ohm) * (vC_V + r_C * (iD - iload_A));
 }
 
@@ -86,7 +92,12 @@ double sigma_star(const Circuit& c, const Vector2& p, double Ro_ohm) {
   if (!(disc >= 0.0) || !(dq.a > 0.0)) return NAN;
   const double d_off = (dq.b + std::sqrt(disc)) / (2.0 * dq.a);  // the larger root: normal operation
   if (!(d_off > 0.0 && d_off <= 1.0)) return NAN;
-  return 1.0 - d_off;
+  const double delta = dead_fraction(c.parasitics);
+  if (delta == 0.0) return 1.0 - d_off;
+  // The commanded duty: the rise edge's dead time (iL > 0: the rectifier's body diode) takes δ of
+  // the period from "on"; the feeding fraction d' covers the fall edge's dead time as well.
+  const double sigma = 1.0 - d_off + delta;
+  return d_off >= 2.0 * delta && sigma <= 1.0 ? sigma : NAN;
 }
 
 double max_output_voltage(const Circuit& c, const Vector2& p, double Ro_ohm) {
@@ -160,6 +171,12 @@ LossCoefficients loss_coefficients(const Circuit& c, double Ro_ohm) {
   k.r_C_ohm = q.r_C_ohm;
   k.r_off_ohm = rectifier_resistance(q) - q.r_on_ohm + k.rho * q.r_C_ohm;
   k.r_on_path_ohm = q.r_L_ohm + q.r_on_ohm;
+  const double delta = dead_fraction(q);
+  if (delta > 0.0) {  // 2δ of body-diode conduction a period (docs/plant.md §2, dead time)
+    k.dead_fraction = delta;
+    k.v_dead_V = 2.0 * delta * q.v_f_V;
+    k.r_on_path_ohm += 2.0 * delta * (q.r_d_ohm - q.r_on_ohm);
+  }
   return k;
 }
 
@@ -170,10 +187,31 @@ Vector2 averaged_drive(const Circuit& c, const Vector2& p, double sigma, double 
   const Matrix2 G = sigma * mode_input_matrix(c, kModeOn, Ro_ohm) + (1.0 - sigma) * mode_input_matrix(c, kModeOff, Ro_ohm);
   return G * p + (1.0 - sigma) * mode_offset(c, kModeOff);
 }
+
+// With a dead time, the averaged affine system over a period at the commanded duty σ, iL > 0 at
+// both edges (docs/plant.md §2): "on" for σ - δ, the synchronous rectifier for 1 - σ - δ, the
+// rectifier's body diode for 2δ. A x + b = 0 at the equilibrium.
+void dead_time_average(const Circuit& c, const Vector2& p, double sigma, double Ro_ohm, Matrix2& A, Vector2& b) {
+  const double delta = dead_fraction(c.parasitics);
+  const double w[3] = {1.0 - sigma - delta, sigma - delta, 2.0 * delta};
+  const int modes[3] = {kModeOff, kModeOn, kModeBodyHigh};
+  A.setZero();
+  b.setZero();
+  for (int i = 0; i < 3; ++i) {
+    A += w[i] * mode_matrix(c, modes[i], Ro_ohm);
+    b += w[i] * (mode_input_matrix(c, modes[i], Ro_ohm) * p + mode_offset(c, modes[i]));
+  }
+}
 }  // namespace
 
 Vector2 equilibrium(const Circuit& c, const Vector2& p, double Ro_ohm) {
   const double sigma = sigma_star(c, p, Ro_ohm);
+  if (c.parasitics.t_dead_s > 0.0) {
+    Matrix2 A;
+    Vector2 b;
+    dead_time_average(c, p, sigma, Ro_ohm, A, b);
+    return -A.partialPivLu().solve(b);
+  }
   const Matrix2 A = averaged_matrix(c, sigma, Ro_ohm);
   return -A.partialPivLu().solve(averaged_drive(c, p, sigma, Ro_ohm));
 }
@@ -185,6 +223,12 @@ Vector2 equilibrium(const Circuit& c, const Vector2& p) {
 Vector2 equilibrium_residual(const Circuit& c, const Vector2& p, const Vector2& x_star,
                              double Ro_ohm) {
   const double sigma = sigma_star(c, p, Ro_ohm);
+  if (c.parasitics.t_dead_s > 0.0) {
+    Matrix2 A;
+    Vector2 b;
+    dead_time_average(c, p, sigma, Ro_ohm, A, b);
+    return A * x_star + b;
+  }
   return averaged_matrix(c, sigma, Ro_ohm) * x_star + averaged_drive(c, p, sigma, Ro_ohm);
 }
 

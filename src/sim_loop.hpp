@@ -46,7 +46,8 @@ void affine_exponential(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, doub
 int series_terms(double rho);
 
 // The plant's affine modes x' = A_m x + B_m u + f_m (m: kModeOff, kModeOn and, with a diode
-// rectifier, kModeDcm; docs/plant.md), each propagated exactly.
+// rectifier, kModeDcm; with a dead time also the body diodes' kModeBodyHigh and kModeBodyLow;
+// docs/plant.md), each propagated exactly.
 template <int N>
 class ExactModes {
  public:
@@ -54,7 +55,7 @@ class ExactModes {
   using MatN = Eigen::Matrix<double, N, N>;
   using MatNU = Eigen::Matrix<double, N, 2>;
   static constexpr int kMaxTerms = 30;
-  static constexpr int kMaxModes = 3;
+  static constexpr int kMaxModes = 5;
   struct Mode {
     MatN A = MatN::Zero();
     MatNU B = MatNU::Zero();
@@ -64,7 +65,7 @@ class ExactModes {
   ExactModes() = default;
   // The ideal converter's two modes with one input matrix.
   ExactModes(const MatN& A0, const MatN& A1, const MatNU& B, double Ts)
-      : ExactModes(std::array<Mode, kMaxModes>{Mode{A0, B, VecN::Zero()}, Mode{A1, B, VecN::Zero()}, Mode{}}, 2, Ts) {}
+      : ExactModes(std::array<Mode, kMaxModes>{Mode{A0, B, VecN::Zero()}, Mode{A1, B, VecN::Zero()}}, 2, Ts) {}
   ExactModes(const std::array<Mode, kMaxModes>& modes, int count, double Ts) : Ts_(Ts), count_(count) {
     double rho = 0.0;
     for (int s = 0; s < count; ++s) {
@@ -141,7 +142,7 @@ class ExactModes {
   MatN A_[kMaxModes];
   MatNU B_[kMaxModes];
   VecN f_[kMaxModes];
-  bool has_f_[kMaxModes] = {false, false, false};
+  bool has_f_[kMaxModes] = {};
   MatN Phi_[kMaxModes];
   MatNU Gam_[kMaxModes];
   VecN gam_f_[kMaxModes];
@@ -326,25 +327,42 @@ class MetricsAccumulator {
 // The loop.
 
 // What the loop needs of the plant beyond its modes (docs/plant.md §1): the measured vo (the
-// output equation, ESR) and the diode's conduction events. The S3 plant is ideal (refused
-// otherwise), so vin = u(0) and iLoad = u(1) here.
+// output equation, ESR), the diode's conduction events and the dead time's modes. The S3 plant is
+// ideal (refused otherwise), so vin = u(0) and iLoad = u(1) here.
 struct PlantOutput {
   double r_C_ohm = 0.0, rho = 1.0;  // ESR and Ro/(Ro + r_C) at the plant's load
   bool diode = false;
-  double v_f_V = 0.0;
-  // vo = ρ (vC + r_C (iD - iLoad)), iD = iL in "off" (x(1) itself without ESR).
+  double v_f_V = 0.0;     // the diode's, or the body diodes' with a dead time
+  double t_dead_s = 0.0;  // dead time after every change of σ (synchronous rectifier), s
+  bool events = false;    // conduction events to locate: a diode rectifier or a dead time
+  // vo = ρ (vC + r_C (iD - iLoad)), iD = iL in "off" and through the rectifier's body diode
+  // (x(1) itself without ESR).
   template <class VecN>
   double vo(const VecN& x, int mode, const Eigen::Vector2d& u) const {
     if (r_C_ohm == 0.0) return x(1);
-    return rho * (x(1) + r_C_ohm * ((mode == kModeOff ? x(0) : 0.0) - u(1)));
+    return rho * (x(1) + r_C_ohm * ((mode == kModeOff || mode == kModeBodyHigh ? x(0) : 0.0) - u(1)));
   }
-  // > 0 when the diode changes state at x: in "off" iL has fallen below 0 (e = -iL); in "dcm" the
-  // diode is forward-biased, vin - v_f - vo > 0 at iD = 0. Any other mode: no event (-1).
+  // The plant's mode right after σ changes at iL: with a dead time the body diode that carries iL
+  // (both block at iL = 0: "dcm"); without, σ, or "dcm" when a diode blocks in σ = 0.
+  int mode_at_switch(int sigma, double iL_A) const {
+    if (t_dead_s > 0.0) return iL_A > 0.0 ? kModeBodyHigh : (iL_A < 0.0 ? kModeBodyLow : kModeDcm);
+    return diode && sigma == kModeOff && iL_A <= 0.0 ? kModeDcm : sigma;
+  }
+  // > 0 when a diode changes state at x: in "off" (diode rectifier) or the rectifier's body diode
+  // iL has fallen below 0 (e = -iL), in the switch's body diode iL has risen above 0 (e = iL); in
+  // "dcm" the (body) diode is forward-biased, vin - v_f - vo > 0 at iD = 0. Otherwise -1.
   template <class VecN>
   double diode_event(const VecN& x, int mode, const Eigen::Vector2d& u) const {
-    if (mode == kModeOff) return -x(0);
+    if ((mode == kModeOff && diode) || mode == kModeBodyHigh) return -x(0);
+    if (mode == kModeBodyLow) return x(0);
     if (mode == kModeDcm) return u(0) - v_f_V - vo(x, mode, u);
     return -1.0;
+  }
+  // The mode after that event: the blocking "dcm" (iL clamped at 0), or out of it into the diode
+  // rectifier's "off" or the rectifier's body diode.
+  int mode_after_diode_event(int mode) const {
+    if (mode == kModeDcm) return diode ? kModeOff : kModeBodyHigh;
+    return kModeDcm;
   }
 };
 PlantOutput plant_output(const Circuit& c, double Ro_ohm);
@@ -459,19 +477,21 @@ double locate_crossing(const typename Modes::Series& series, double rem, double 
 }
 
 // The events inside one step of length Ts from x in plant mode `mode` (σ the controller's), given
-// that one holds at the step's end: comparator crossings (when `comparator`, event-located
-// switching) and the diode's conduction changes, each located on the exact series solution; the
-// earliest is taken, the mode changed there (a comparator event also through ctrl.set_mode) and
-// the rest of the step continued in the new mode. On return x_end is the state at the step's end,
-// on the time in σ = 1 during the step, rose set on a 0→1 event. Returns the number of comparator
-// events, or -1 past max_crossings events of any kind (chattering).
+// that one holds at the step's end or that a dead time runs (dead_left > 0: its time left from the
+// step's start): comparator crossings (when `comparator`, event-located switching), the diodes'
+// conduction changes, each located on the exact series solution, and the dead time's end (a timed
+// event: the synchronous switch σ takes over); the earliest is taken, the mode changed there (a
+// comparator event also through ctrl.set_mode, and it starts a new dead time) and the rest of the
+// step continued in the new mode. On return x_end is the state at the step's end, dead_left the
+// dead time left beyond it, on the time in σ = 1 during the step, rose set on a 0→1 event. Returns
+// the number of comparator events, or -1 past max_crossings events of any kind (chattering).
 // nu_iL, nu_vo: the comparator's noise on each channel over the step (the same value unless the
 // measurement chain gives per-channel densities).
 template <class Controller, class Modes>
 [[gnu::noinline]] int locate_events(Controller& ctrl, const Modes& modes, const PlantOutput& po, bool comparator,
                                     const typename Modes::VecN& x, const Eigen::Vector2d& u, double nu_iL,
                                     double nu_vo, double Ts, int max_crossings, int& sigma, int& mode,
-                                    typename Modes::VecN& x_end, double& on, bool& rose,
+                                    double& dead_left, typename Modes::VecN& x_end, double& on, bool& rose,
                                     typename Modes::Series& series) {
   using VecN = typename Modes::VecN;
   auto switch_value = [&](const VecN& xv, int sg, int md) {
@@ -481,26 +501,44 @@ template <class Controller, class Modes>
       return -1.0;
   };
   auto switch_due = [&](const VecN& xv) { return comparator && switch_value(xv, sigma, mode) >= 0.0; };
-  auto diode_due = [&](const VecN& xv) { return po.diode && po.diode_event(xv, mode, u) > 0.0; };
+  auto diode_due = [&](const VecN& xv) { return po.events && po.diode_event(xv, mode, u) > 0.0; };
   double rem = Ts;  // time left in the step
   VecN xs = x;      // state at the start of the remainder
   int crossings = 0, switches = 0;
   on = 0.0;
   while (true) {
-    const bool sw = switch_due(x_end), di = diode_due(x_end);
-    if (!sw && !di) break;
+    // A dead time that ends inside the remainder bounds the segment searched for events.
+    const bool dead_ends = dead_left > 0.0 && dead_left <= rem;
+    const double seg = dead_ends ? dead_left : rem;
+    VecN xh = x_end;
+    if (dead_ends) {
+      modes.series(mode, xs, u, series);
+      xh = Modes::eval(series, seg);
+    }
+    const bool sw = switch_due(xh), di = diode_due(xh);
+    if (!sw && !di) {
+      if (!dead_ends) break;
+      xs = xh;  // the dead time ends: the synchronous switch σ conducts
+      if (sigma) on += seg;
+      rem -= seg;
+      dead_left = 0.0;
+      mode = sigma;
+      modes.series(mode, xs, u, series);
+      x_end = Modes::eval(series, rem);
+      continue;
+    }
     if (++crossings > max_crossings) return -1;
-    modes.series(mode, xs, u, series);
-    double tau = rem;
+    if (!dead_ends) modes.series(mode, xs, u, series);
+    double tau = seg;
     bool take_switch = false;
     if (sw) {
-      tau = locate_crossing<Modes>(series, rem, switch_value(xs, sigma, mode), switch_value(x_end, sigma, mode),
+      tau = locate_crossing<Modes>(series, seg, switch_value(xs, sigma, mode), switch_value(xh, sigma, mode),
                                    [&](const VecN& xv) { return switch_value(xv, sigma, mode); });
       take_switch = true;
     }
     if (di) {
       const double e0 = po.diode_event(xs, mode, u);
-      const double td = locate_crossing<Modes>(series, rem, e0, po.diode_event(x_end, mode, u),
+      const double td = locate_crossing<Modes>(series, seg, e0, po.diode_event(xh, mode, u),
                                                [&](const VecN& xv) { return po.diode_event(xv, mode, u); });
       if (!sw || td < tau) {
         tau = td;
@@ -510,31 +548,37 @@ template <class Controller, class Modes>
     xs = Modes::eval(series, tau);
     if (sigma) on += tau;
     rem -= tau;
+    const bool in_dead = dead_left > 0.0;
+    if (in_dead) dead_left -= tau;
     if (take_switch) {
       sigma = 1 - sigma;
       if constexpr (has_event_interface<Controller>::value) ctrl.set_mode(sigma);
-      mode = sigma;
       ++switches;
       if (sigma == 1) rose = true;
-      if (po.diode && mode == kModeOff && xs(0) <= 0.0) mode = kModeDcm;
+      mode = po.mode_at_switch(sigma, xs(0));
+      dead_left = po.t_dead_s;
+    } else if (in_dead && dead_left <= 0.0) {
+      dead_left = 0.0;  // the diode's event at the dead time's very end
+      mode = sigma;
     } else {
-      mode = mode == kModeOff ? kModeDcm : kModeOff;
+      mode = po.mode_after_diode_event(mode);
     }
-    if (mode == kModeDcm) xs(0) = 0.0;  // the diode blocks: iL is clamped at 0
+    if (mode == kModeDcm) xs(0) = 0.0;  // the diodes block: iL is clamped at 0
     modes.series(mode, xs, u, series);
     x_end = Modes::eval(series, rem);
   }
   if (sigma) on += rem;
+  if (dead_left > 0.0) dead_left -= rem;  // > 0 here: the dead time runs on into the next step
   return switches;
 }
 // One noise value on both channels (the simulator without a measurement chain, calibration).
 template <class Controller, class Modes>
 int locate_events(Controller& ctrl, const Modes& modes, const PlantOutput& po, bool comparator,
                   const typename Modes::VecN& x, const Eigen::Vector2d& u, double nu_c, double Ts, int max_crossings,
-                  int& sigma, int& mode, typename Modes::VecN& x_end, double& on, bool& rose,
+                  int& sigma, int& mode, double& dead_left, typename Modes::VecN& x_end, double& on, bool& rose,
                   typename Modes::Series& series) {
-  return locate_events(ctrl, modes, po, comparator, x, u, nu_c, nu_c, Ts, max_crossings, sigma, mode, x_end, on,
-                       rose, series);
+  return locate_events(ctrl, modes, po, comparator, x, u, nu_c, nu_c, Ts, max_crossings, sigma, mode, dead_left,
+                       x_end, on, rose, series);
 }
 
 // Event-located switching with a comparator/driver propagation delay d (measurement.
@@ -542,14 +586,17 @@ int locate_events(Controller& ctrl, const Modes& modes, const PlantOutput& po, b
 // through ctrl.set_mode), the plant's σ and mode change at τ + d, which may lie in a later step
 // (queued in `pending`: step index and time into that step). Within the step the plant runs in
 // segments between queued changes; comparator and diode events are located in each segment as in
-// locate_events. Returns the plant's switch count in the step, or -1 past max_crossings events
-// or a full queue (chattering).
+// locate_events, and a dead time (started when a queued change reaches the plant; dead_left its
+// time left from the step's start, on return beyond the step's end) ends a segment too. Returns
+// the plant's switch count in the step, or -1 past max_crossings events or a full queue
+// (chattering).
 template <class Controller, class Modes>
 [[gnu::noinline]] int locate_events_delayed(Controller& ctrl, const Modes& modes, const PlantOutput& po, long k,
                                             double delay_s, const typename Modes::VecN& x,
                                             const Eigen::Vector2d& u, double nu_iL, double nu_vo, double Ts,
                                             int max_crossings, int& comparator, int& sigma, int& mode,
-                                            PendingDecisions& pending, typename Modes::VecN& x_end, double& on,
+                                            double& dead_left, PendingDecisions& pending,
+                                            typename Modes::VecN& x_end, double& on,
                                             bool& rose, typename Modes::Series& series) {
   using VecN = typename Modes::VecN;
   auto switch_value = [&](const VecN& xv, int md) {
@@ -562,13 +609,16 @@ template <class Controller, class Modes>
   VecN xs = x;
   int crossings = 0, switches = 0;
   on = 0.0;
+  double dead_end = dead_left;  // time into the step at which a running dead time (dead_left > 0) ends
   while (true) {
     const bool queued = pending.due(k);
-    const double te = queued ? std::max(t, std::min(pending.front().tau_s, Ts)) : Ts;
+    double te = queued ? std::max(t, std::min(pending.front().tau_s, Ts)) : Ts;
+    const bool dead_ends = dead_left > 0.0 && dead_end <= te;
+    if (dead_ends) te = std::max(t, dead_end);
     modes.series(mode, xs, u, series);
     const VecN xe = Modes::eval(series, te - t);
     const bool sw = switch_value(xe, mode) >= 0.0;
-    const bool di = po.diode && po.diode_event(xe, mode, u) > 0.0;
+    const bool di = po.events && po.diode_event(xe, mode, u) > 0.0;
     if (sw || di) {
       if (++crossings > max_crossings) return -1;
       const double rem = te - t;
@@ -597,30 +647,39 @@ template <class Controller, class Modes>
         const double whole = std::floor(when / Ts);
         if (!pending.push(k + static_cast<long>(whole), when - whole * Ts, comparator)) return -1;
       } else {
-        mode = mode == kModeOff ? kModeDcm : kModeOff;
-        if (mode == kModeDcm) xs(0) = 0.0;  // the diode blocks: iL is clamped at 0
+        mode = po.mode_after_diode_event(mode);
+        if (mode == kModeDcm) xs(0) = 0.0;  // the diodes block: iL is clamped at 0
       }
       continue;
     }
     if (sigma) on += te - t;
     xs = xe;
     t = te;
+    if (dead_ends) {  // the synchronous switch σ takes over from the body diode
+      dead_left = 0.0;
+      mode = sigma;
+      continue;
+    }
     if (queued) {
       const int next = pending.front().sigma;
       pending.pop();
       if (next != sigma) {
         sigma = next;
-        mode = sigma;
+        mode = po.mode_at_switch(sigma, xs(0));
         ++switches;
         if (sigma == 1) rose = true;
-        if (po.diode && mode == kModeOff && xs(0) <= 0.0) mode = kModeDcm;
         if (mode == kModeDcm) xs(0) = 0.0;
+        if (po.t_dead_s > 0.0) {
+          dead_left = po.t_dead_s;
+          dead_end = t + po.t_dead_s;
+        }
       }
       continue;
     }
     break;
   }
   x_end = xs;
+  if (dead_left > 0.0) dead_left = dead_end - Ts;  // > 0: the dead time runs on into the next step
   return switches;
 }
 
@@ -684,8 +743,10 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
   const Modes& modes = drive.modes();
   ctrl.init(ls.p1_guess, ls.p2_guess);
   int sigma = 0;  // the controller's decision
-  // The plant's mode: σ, or "dcm" while a diode blocks in σ = 0 (docs/plant.md).
+  // The plant's mode: σ, "dcm" while a diode blocks in σ = 0, or a body diode's during a dead time
+  // (docs/plant.md).
   int mode = ls.plant.diode && x(0) <= 0.0 ? kModeDcm : kModeOff;
+  double dead_left = 0.0;  // the dead time left from the step's start (s), after a change of σ
   int ctrl_count = 0;
   long dec_count = 0, guard_count = 0, guard_switches = 0;
   // Event-located: time in σ = 1 during the current controller period (s), and whether the mode
@@ -763,8 +824,8 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
         ++switches;
         rose = next == 1;
         sigma = next;
-        mode = sigma;
-        if (ls.plant.diode && mode == kModeOff && x(0) <= 0.0) mode = kModeDcm;
+        mode = ls.plant.mode_at_switch(sigma, x(0));
+        dead_left = ls.plant.t_dead_s;
       }
     }
     if (++ctrl_count == ls.ctrl_every) ctrl_count = 0;
@@ -776,8 +837,8 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
         ++switches;
         rose = next == 1;
         sigma = next;
-        mode = sigma;
-        if (ls.plant.diode && mode == kModeOff && x(0) <= 0.0) mode = kModeDcm;
+        mode = ls.plant.mode_at_switch(sigma, x(0));
+        dead_left = ls.plant.t_dead_s;
       }
     }
 
@@ -800,7 +861,8 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
     // e(τ) ≥ 0 is the comparator's switching condition in mode σ (DESIGN.md §4), located when
     // event_located; the diode's conduction changes always are. Both are rare (a few a switching
     // period) and handled out of line.
-    bool due = ls.plant.diode && ls.plant.diode_event(x_end, mode, u) > 0.0;
+    // A running dead time (a timed event, docs/plant.md) goes out of line too: twice a period.
+    bool due = dead_left > 0.0 || (ls.plant.events && ls.plant.diode_event(x_end, mode, u) > 0.0);
     if constexpr (has_event_interface<Controller>::value)
       due = due || (ls.event_located &&
                     ctrl.switch_condition(x_end(0) + nu_c, ls.plant.vo(x_end, mode, u) + nu_c_vo,
@@ -810,10 +872,10 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
       double on = 0.0;
       const int n = comparator_delayed
                         ? locate_events_delayed(ctrl, modes, ls.plant, k, mc.comparator_delay_s, x, u, nu_c, nu_c_vo,
-                                                ls.Ts_s, ls.max_crossings_per_step, decided, sigma, mode, pending,
-                                                x_end, on, rose, series)
+                                                ls.Ts_s, ls.max_crossings_per_step, decided, sigma, mode, dead_left,
+                                                pending, x_end, on, rose, series)
                         : locate_events(ctrl, modes, ls.plant, ls.event_located, x, u, nu_c, nu_c_vo, ls.Ts_s,
-                                        ls.max_crossings_per_step, sigma, mode, x_end, on, rose, series);
+                                        ls.max_crossings_per_step, sigma, mode, dead_left, x_end, on, rose, series);
       if (n < 0) {
         out.status = SimStatus::ChatteringGuard;
         out.message = "more than " + std::to_string(ls.max_crossings_per_step) +

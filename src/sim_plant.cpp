@@ -28,7 +28,7 @@ ExactModes<2> converter_modes(const Circuit& c, double Ts) { return converter_mo
 
 ExactModes<2> converter_modes(const Circuit& c, double Ts, double Ro_ohm) {
   std::array<ExactModes<2>::Mode, ExactModes<2>::kMaxModes> m;
-  const int count = c.parasitics.rectifier == Rectifier::Diode ? 3 : 2;
+  const int count = c.parasitics.t_dead_s > 0.0 ? 5 : (c.parasitics.rectifier == Rectifier::Diode ? 3 : 2);
   for (int k = 0; k < count; ++k)
     m[static_cast<size_t>(k)] = {mode_matrix(c, k, Ro_ohm), mode_input_matrix(c, k, Ro_ohm), mode_offset(c, k)};
   return ExactModes<2>(m, count, Ts);
@@ -39,7 +39,9 @@ PlantOutput plant_output(const Circuit& c, double Ro_ohm) {
   po.r_C_ohm = c.parasitics.r_C_ohm;
   po.rho = Ro_ohm / (Ro_ohm + po.r_C_ohm);
   po.diode = c.parasitics.rectifier == Rectifier::Diode;
-  po.v_f_V = po.diode ? c.parasitics.v_f_V : 0.0;
+  po.t_dead_s = po.diode ? 0.0 : c.parasitics.t_dead_s;  // the config refuses a dead time with a diode
+  po.v_f_V = po.diode || po.t_dead_s > 0.0 ? c.parasitics.v_f_V : 0.0;
+  po.events = po.diode || po.t_dead_s > 0.0;
   return po;
 }
 

@@ -102,12 +102,13 @@ RunSetup make_run_setup(const Design& design, const Scenario& sc, const SimOptio
                       "scenario " + sc.name + " (PV array and battery) models the ideal converter only: "
                       "parasitics are not modelled there yet (docs/plant.md)");
   ls.plant = plant_output(cfg.circuit, st.plant_Ro_ohm);
-  // The diode's conduction changes are located inside steps in every mode of the simulator.
-  if (ls.event_located || ls.plant.diode) {
+  // The diodes' conduction changes and the dead time's end are located inside steps in every mode
+  // of the simulator.
+  if (ls.event_located || ls.plant.events) {
     const ExactModes<2> m = converter_modes(cfg.circuit, ls.Ts_s, st.plant_Ro_ohm);
     if (!m.supports_series())
       throw ConfigError("simulation.Ts", format_number(ss.Ts_s),
-                        std::string("too long for ") + (ls.event_located ? "event-located switching" : "locating the diode's events") +
+                        std::string("too long for ") + (ls.event_located ? "event-located switching" : "locating the diode's events and the dead time") +
                             " (needs Ts·‖A_σ‖∞ ≤ 4)");
   }
   const NoiseSettings& nz = ss.noise;

@@ -98,9 +98,13 @@ SpiceExport export_spice(const Design& design, const SpiceExportOptions& o) {
 
   e.r_on_used_ohm = par.r_on_ohm > 0.0 ? par.r_on_ohm : kIdealRon_ohm;
   const bool diode = par.rectifier == Rectifier::Diode;
-  // Dead time is not modelled: a body diode beside the synchronous switch, with the gates delayed
-  // by a lossless line, did not converge in ngspice 39 at the switching instants (docs/spice.md).
-  const bool dead_time_ignored = !diode && par.t_dead_s > 0.0;
+  // The dead time is not exported: a body diode beside the synchronous switch, with the gates
+  // delayed by a lossless line, did not converge in ngspice 39 at the switching instants
+  // (docs/spice.md). The built-in simulator models it (docs/plant.md).
+  if (par.t_dead_s > 0.0)
+    throw ConfigError("circuit.parasitics.t_dead", num(par.t_dead_s) + " s",
+                      "the SPICE export does not model the dead time (ngspice 39 did not converge with body diodes "
+                      "beside the synchronous switches): export a copy with t_dead = 0, docs/spice.md");
   const double iL0 = o.start_at_equilibrium ? e.x_star(0) : 0.0;
   const double vc0 = o.start_at_equilibrium ? e.x_star(1) : e.vin_V;
   const Matrix2& M = rz.PD;
@@ -148,7 +152,6 @@ SpiceExport export_spice(const Design& design, const SpiceExportOptions& o) {
     << (par.r_on_ohm > 0.0 ? "" : " (RON = " + num(kIdealRon_ohm) + " ohm stands for 0)") << " ohm; rectifier "
     << (diode ? "diode (v_f = " + num(par.v_f_V) + " V, r_d = " + num(par.r_d_ohm) + " ohm)"
               : std::string("synchronous (complementary switch, iL may go negative)"))
-    << (dead_time_ignored ? "; dead time " + num(par.t_dead_s) + " s NOT modelled (complementary gates)" : std::string())
     << "\n\n";
 
   n << ".options reltol=1e-6 abstol=1e-9 vntol=1e-6 itl4=100\n\n";

@@ -249,8 +249,8 @@ std::vector<RuleCase> rule_cases() {
        "5e-06 s", "must be below one switching period 1/controller.fs = 5e-06 s"},
       {"ParasiticDeadTimeNegative", {{"/circuit/parasitics", {{"t_dead", -1e-9}}}}, "circuit.parasitics.t_dead",
        "-1e-09 s", "must be \u2265 0"},
-      {"ParasiticDeadTimeNotModelled", {{"/circuit/parasitics", {{"t_dead", "50 ns"}}}}, "circuit.parasitics.t_dead",
-       "5e-08 s", "the dead time is not modelled yet"},
+      {"ParasiticDeadTimeWithDiode", {{"/circuit/parasitics", {{"t_dead", "50 ns"}, {"rectifier", "diode"}}}},
+       "circuit.parasitics.t_dead", "5e-08 s", "applies to the synchronous rectifier only"},
       // circuit numbers
       {"LMissing",
        {{"/circuit/L", kRemove}},

@@ -32,7 +32,8 @@ bd::Circuit open_loop_circuit() {
 
 struct NoController {};  // open loop: no comparator events, only the diode's
 
-// Open-loop PWM at duty D and period T from x0, exact plant with the diode's events located;
+// Open-loop PWM at duty D and period T from x0, exact plant with the diode's events and the dead
+// time located;
 // returns the mean of the measured vo and iL over the last `window` periods.
 // D is realized on the step grid (1000 steps a period): duty is the realized one.
 struct OpenLoopMeans {
@@ -49,6 +50,7 @@ OpenLoopMeans run_pwm(const bd::Circuit& c, double D, double T, int periods, int
   const Eigen::Vector2d u(c.vin_V.nominal, c.iload_A.nominal);
   Eigen::Vector2d x = x0;
   int sigma = 0, mode = po.diode && x(0) <= 0.0 ? bd::kModeDcm : bd::kModeOff;
+  double dead_left = 0.0;
   NoController none;
   bd::ExactModes<2>::Series series;
   OpenLoopMeans m;
@@ -58,7 +60,8 @@ OpenLoopMeans run_pwm(const bd::Circuit& c, double D, double T, int periods, int
     const int next = (k % kSteps) < on_steps ? 1 : 0;
     if (next != sigma) {
       sigma = next;
-      mode = po.diode && sigma == 0 && x(0) <= 0.0 ? bd::kModeDcm : sigma;
+      mode = po.mode_at_switch(sigma, x(0));
+      dead_left = po.t_dead_s;
     }
     if (k >= (periods - window) * kSteps) {
       m.vo += po.vo(x, mode, u);
@@ -67,10 +70,10 @@ OpenLoopMeans run_pwm(const bd::Circuit& c, double D, double T, int periods, int
       ++n;
     }
     Eigen::Vector2d x_end = modes.step(mode, x, u);
-    if (po.diode && po.diode_event(x_end, mode, u) > 0.0) {
+    if (dead_left > 0.0 || (po.events && po.diode_event(x_end, mode, u) > 0.0)) {
       double on = 0;
       bool rose = false;
-      bd::locate_events(none, modes, po, false, x, u, 0.0, Ts, 16, sigma, mode, x_end, on, rose, series);
+      bd::locate_events(none, modes, po, false, x, u, 0.0, Ts, 16, sigma, mode, dead_left, x_end, on, rose, series);
     }
     x = x_end;
   }

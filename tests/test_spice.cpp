@@ -269,9 +269,10 @@ TEST(Spice, DiodeAndParasiticsRunAndEnterDcmAtLightLoad) {
   EXPECT_GT(s.results.at("fs"), 0.0);
 }
 
-// A synchronous rectifier with a dead time: the netlist says that the dead time is not modelled,
-// carries the on-resistance, and runs.
-TEST(Spice, DeadTimeIsStatedAsNotModelled) {
+// A synchronous rectifier with a dead time: the export refuses it (ngspice 39 did not converge with
+// body diodes beside the switches, docs/spice.md), naming the key and the value; with t_dead = 0
+// the same converter exports.
+TEST(Spice, DeadTimeIsRefused) {
   Design d = ideal_paper();
   Parasitics& par = d.config.circuit.parasitics;
   par.r_on_ohm = 0.005;
@@ -279,20 +280,18 @@ TEST(Spice, DeadTimeIsStatedAsNotModelled) {
   par.t_dead_s = 50e-9;
   SpiceExportOptions o;
   o.start_at_equilibrium = true;
-  o.t_end_s = 400.0 / d.fs_target_Hz;
-  o.window_s = 200.0 / d.fs_target_Hz;
+  try {
+    export_spice(d, o);
+    ADD_FAILURE() << "a dead time was exported";
+  } catch (const ConfigError& err) {
+    const std::string what = err.what();
+    EXPECT_NE(what.find("circuit.parasitics.t_dead = 5e-08 s"), std::string::npos) << what;
+    EXPECT_NE(what.find("does not model the dead time"), std::string::npos) << what;
+  }
+  par.t_dead_s = 0.0;
   const SpiceExport e = export_spice(d, o);
-  for (const char* text : {"S2 sw out gr 0 SWPOWER", "dead time 5e-08 s NOT modelled", "RON=0.005", "RL nl nil 0.02"})
+  for (const char* text : {"S2 sw out gr 0 SWPOWER", "RON=0.005", "RL nl nil 0.02"})
     EXPECT_NE(e.netlist.find(text), std::string::npos) << text;
-  BOOSTDESIGN_REQUIRE(Prerequisite::Ngspice);
-  const std::string dir = fresh_dir("spice_dead_time");
-  const SpiceRun s = run_ngspice(d, e, dir);
-  ASSERT_EQ(s.exit_code, 0) << s.log;
-  ASSERT_TRUE(s.results.count("fs") && s.results.count("vo_mean")) << s.log;
-  std::printf("[ spice    ] r_on 5 mOhm, r_L 20 mOhm (synchronous): fs %.1f Hz, vo_mean %.4f V\n", s.results.at("fs"),
-              s.results.at("vo_mean"));
-  EXPECT_NEAR(s.results.at("fs") / d.fs_target_Hz, 1.0, 0.1);
-  EXPECT_NEAR(s.results.at("vo_mean") / 450.0, 1.0, 0.01);
 }
 
 // The numeric comparison for the diode plant in DCM. The built-in simulator has the diode plant now

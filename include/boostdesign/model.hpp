@@ -32,7 +32,10 @@ struct Parasitics {
   Rectifier rectifier = Rectifier::Synchronous;
   double v_f_V = 0.0;     // forward voltage of the diode (or of the body diode during t_dead), V
   double r_d_ohm = 0.0;   // diode resistance, Ω
-  double t_dead_s = 0.0;  // dead time of the synchronous rectifier, s (body diode conducts)
+  double t_dead_s = 0.0;  // dead time of the synchronous rectifier, s (a body diode conducts, v_f and r_d)
+  // The switching frequency at which the averaged model counts the dead time, Hz: controller.fs
+  // (set by the config reader; 2 t_dead of body-diode conduction per period, docs/plant.md §2).
+  double t_dead_fs_Hz = 0.0;
   bool ideal() const {
     return r_L_ohm == 0.0 && r_C_ohm == 0.0 && r_on_ohm == 0.0 && rectifier == Rectifier::Synchronous &&
            v_f_V == 0.0 && r_d_ohm == 0.0 && t_dead_s == 0.0;
@@ -58,15 +61,21 @@ struct Circuit {
 };
 
 // The modes of the plant (docs/plant.md): 0 = off (the rectifier conducts iL), 1 = on (the
-// switch conducts iL), 2 = discontinuous conduction (diode rectifier only: iL = 0, the
-// capacitor feeds the load alone). The controller's σ selects 0 or 1.
-inline constexpr int kModeOff = 0, kModeOn = 1, kModeDcm = 2;
+// switch conducts iL), 2 = discontinuous conduction (iL = 0, the capacitor feeds the load alone:
+// a blocking diode rectifier, or both body diodes during a dead time). The controller's σ selects
+// 0 or 1. During a dead time (synchronous rectifier, t_dead > 0) both switches are off and a body
+// diode conducts: 3 = the rectifier's (iL > 0, "off" with v_f and r_d), 4 = the switch's (iL < 0,
+// the switch node at -v_f - r_d |iL|: "on" with r_d and a +v_f drive).
+inline constexpr int kModeOff = 0, kModeOn = 1, kModeDcm = 2, kModeBodyHigh = 3, kModeBodyLow = 4;
+// Dead time as a fraction of the switching period at controller.fs: t_dead fs (0 without).
+inline double dead_fraction(const Parasitics& q) { return q.t_dead_s * q.t_dead_fs_Hz; }
 
 // State x = [iL, vC] (vC the capacitor voltage: vo itself when r_C = 0), p = [vin, iLoad].
 // Mode m is affine, x' = A_m x + G_m p + f_m (docs/plant.md §1, with ρ = Ro/(Ro + r_C)):
 //   on:  L iL' = vin - (r_L + r_on) iL,                      C vC' = -(vC + Ro iLoad)/(Ro + r_C)
 //   off: L iL' = vin - (r_L + r_rect) iL - v_rect - vo,       C vC' = (Ro(iL - iLoad) - vC)/(Ro + r_C)
 //   dcm: iL' = 0,                                            C vC' as in "on"
+//   body_high: "off" with r_rect = r_d, v_rect = v_f;  body_low: "on" with r_d for r_on and L iL' += v_f
 // with the measured output vo = ρ (vC + r_C (iD - iLoad)), iD = iL in "off", else 0;
 // r_rect = r_on (synchronous) or r_d (diode), v_rect = 0 (synchronous) or v_f (diode).
 // A_σ for a given load resistance (DESIGN.md §1 when every parasitic is 0).
@@ -90,7 +99,8 @@ double output_voltage(const Circuit& c, double Ro_ohm, int mode, double iL_A, do
 double sigma_star(const Circuit& c, double vin_V);
 // σ* of the lossy averaged model at p and Ro (docs/plant.md §2): the larger root d' = 1 - σ* of
 // (vo* + v_rect) d'² - (vin - (r_rect - r_on) Io) d' + (r_L + r_on) Io = 0, Io = vo*/Ro + iLoad;
-// NaN when vo* is beyond the converter's maximum gain at p. The ideal formula when lossless.
+// with a dead time σ* = 1 - d' + δ and the coefficients of `duty_quadratic`. NaN when vo* is
+// beyond the converter's maximum gain at p. The ideal formula when lossless.
 double sigma_star(const Circuit& c, const Vector2& p, double Ro_ohm);
 // The largest averaged vo the lossy converter reaches at p and Ro (V), over every duty; +inf
 // when lossless.
@@ -119,17 +129,20 @@ struct LossCoefficients {
   double rho = 1.0;           // Ro/(Ro + r_C)
   double r_C_ohm = 0.0;
   double r_off_ohm = 0.0;     // r_rect - r_on + ρ r_C: the Io coefficient of b
-  double r_on_path_ohm = 0.0; // r_L + r_on: the Io coefficient of c0
+  double r_on_path_ohm = 0.0; // r_L + r_on (+ 2 δ (r_d - r_on), δ = t_dead fs): the Io coefficient of c0
+  double v_dead_V = 0.0;      // 2 δ v_f: the body diodes' mean drop, subtracted from b (0 without dead time)
+  double dead_fraction = 0.0; // δ = t_dead fs: σ* = 1 - d' + δ (the rise edge's dead time delays "on")
 };
 LossCoefficients loss_coefficients(const Circuit& c);  // at the nominal Ro
 LossCoefficients loss_coefficients(const Circuit& c, double Ro_ohm);
-// a d'² - b d' + c0 = 0 for d' = 1 - σ* at output v (V) and Io = v/Ro + p2 (docs/plant.md §2).
+// a d'² - b d' + c0 = 0 for d' at output v (V) and Io = v/Ro + p2 (docs/plant.md §2): d' the
+// fraction of the period in which iL feeds the output (1 - σ* without dead time, 1 - σ* + δ with).
 struct DutyQuadratic {
   double a = 0.0, b = 0.0, c0 = 0.0;
   double discriminant() const { return b * b - 4.0 * a * c0; }
 };
 inline DutyQuadratic duty_quadratic(const LossCoefficients& k, double p1, double p2, double v, double Io) {
-  return {k.v_rect_V + k.rho * (v - k.r_C_ohm * p2), p1 - k.r_off_ohm * Io, k.r_on_path_ohm * Io};
+  return {k.v_rect_V + k.rho * (v - k.r_C_ohm * p2), p1 - k.r_off_ohm * Io - k.v_dead_V, k.r_on_path_ohm * Io};
 }
 // u(p1, p2, v_r); Io = v_r inv_Ro + p2. Beyond the maximum gain (no real root) the duty of the
 // maximum gain, d' = b/(2a): the estimate p̂ of a transient may lie there.
