@@ -435,10 +435,15 @@ std::string params_header(const Design& d, Precision precision) {
     e.scalar("loss_rho", rz.loss.rho, "Ro / (Ro + r_C)");
     e.scalar("loss_r_C", rz.loss.r_C_ohm, "capacitor ESR (Ohm)");
     e.scalar("loss_r_off", rz.loss.r_off_ohm, "r_rect - r_on + rho r_C (Ohm)");
+    const bool dead = rz.loss.dead_fraction != 0.0;
     e.scalar("loss_r_on_path", rz.loss.r_on_path_ohm,
-             rz.loss.v_dead_V != 0.0 ? "r_L + r_on + 2 t_dead fs (r_d - r_on) (Ohm)" : "r_L + r_on (Ohm)");
-    if (rz.loss.v_dead_V != 0.0)
+             dead ? "r_L + r_on + 2 t_dead fs (r_d - r_on) (Ohm)" : "r_L + r_on (Ohm)");
+    if (dead) {
       e.scalar("loss_v_dead_V", rz.loss.v_dead_V, "2 t_dead fs v_f: the body diodes' mean drop, b = p1 - r_off Io - v_dead (V)");
+      e.scalar("loss_dead_fraction", rz.loss.dead_fraction,
+               "t_dead fs: the dead time's map p = p_est + [dead_fraction vo + v_dead + r_dead iL, dead_fraction iL]");
+      e.scalar("loss_r_dead", rz.loss.r_dead_ohm, "2 t_dead fs (r_d - r_on) (Ohm)");
+    }
     e.scalar("loss_inv_rho", 1.0 / rz.loss.rho, "(Ro + r_C) / Ro: the measurement map (docs/plant.md section 3)");
     e.scalar("loss_iload_shift_A", rz.loss.v_rect_V * rz.inv_Ro_per_ohm,
              "v_f / Ro (A): the estimator estimates iLoad - v_f / Ro");
@@ -666,7 +671,7 @@ std::string controller_header(const Design& d, Precision precision) {
        << "    BD_REAL io = (v_r * " << p << "_inv_Ro) + iload_hat;\n"
        << "    BD_REAL a = " << p << "_loss_v_rect_V + (" << p << "_loss_rho * (v_r - (" << p << "_loss_r_C * iload_hat)));\n"
        << "    BD_REAL b = vin_hat - (" << p << "_loss_r_off * io)"
-       << (rz.loss.v_dead_V != 0.0 ? " - " + p + "_loss_v_dead_V" : std::string()) << ";\n"
+       << (rz.loss.dead_fraction != 0.0 ? " - " + p + "_loss_v_dead_V" : std::string()) << ";\n"
        << "    BD_REAL disc = (b * b) - ((" << R << "(4.0) * a) * (" << p << "_loss_r_on_path * io));\n"
        << "    if (!(a > " << R << "(0.0))) return vin_hat;\n"
        << "    return (v_r * (b + ((disc > " << R << "(0.0)) ? " << n.P << "_SQRT" << "(disc) : " << R << "(0.0)))) / (" << R << "(2.0) * a);\n"
@@ -877,6 +882,13 @@ std::string controller_header(const Design& d, Precision precision) {
   const bool esr = rz.loss.r_C_ohm != 0.0;
   const bool load_shift = rz.loss.v_rect_V != 0.0;
   const bool measurement_map = esr || load_shift;
+  // The dead time's map (docs/plant.md §3), after the estimate as the controller's correct_dead_time.
+  const bool dead_map = rz.loss.lossy && rz.loss.dead_fraction != 0.0;
+  auto dead_map_text = [&](const std::string& indent, const std::string& iL, const std::string& vo) {
+    return indent + "vin_hat = vin_hat + (((" + p + "_loss_dead_fraction * " + vo + ") + " + p + "_loss_v_dead_V) + (" +
+           p + "_loss_r_dead * " + iL + "));\n" + indent + "iload_hat = iload_hat + (" + p +
+           "_loss_dead_fraction * " + iL + ");\n";
+  };
   const std::vector<std::string> x_vars = {"iL_meas", measurement_map ? "vo_est" : "vo_meas"};
   const std::vector<std::string> pinit_vars = {
       "st->p_init[0]", load_shift ? "(st->p_init[1] - " + p + "_loss_iload_shift_A)" : "st->p_init[1]"};
@@ -966,6 +978,7 @@ std::string controller_header(const Design& d, Precision precision) {
     os << "    " << p_hat_vars[i] << " = " << linear_combination(t, R + "(0.0)") << ";\n";
   }
   if (load_shift) os << "    iload_hat = iload_hat + " << p << "_loss_iload_shift_A;\n";
+  if (dead_map) os << dead_map_text("    ", x_vars[0], x_vars[1]);
   os << (scheduled ? "    /* 3. hysteresis width and reference correction from the schedule */\n"
                    : "    /* 3. fixed hysteresis width and correction (simulation.h_scheduled = false) */\n")
      << "    vo_offset = " << p << "_vo_offset_nominal_V;\n"
@@ -1132,6 +1145,7 @@ std::string controller_header(const Design& d, Precision precision) {
     os << "        " << p_hat_vars[i] << " = " << linear_combination(t, R + "(0.0)") << ";\n";
   }
   if (load_shift) os << "        iload_hat = iload_hat + " << p << "_loss_iload_shift_A;\n";
+  if (dead_map) os << dead_map_text("        ", end_vars[0], end_vars[1]);
   os << "        if (st->done.switched != 0) {\n"
      << "            st->idle_blocks = 0L;\n"
      << "        } else if (st->idle_blocks < " << n.P << "_STALL_BLOCKS) {\n"

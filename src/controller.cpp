@@ -50,6 +50,9 @@ SwitchingController::SwitchingController(const Design& design, EstimatorForm for
   inv_rho_ = 1.0 / rz.loss.rho;
   v_shift_ = rz.loss.v_rect_V;
   iload_shift_ = v_shift_ * inv_Ro_;
+  dead_fraction_ = rz.loss.dead_fraction;
+  v_dead_ = rz.loss.v_dead_V;
+  r_dead_ = rz.loss.r_dead_ohm;
   measurement_map_ = r_C_ != 0.0 || v_shift_ != 0.0;
   p_known_ = nominal_parameters(cfg.circuit);
   h_scheduled_ = rz.h_scheduled;
@@ -257,6 +260,7 @@ void SwitchingController::slow_update() {
     }
     p_hat_[0] = p0;
     p_hat_[1] = iload_shift_ != 0.0 ? p1 + iload_shift_ : p1;
+    if (dead_fraction_ != 0.0) correct_dead_time(b.x_end[0], b.x_end[1]);
   }
   x_first_[0] = b.x_end[0];
   x_first_[1] = b.x_end[1];

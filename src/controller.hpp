@@ -213,6 +213,14 @@ class SwitchingController {
     (sigma_ == 0 ? mean_error_up_ : mean_error_down_) = 0.5 * (s_scaled_ - threshold);
     center_ = -(mean_error_up_ + mean_error_down_);
   }
+  // The dead time's map (docs/plant.md §3): the estimator's model holds σ over each period, so it
+  // reads the body diode's 2δ a period (δ = t_dead fs) as a lower p: to first order in δ,
+  // p = p̃ + [δ vo + 2δ v_f + 2δ (r_d - r_on) iL, δ iL] at the sample (vo in the estimator's
+  // coordinate).
+  void correct_dead_time(double iL_A, double vo_V) {
+    p_hat_[0] = p_hat_[0] + ((dead_fraction_ * vo_V + v_dead_) + r_dead_ * iL_A);
+    p_hat_[1] = p_hat_[1] + dead_fraction_ * iL_A;
+  }
   // The capacitor voltage behind a measured vo (docs/plant.md §1): vC = vo/ρ - r_C (iD - p̂2), iD =
   // iL in σ = 0 (the mode held up to the sample); vo itself without ESR.
   double capacitor_voltage(double iL_A, double vo_V, int sigma) const {
@@ -354,6 +362,7 @@ class SwitchingController {
   // shifted back.
   bool measurement_map_ = false;
   double r_C_ = 0, inv_rho_ = 1, v_shift_ = 0, iload_shift_ = 0;
+  double dead_fraction_ = 0, v_dead_ = 0, r_dead_ = 0;  // the dead time's map (0: none)
   Vector2 p_known_ = Vector2::Zero();
   bool h_scheduled_ = false;
   double h_nominal_ = 0, vo_offset_nominal_ = 0;
@@ -421,6 +430,7 @@ inline void SwitchingController::estimate_from(double iL_A, double vo_V) {
   }
   p_hat_[0] = p0;
   p_hat_[1] = iload_shift_ != 0.0 ? p1 + iload_shift_ : p1;
+  if (dead_fraction_ != 0.0) correct_dead_time(iL_A, vo_V);
   x_prev_[0] = iL_A;
   x_prev_[1] = vo_V;
 }

@@ -175,7 +175,8 @@ LossCoefficients loss_coefficients(const Circuit& c, double Ro_ohm) {
   if (delta > 0.0) {  // 2δ of body-diode conduction a period (docs/plant.md §2, dead time)
     k.dead_fraction = delta;
     k.v_dead_V = 2.0 * delta * q.v_f_V;
-    k.r_on_path_ohm += 2.0 * delta * (q.r_d_ohm - q.r_on_ohm);
+    k.r_dead_ohm = 2.0 * delta * (q.r_d_ohm - q.r_on_ohm);
+    k.r_on_path_ohm += k.r_dead_ohm;
   }
   return k;
 }

@@ -223,6 +223,20 @@ TEST(Cli, BadParasiticsAreRefusedAndNothingIsWritten) {
   EXPECT_NE(dead.err.find("circuit.parasitics.t_dead = 1e-05 s: must be below one switching period"), std::string::npos)
       << dead.err;
   EXPECT_FALSE(fs::exists(dir + "/out"));
+  const CliRun negative_dead =
+      run_cli("synth '" + paper_with(dir, "circuit.parasitics", {{"t_dead", -5e-8}}) + "' -o out", dir);
+  EXPECT_EQ(negative_dead.exit_code, 2);
+  EXPECT_NE(negative_dead.err.find("circuit.parasitics.t_dead = -5e-08 s: must be \u2265 0"), std::string::npos)
+      << negative_dead.err;
+  EXPECT_FALSE(fs::exists(dir + "/out"));
+  const CliRun diode_dead = run_cli(
+      "synth '" + paper_with(dir, "circuit.parasitics", {{"t_dead", 5e-8}, {"rectifier", "diode"}}) + "' -o out", dir);
+  EXPECT_EQ(diode_dead.exit_code, 2);
+  EXPECT_NE(diode_dead.err.find("circuit.parasitics.t_dead = 5e-08 s: applies to the synchronous rectifier only"),
+            std::string::npos)
+      << diode_dead.err;
+  EXPECT_EQ(std::count(diode_dead.err.begin(), diode_dead.err.end(), '\n'), 1) << diode_dead.err;
+  EXPECT_FALSE(fs::exists(dir + "/out"));
   // 1 Ω of DCR on the paper's 300 V, 20 A corner: Io = 65 A, the gain tops out far below 450 V.
   const CliRun gain = run_cli("synth '" + paper_with(dir, "circuit.parasitics", {{"r_L", 1.0}}) + "' -o out", dir);
   EXPECT_EQ(gain.exit_code, 3);

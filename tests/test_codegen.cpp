@@ -394,6 +394,7 @@ TEST(CodegenGolden, HeadersMatchTheCheckedInFiles) {
   const std::vector<std::string> configs = {"configs/paper.json",
                                             "configs/polynomial.json",
                                             "configs/asbuilt_12to24.json",
+                                            "configs/deadtime_12to24.json",
                                             "tests/codegen/configs/paper_n10.json",
                                             "tests/codegen/configs/paper_n100.json",
                                             "tests/codegen/configs/led_n1.json",

@@ -18,6 +18,7 @@
 
 #include "boostdesign/simulate.hpp"
 #include "codegen/golden/asbuilt_12to24_controller.h"
+#include "codegen/golden/deadtime_12to24_controller.h"
 #include "codegen/golden/paper_adc12_controller.h"
 #include "codegen/golden/paper_controller.h"
 #include "codegen/golden/polynomial_controller.h"
@@ -56,6 +57,8 @@ class GeneratedController {
 using PaperC = GeneratedController<bd_paper_state, bd_paper_init, bd_paper_step, bd_paper_estimate>;
 using AsBuiltC = GeneratedController<bd_asbuilt_12to24_state, bd_asbuilt_12to24_init, bd_asbuilt_12to24_step,
                                      bd_asbuilt_12to24_estimate>;
+using DeadTimeC = GeneratedController<bd_deadtime_12to24_state, bd_deadtime_12to24_init, bd_deadtime_12to24_step,
+                                      bd_deadtime_12to24_estimate>;
 using PaperAdcC = GeneratedController<bd_paper_adc12_state, bd_paper_adc12_init, bd_paper_adc12_step,
                                       bd_paper_adc12_estimate>;
 using PolynomialC =
@@ -212,6 +215,28 @@ TEST(CodegenSil, AsBuiltS2FloatCAgreesWithDoubleReference) {
   EXPECT_LE(base.vo_avg_rms_V, 0.1 * 24.0 / 450.0 * 4.0);
   // The C within the paper's relative bound or twice the reference's own spread, whichever is larger.
   expect_agreement(d, run(c_ctrl, d, sc), ref, "as-built S2", std::max(0.1 * 24.0 / 450.0, 2.0 * base.vo_avg_rms_V));
+}
+
+// The dead time (docs/plant.md): 50 ns with 0.7 V body diodes. The C applies the estimator's
+// dead-time map and the dead time's terms of the lossy x*(p̂) as the C++ reference does; the same
+// bound as the as-built converter's.
+TEST(CodegenSil, DeadTimeS2FloatCAgreesWithDoubleReference) {
+  const Design& d = design_from_config("deadtime_12to24.json");
+  expect_golden_current(d);
+  const Scenario sc = scenario_s2(d.config.circuit);
+  SwitchingController ref_ctrl(d, SwitchingController::configured_form(d));
+  DeadTimeC c_ctrl;
+  const Trace ref = run(ref_ctrl, d, sc);
+  Scenario nudged = sc;
+  nudged.has_initial_state = true;
+  nudged.iL0_A = 1e-6;
+  nudged.vo0_V = sc.vin.points.front().value;
+  SwitchingController ref2(d, SwitchingController::configured_form(d));
+  const Agreement base = agreement(d, run(ref2, d, nudged), ref);
+  std::printf("[ sil      ] dead-time S2, double reference vs itself from iL0 = 1 uA: cycle-averaged vo RMS diff %.4g V\n",
+              base.vo_avg_rms_V);
+  EXPECT_LE(base.vo_avg_rms_V, 0.1 * 24.0 / 450.0 * 4.0);
+  expect_agreement(d, run(c_ctrl, d, sc), ref, "dead-time S2", std::max(0.1 * 24.0 / 450.0, 2.0 * base.vo_avg_rms_V));
 }
 
 // The measurement chain (issue 10 §2): the paper's design with 12-bit ADCs and the default

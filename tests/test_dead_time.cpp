@@ -276,3 +276,68 @@ TEST(DeadTime, ZeroDeadTimeLeavesTheSynchronousConverterBitIdentical) {
     EXPECT_EQ(bd::metrics_json(ra).dump(), bd::metrics_json(rb).dump()) << "event-located " << event_located;
   }
 }
+
+namespace {
+
+// configs/deadtime_12to24.json designed for the sampled or the continuous comparator.
+bd::Design dead_time_design(bool event_located) {
+  nlohmann::json j =
+      nlohmann::json::parse(std::ifstream(std::string(BOOSTDESIGN_SOURCE_DIR) + "/configs/deadtime_12to24.json"));
+  j["simulation"]["event_located"] = event_located;
+  const bd::DesignResult r = bd::synthesize(bd::parse_config(j));
+  EXPECT_EQ(r.status, bd::DesignStatus::Done) << r.message;
+  return r.design;
+}
+
+// A constant operating point for 60 ms (12 sliding time constants), with the design's noise (the
+// calibration's condition). Without the estimator the controller holds the nominal p.
+bd::SegmentMetrics run_constant(const bd::Design& d, double vin, double iload, bool estimator) {
+  bd::Scenario sc;
+  sc.name = "constant";
+  sc.t_end_s = 0.06;
+  sc.vin.points = {{0.0, vin, false}};
+  sc.iload.points = {{0.0, iload, false}};
+  sc.estimator = estimator;
+  const bd::SimResult res = bd::simulate(d, sc, bd::SimOptions{});
+  EXPECT_EQ(res.status, bd::SimStatus::Completed) << res.message;
+  return res.segments.back();
+}
+
+}  // namespace
+
+// The closed loop of a dead-time design (configs/deadtime_12to24.json: t_dead = 50 ns, v_f = 0.7 V,
+// δ = 0.005 at 100 kHz) holds its calibrated targets fs and vo*, for the sampled and for the
+// continuous comparator (each calibrated for its own): with p known at the nominal point (the
+// calibration's condition) to validation's noise-free tolerances, and with the estimator at three
+// points of the box to its noisy ones. The estimator's dead-time map (docs/plant.md §3) removes the
+// first-order bias p̂1 - p1 = -δ (vo + 2 v_f + 2 (r_d - r_on) iL), p̂2 - p2 = -δ iL (measured
+// without the map: -0.127 V and -0.081 A at 10 V, 2 A): p̂1 to below 5 % of it (measured ≤ 2 %), p̂2
+// to below 15 % (measured 8–10 %: the rise edge feeds the capacitor the valley current, δ ΔiL/2 =
+// 3.4 mA below the mean the map uses at 12 V).
+TEST(DeadTime, ClosedLoopHoldsTheCalibratedTargets) {
+  const double delta = 50e-9 * 100e3, vf = 0.7, rd = 0.02, ron = 0.02;
+  for (const bool event_located : {false, true}) {
+    const bd::Design d = dead_time_design(event_located);
+    const bd::ValidationSettings& vs = d.config.validation;
+    const char* comparator = event_located ? "event-located" : "sampled";
+    const bd::SegmentMetrics known = run_constant(d, 12.0, 0.0, false);
+    std::cout << "[figure] dead time 50 ns, " << comparator << ", p known (12 V, 0 A): fs " << known.fs_avg
+              << " Hz, vo error " << known.vo_error << " V\n";
+    EXPECT_NEAR(known.fs_avg, d.fs_target_Hz, vs.fs_tol_rel * d.fs_target_Hz) << comparator;
+    EXPECT_LT(std::fabs(known.vo_error), vs.vo_tol_rel * 24.0) << comparator;
+    for (const auto& [vin, iload] : {std::pair<double, double>{12.0, 0.0}, {10.0, 2.0}, {14.0, 1.0}}) {
+      const bd::SegmentMetrics m = run_constant(d, vin, iload, true);
+      const double p1_bias = -delta * (m.vo_mean + 2.0 * vf + 2.0 * (rd - ron) * m.iL_mean);
+      const double p2_bias = -delta * m.iL_mean;
+      std::cout << "[figure] dead time 50 ns, " << comparator << ", estimator (" << vin << " V, " << iload
+                << " A): fs " << m.fs_avg << " Hz, vo error " << m.vo_error << " V, p1_hat error " << m.p1_hat_error
+                << " V (first-order bias removed " << p1_bias << "), p2_hat error " << m.p2_hat_error << " A ("
+                << p2_bias << ")\n";
+      const std::string at = std::string(comparator) + " at " + std::to_string(vin) + " V, " + std::to_string(iload) + " A";
+      EXPECT_NEAR(m.fs_avg, d.fs_target_Hz, vs.fs_tol_rel * d.fs_target_Hz) << at;
+      EXPECT_LT(std::fabs(m.vo_error), vs.vo_tol_noisy_rel * 24.0) << at;
+      EXPECT_LT(std::fabs(m.p1_hat_error), 0.05 * std::fabs(p1_bias)) << at;
+      EXPECT_LT(std::fabs(m.p2_hat_error), 0.15 * std::fabs(p2_bias)) << at;
+    }
+  }
+}

@@ -121,6 +121,18 @@ const bd::Design& measured_design() {
   return d;
 }
 
+// The same with a 100 ns dead time and 0.7 V body diodes (docs/plant.md §1): the dead time's end and
+// the body diodes' events are located out of line, twice a switching period.
+const bd::Design& dead_time_design() {
+  static const bd::Design d = [] {
+    bd::Design m = measured_design();
+    m.config.circuit.parasitics.t_dead_s = 100e-9;
+    m.config.circuit.parasitics.v_f_V = 0.7;
+    return m;
+  }();
+  return d;
+}
+
 // Heap allocations made by one simulate() of S2 over t_end (no output sink).
 Counts allocations_for(const bd::Design& d, double t_end_s, bool noise, bool event_located) {
   const bd::Scenario s2 = bd::scenario_s2(d.config.circuit);
@@ -141,7 +153,8 @@ TEST(SimAllocation, StepLoopAllocatesNothingWhateverTheHorizon) {
   // Synthesize outside the counted region.
   const std::pair<const char*, const bd::Design*> designs[] = {{"paper (constant model)", &bd::testing::paper_design()},
                                                                {"polynomial model", &polynomial_design()},
-                                                               {"paper with measurement chain", &measured_design()}};
+                                                               {"paper with measurement chain", &measured_design()},
+                                                               {"paper with measurement chain and dead time", &dead_time_design()}};
   for (const auto& [name, design] : designs)
     for (const bool noise : {false, true})
       for (const bool event_located : {false, true}) {

@@ -132,6 +132,7 @@ struct LossCoefficients {
   double r_on_path_ohm = 0.0; // r_L + r_on (+ 2 δ (r_d - r_on), δ = t_dead fs): the Io coefficient of c0
   double v_dead_V = 0.0;      // 2 δ v_f: the body diodes' mean drop, subtracted from b (0 without dead time)
   double dead_fraction = 0.0; // δ = t_dead fs: σ* = 1 - d' + δ (the rise edge's dead time delays "on")
+  double r_dead_ohm = 0.0;    // 2 δ (r_d - r_on): the estimator's dead-time map (docs/plant.md §3)
 };
 LossCoefficients loss_coefficients(const Circuit& c);  // at the nominal Ro
 LossCoefficients loss_coefficients(const Circuit& c, double Ro_ohm);
