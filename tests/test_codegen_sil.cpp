@@ -132,9 +132,10 @@ Agreement agreement(const Design& d, const Trace& c, const Trace& ref) {
   return a;
 }
 
-// vo_avg_bound_V: the cycle-averaged vo RMS difference allowed (0.1 V on the paper's 450 V).
+// vo_avg_bound_V: the cycle-averaged vo RMS difference allowed (0.1 V on the paper's 450 V);
+// p2_bound_rel: the p̂2 difference allowed, relative to its scale.
 void expect_agreement(const Design& d, const Trace& c, const Trace& ref, const std::string& what,
-                      double vo_avg_bound_V = 0.1) {
+                      double vo_avg_bound_V = 0.1, double p2_bound_rel = tol::kSilParamRel) {
   ASSERT_EQ(ref.result.status, SimStatus::Completed) << what << ": " << ref.result.message;
   ASSERT_EQ(c.result.status, SimStatus::Completed) << what << ": " << c.result.message;
   const Agreement a = agreement(d, c, ref);
@@ -148,7 +149,7 @@ void expect_agreement(const Design& d, const Trace& c, const Trace& ref, const s
   EXPECT_LE(a.vo_avg_rms_V, vo_avg_bound_V) << what;
   EXPECT_LE(a.switch_rel, 0.01) << what;
   EXPECT_LE(a.p1_rel, tol::kSilParamRel) << what;
-  EXPECT_LE(a.p2_rel, tol::kSilParamRel) << what;
+  EXPECT_LE(a.p2_rel, p2_bound_rel) << what;
   EXPECT_GT(ref.result.switch_count, 1000) << what;  // a switching run, not a stalled one
 }
 
@@ -219,7 +220,9 @@ TEST(CodegenSil, AsBuiltS2FloatCAgreesWithDoubleReference) {
 
 // The dead time (docs/plant.md): 50 ns with 0.7 V body diodes. The C applies the estimator's
 // dead-time map and the dead time's terms of the lossy x*(p̂) as the C++ reference does; the same
-// bound as the as-built converter's.
+// vo bound as the as-built converter's. The map adds δ iL of the sample to p̂2 (docs/plant.md §3), so
+// p̂2 carries δ times the iL ripple, and a switching phase that float rounding shifts by a sample
+// samples it elsewhere: p̂2 may differ by up to 2 δ ΔiL (ΔiL the ripple at the nominal point).
 TEST(CodegenSil, DeadTimeS2FloatCAgreesWithDoubleReference) {
   const Design& d = design_from_config("deadtime_12to24.json");
   expect_golden_current(d);
@@ -236,7 +239,12 @@ TEST(CodegenSil, DeadTimeS2FloatCAgreesWithDoubleReference) {
   std::printf("[ sil      ] dead-time S2, double reference vs itself from iL0 = 1 uA: cycle-averaged vo RMS diff %.4g V\n",
               base.vo_avg_rms_V);
   EXPECT_LE(base.vo_avg_rms_V, 0.1 * 24.0 / 450.0 * 4.0);
-  expect_agreement(d, run(c_ctrl, d, sc), ref, "dead-time S2", std::max(0.1 * 24.0 / 450.0, 2.0 * base.vo_avg_rms_V));
+  const Circuit& c = d.config.circuit;
+  const double ripple_A = c.vin_V.nominal * d.duty.sigma_star_nominal / (d.fs_target_Hz * c.L_H);
+  const double delta = c.parasitics.t_dead_s * d.fs_target_Hz;
+  const double p2_scale = std::max(1.0, c.iload_A.max - c.iload_A.min);
+  expect_agreement(d, run(c_ctrl, d, sc), ref, "dead-time S2", std::max(0.1 * 24.0 / 450.0, 2.0 * base.vo_avg_rms_V),
+                   std::max(tol::kSilParamRel, 2.0 * delta * ripple_A / p2_scale));
 }
 
 // The measurement chain (issue 10 §2): the paper's design with 12-bit ADCs and the default
