@@ -54,7 +54,7 @@ LoopModel loop_model(const Design& d) {
     }
   }
   const Parasitics& q = d.config.circuit.parasitics;
-  L.two_phase_plant = q.rectifier == Rectifier::Synchronous && q.r_C_ohm == 0.0;
+  L.two_phase_plant = q.rectifier == Rectifier::Synchronous && q.r_C_ohm == 0.0 && q.t_dead_s == 0.0;
   return L;
 }
 
@@ -200,6 +200,7 @@ struct WarmStart {
   Vector2 x = Vector2::Zero();
   int sigma = 1;
   int mode = kModeOn;  // the plant's (docs/plant.md)
+  double dead_left_s = 0.0;  // a dead time running on at the stop
 };
 
 struct SimulationBudget {
@@ -221,7 +222,7 @@ SteadyState simulate_steady(const Design& d, const LoopModel& L, SwitchingContro
   // Noise-free and sampled: the mode is constant over a control period, one exact step does.
   // A diode's conduction changes are located inside the steps of Ts, as in the simulator.
   const PlantOutput po = plant_output(c, c.Ro_ohm.nominal);
-  const bool fine = L.fine_steps() || po.diode;
+  const bool fine = L.fine_steps() || po.events;
   const double dt = fine ? L.Ts_s : L.period_s;
   const int substeps = fine ? L.ctrl_every : 1;
   const ExactModes<2> modes = converter_modes(c, dt);
@@ -242,6 +243,7 @@ SteadyState simulate_steady(const Design& d, const LoopModel& L, SwitchingContro
   ctrl.init(p(0), p(1));
   Vector2 x;
   int sigma = 1, mode = kModeOn;
+  double dead_left = 0.0;
   if (warm.valid) {
     x = warm.x;
     sigma = warm.sigma;
@@ -254,7 +256,10 @@ SteadyState simulate_steady(const Design& d, const LoopModel& L, SwitchingContro
     x = xs - b1 * (r1 > 0.0 ? h / r1 : 0.0);
   }
   ctrl.resume_in_mode(sigma);
-  if (warm.valid) mode = warm.mode;
+  if (warm.valid) {
+    mode = warm.mode;
+    dead_left = warm.dead_left_s;
+  }
   int decided = sigma;  // the controller's (or comparator's) σ; `sigma` is the plant's
 
   const long period_samples = std::max(1L, std::lround(1.0 / (fs * L.period_s)));
@@ -285,7 +290,8 @@ SteadyState simulate_steady(const Design& d, const LoopModel& L, SwitchingContro
   auto apply = [&](int next, long k, long g) {  // the plant takes σ = next at the start of step g
     if (next == sigma) return;
     sigma = next;
-    mode = po.diode && sigma == kModeOff && x(0) <= 0.0 ? kModeDcm : sigma;
+    mode = po.mode_at_switch(sigma, x(0));
+    dead_left = po.t_dead_s;
     if (sigma == 1 && k >= settle) on_rise(k, static_cast<double>(g) * dt);
   };
   NoiseGenerator* const source = L.noise ? &noise : nullptr;
@@ -334,15 +340,16 @@ SteadyState simulate_steady(const Design& d, const LoopModel& L, SwitchingContro
           L.continuous_comparator &&
           ctrl.switch_condition(x_end(0) + ec_iL, po.vo(x_end, mode, p) + ec_vo, comparator_delayed ? decided : sigma) >=
               0.0;
-      if (switch_due || (po.diode && po.diode_event(x_end, mode, p) > 0.0) || (comparator_delayed && pending.due(g))) {
+      if (switch_due || dead_left > 0.0 || (po.events && po.diode_event(x_end, mode, p) > 0.0) ||
+          (comparator_delayed && pending.due(g))) {
         double on = 0.0;
         bool rose = false;
         const int crossings =
             comparator_delayed
                 ? locate_events_delayed(ctrl, modes, po, g, mc.comparator_delay_s, x, p, ec_iL, ec_vo, dt, 16, decided,
-                                        sigma, mode, pending, x_end, on, rose, series)
+                                        sigma, mode, dead_left, pending, x_end, on, rose, series)
                 : locate_events(ctrl, modes, po, L.continuous_comparator, x, p, ec_iL, ec_vo, dt, 16, sigma, mode,
-                                x_end, on, rose, series);
+                                dead_left, x_end, on, rose, series);
         if (crossings < 0) {
           out.why = "chattering: more than 16 comparator or diode events inside one simulation step";
           return out;
@@ -361,6 +368,7 @@ SteadyState simulate_steady(const Design& d, const LoopModel& L, SwitchingContro
   warm.x = x;
   warm.sigma = sigma;
   warm.mode = mode;
+  warm.dead_left_s = dead_left;
   if (rises < 3 || !(t_last > t_first)) {
     out.why = "the loop does not switch (" + std::to_string(rises) + " switch-ons in the window)";
     return out;

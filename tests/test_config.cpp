@@ -249,8 +249,6 @@ std::vector<RuleCase> rule_cases() {
        "5e-06 s", "must be below one switching period 1/controller.fs = 5e-06 s"},
       {"ParasiticDeadTimeNegative", {{"/circuit/parasitics", {{"t_dead", -1e-9}}}}, "circuit.parasitics.t_dead",
        "-1e-09 s", "must be \u2265 0"},
-      {"ParasiticDeadTimeNotModelled", {{"/circuit/parasitics", {{"t_dead", "50 ns"}}}}, "circuit.parasitics.t_dead",
-       "5e-08 s", "the dead time is not modelled yet"},
       // parasitics as ranges (docs/plant.md "Parasitics given as ranges"): Ro's form and rules, each end ≥ 0
       {"ParasiticRangeMinAboveMax",
        {{"/circuit/parasitics", {{"r_L", {{"nominal", "50 m\u03a9"}, {"min", "60 m\u03a9"}, {"max", "40 m\u03a9"}}}}}},
@@ -282,6 +280,8 @@ std::vector<RuleCase> rule_cases() {
        "circuit.parasitics.r_L.nominal",
        "\"50 mV\"",
        "is not \u03a9"},
+      {"ParasiticDeadTimeWithDiode", {{"/circuit/parasitics", {{"t_dead", "50 ns"}, {"rectifier", "diode"}}}},
+       "circuit.parasitics.t_dead", "5e-08 s", "applies to the synchronous rectifier only"},
       // circuit numbers
       {"LMissing",
        {{"/circuit/L", kRemove}},
