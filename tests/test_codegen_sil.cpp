@@ -144,8 +144,8 @@ Agreement agreement(const Design& d, const Trace& c, const Trace& ref) {
 // vo_avg_bound_V: the cycle-averaged vo RMS difference allowed (0.1 V on the paper's 450 V);
 // p2_bound_rel: the p̂2 difference allowed, relative to its scale.
 void expect_agreement(const Design& d, const Trace& c, const Trace& ref, const std::string& what,
-                      double vo_avg_bound_V = 0.1, double param_bound_rel = tol::kSilParamRel) {
-                      double vo_avg_bound_V = 0.1, double p2_bound_rel = tol::kSilParamRel) {
+                      double vo_avg_bound_V = 0.1, double p2_bound_rel = tol::kSilParamRel,
+                      double p1_bound_rel = tol::kSilParamRel) {
   ASSERT_EQ(ref.result.status, SimStatus::Completed) << what << ": " << ref.result.message;
   ASSERT_EQ(c.result.status, SimStatus::Completed) << what << ": " << c.result.message;
   const Agreement a = agreement(d, c, ref);

@@ -8,8 +8,9 @@
  * Parameters p = [vin, iLoad]: input voltage (V), extra load current (A).
  * Switch command sigma: 1 = switch on (inductor shorted to ground), 0 = off.
  *
- * Contract (docs/firmware.md): C99 and C++11 compatible, header-only, no heap, no libm,
- * no division at run time (every reciprocal is precomputed here).
+ * Contract (docs/firmware.md): C99 and C++11 compatible, header-only, no heap. The lossy
+ * converter's u(p_hat) takes libm's sqrt and one division per step; every other reciprocal
+ * is precomputed here.
  * Scalar type BD_REAL: float unless the consumer defines BD_REAL and BD_REAL_IS_FLOAT
  * (1 for float, 0 for double) before including; literals are written so that they read
  * back exactly as the design's doubles (shortest round-trip text), with an f suffix in
