@@ -146,6 +146,14 @@ EstimatorGain checked(EstimatorGain g, const ExoModel& exo, const Eigen::Matrix2
 
 EstimatorGain place(const ExoModel& exo, const Eigen::Matrix2d& G, double lambda_per_s);
 
+// G of a DCM period in the estimator's coordinates (docs/plant.md §3): the ideal G with its iL row
+// zero, p1 does not act on the plant while iL = 0.
+Eigen::Matrix2d dcm_input_matrix(const Circuit& c) {
+  Eigen::Matrix2d G = input_matrix(c);
+  G(0, 0) = 0.0;
+  return G;
+}
+
 }  // namespace
 
 ExoModel constant_exo_model() {
@@ -273,8 +281,7 @@ EstimatorRealization filtered_estimator_realization(const Circuit& c, const ExoM
   }
   if (c.parasitics.rectifier == Rectifier::Diode) {
     // DCM: the η rows with the iL row of A and G zero (design_types.hpp); the rest is σ-free.
-    Eigen::Matrix2d G_dcm = G;
-    G_dcm(0, 0) = 0.0;
+    const Eigen::Matrix2d G_dcm = dcm_input_matrix(c);
     e.dcm = true;
     e.F_dcm = e.F;
     e.F_dcm.block(eta, 0, 2, m) = -theta * G_dcm * C_p;
@@ -312,10 +319,8 @@ EstimatorRealization basic_estimator_realization(const Circuit& c, const ExoMode
   e.init_p = exo.C_p.completeOrthogonalDecomposition().pseudoInverse();
   e.init_x = -kappa;
   if (c.parasitics.rectifier == Rectifier::Diode) {
-    Eigen::Matrix2d G_dcm = input_matrix(c);
-    G_dcm(0, 0) = 0.0;
     e.dcm = true;
-    e.F_dcm = exo.A_p - kappa * G_dcm * exo.C_p;
+    e.F_dcm = exo.A_p - kappa * dcm_input_matrix(c) * exo.C_p;
     e.B_dcm = e.F_dcm * kappa - kappa * mode_matrix(c, kModeDcm, c.Ro_ohm.nominal);
   }
   return e;
@@ -356,10 +361,8 @@ SampledEstimator sample_estimator(const Circuit& c, const EstimatorRealization& 
   if (est.dcm) {
     // iL held: Γ = diag(0, γ), so only p2 = (x_k - Φ x_{k-1})_1 / γ is fixed by the samples, and
     // only p2 drives the estimator (Λ's p1 column is 0): E_curr = Λ_{:,1} e_1ᵀ / γ.
-    Eigen::Matrix2d G_dcm = input_matrix(c);
-    G_dcm(0, 0) = 0.0;
     MatrixXd D, Gam;
-    joint(mode_matrix(c, kModeDcm, Ro), G_dcm, est.B_dcm, est.F_dcm, D, Gam);
+    joint(mode_matrix(c, kModeDcm, Ro), dcm_input_matrix(c), est.B_dcm, est.F_dcm, D, Gam);
     const Eigen::Matrix2d Phi = Eigen::Matrix2d::Identity() + D.topLeftCorner(2, 2);
     const double gamma = Gam(1, 1);
     if (!(std::fabs(gamma) > 1e-300) || !std::isfinite(gamma))
