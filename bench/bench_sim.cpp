@@ -84,3 +84,39 @@ void BM_ValidateDesign(benchmark::State& state) {
 BENCHMARK(BM_ValidateDesign)->Unit(benchmark::kMillisecond);
 
 }  // namespace
+
+namespace {
+
+// The exact engine (issue 12): S1 and S2 of the paper's design calibrated for the continuous
+// comparator without noise (the loop the engine runs), 0.4 s each. Reports the pieces (intervals
+// between events) per second and the switch events per second of wall time.
+const bd::Design& paper_exact() {
+  static const bd::Design d = [] {
+    bd::Config cfg = bd::load_config(std::string(BOOSTDESIGN_SOURCE_DIR) + "/configs/paper.json");
+    cfg.simulation.engine = bd::SimEngine::Exact;
+    cfg.simulation.event_located = true;
+    cfg.simulation.noise.power = 0.0;
+    return bd::synthesize(cfg).design;
+  }();
+  return d;
+}
+
+void BM_SimulateExact(benchmark::State& state) {
+  const bd::Circuit& c = paper_exact().config.circuit;
+  const bool s2 = state.range(0) == 2;
+  bd::Scenario sc = s2 ? bd::scenario_s2(c) : bd::scenario_s1(c);
+  sc.t_end_s *= static_cast<double>(state.range(1));  // the horizon ×1 or ×10: the last segment held longer
+  long pieces = 0, switches = 0;
+  for (auto _ : state) {
+    const bd::SimResult r = bd::simulate(paper_exact(), sc);
+    benchmark::DoNotOptimize(r.switch_count);
+    pieces += r.steps;
+    switches += r.switch_count;
+  }
+  state.counters["pieces_per_s"] = benchmark::Counter(static_cast<double>(pieces), benchmark::Counter::kIsRate);
+  state.counters["switches_per_s"] = benchmark::Counter(static_cast<double>(switches), benchmark::Counter::kIsRate);
+  state.SetLabel(std::string(s2 ? "S2" : "S1") + ", horizon x" + std::to_string(state.range(1)));
+}
+BENCHMARK(BM_SimulateExact)->ArgsProduct({{1, 2}, {1, 10}})->ArgNames({"S", "horizon"})->Unit(benchmark::kMillisecond);
+
+}  // namespace

@@ -72,6 +72,12 @@ double irradiance_time_scale(const std::string& text) {
   return v;
 }
 
+SimEngine engine(const std::string& text) {
+  for (const SimEngine e : {SimEngine::FixedStep, SimEngine::EventLocated, SimEngine::Exact})
+    if (text == to_string(e)) return e;
+  throw ConfigError("--engine", quoted(text), "must be one of \"fixed-step\", \"event-located\", \"exact\"");
+}
+
 double operating_value(const char* option, const std::string& text) {
   return real_or_fail(option, text, "must be a finite number (in the design box)");
 }

@@ -5,6 +5,8 @@
 
 #include <string>
 
+#include "boostdesign/config.hpp"
+
 namespace boostdesign::cli_input {
 
 // Most sweep worker processes -j may ask for (each is a fork of the whole process).
@@ -15,6 +17,7 @@ unsigned seed(const std::string& text);                 // --seed: integer 0 …
 int decimation(const std::string& text);                // --decimation: integer 1 … 2^31 - 1
 unsigned jobs(const std::string& text);                 // -j: integer 1 … kMaxJobs
 double irradiance_time_scale(const std::string& text);  // --irradiance-time-scale: finite, > 0
+SimEngine engine(const std::string& text);              // --engine: fixed-step, event-located or exact
 // --vin, --iload of export spice: a finite number (the design box is checked by export_spice).
 double operating_value(const char* option, const std::string& text);
 

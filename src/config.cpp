@@ -272,6 +272,9 @@ constexpr Names<Precision, 2> kPrecisionNames{
     {{"float", Precision::Float}, {"double", Precision::Double}}};
 constexpr Names<Core, 3> kCoreNames{
     {{"cortex-m4f", Core::CortexM4F}, {"cortex-m7", Core::CortexM7}, {"c28x", Core::C28x}}};
+constexpr Names<SimEngine, 3> kEngineNames{{{"fixed-step", SimEngine::FixedStep},
+                                            {"event-located", SimEngine::EventLocated},
+                                            {"exact", SimEngine::Exact}}};
 constexpr Names<Rectifier, 2> kRectifierNames{
     {{"synchronous", Rectifier::Synchronous}, {"diode", Rectifier::Diode}}};
 const std::initializer_list<std::string_view> kFirmwareKeys = {
@@ -548,7 +551,7 @@ void read_initial_state(const Obj& sim, const Circuit& circuit, SimulationSettin
 
 SimulationSettings read_simulation(const Obj& root, const Config& cfg) {
   const Obj sim = section(root, "simulation",
-                          {"Ts", "controller_period", "event_located", "h_scheduled",
+                          {"Ts", "controller_period", "event_located", "engine", "h_scheduled",
                            "initial_state", "decimation", "noise"},
                           false);
   const Obj fw = section(root, "firmware", kFirmwareKeys, false);
@@ -588,7 +591,19 @@ SimulationSettings read_simulation(const Obj& root, const Config& cfg) {
          "must be at least " + readable(f_min) + " Hz: " + std::to_string(limits::kMinSamplesShortestPhase) +
              " control samples in the shortest on- or off-time of the box, min(sigma*min, 1 - sigma*max)/fs = " +
              readable(f_min > 0 ? limits::kMinSamplesShortestPhase / f_min : 0.0) + " s");
+  s.sampled_controller = Tc > 0.0;
   s.event_located = read_bool(sim, "event_located", false);
+  s.engine = s.event_located ? SimEngine::EventLocated : SimEngine::FixedStep;
+  if (find(sim, "engine")) {
+    const SimEngine e = read_enum(sim, "engine", kEngineNames, SimEngine::FixedStep);
+    if (find(sim, "event_located") && s.event_located != (e != SimEngine::FixedStep))
+      fail(join(sim.path, "event_located"), s.event_located ? "true" : "false",
+           "contradicts simulation.engine = \"" + name_of(kEngineNames, e) +
+               "\" (event_located is true for the engines \"event-located\" and \"exact\", false for "
+               "\"fixed-step\"; give one of the two)");
+    s.engine = e;
+    s.event_located = e != SimEngine::FixedStep;
+  }
   s.h_scheduled = read_bool(sim, "h_scheduled", true);
   read_initial_state(sim, cfg.circuit, s);
   s.decimation =
@@ -723,8 +738,8 @@ MeasurementSettings read_measurement(const Obj& root, Config& cfg) {
   s.noise_density_vo = read_number(m, "noise_density_vo", Unit::None, kNonNegative, 0.0).value;
   if (s.noise_density()) {
     s.bandwidth_Hz = read_number(m, "bandwidth", Unit::Hertz, kPositive).value;
-    const Obj sim = section(root, "simulation", {"Ts", "controller_period", "event_located", "h_scheduled",
-                                                 "initial_state", "decimation", "noise"}, false);
+    const Obj sim = section(root, "simulation", {"Ts", "controller_period", "event_located", "engine",
+                                                 "h_scheduled", "initial_state", "decimation", "noise"}, false);
     const Obj noise = section(sim, "noise", {"power", "highpass", "seen_by", "seed"}, false);
     if (find(noise, "power")) {
       const Number power = read_number(noise, "power", Unit::None, kNonNegative);
@@ -802,6 +817,15 @@ Config load_config(const std::string& path) {
   return parse_config_text(input::read_input_file(path, "config file"), path);
 }
 
+const char* to_string(SimEngine e) {
+  switch (e) {
+    case SimEngine::FixedStep: return "fixed-step";
+    case SimEngine::EventLocated: return "event-located";
+    case SimEngine::Exact: return "exact";
+  }
+  return "fixed-step";
+}
+
 json resolved_config(const Config& cfg) {
   const Circuit& c = cfg.circuit;
   const EstimatorSettings& e = cfg.estimator;
@@ -870,6 +894,9 @@ json resolved_config(const Config& cfg) {
                                     {"v_f", value(q.v_f_V, r.v_f_V)}, {"r_d", value(q.r_d_ohm, r.r_d_ohm)},
                                     {"t_dead", q.t_dead_s}};
   }
+  // The engine only when "exact" (the other two follow from event_located): every config without it
+  // resolves (and hashes) as before the key existed.
+  if (cfg.simulation.engine == SimEngine::Exact) out["simulation"]["engine"] = name_of(kEngineNames, SimEngine::Exact);
   // Only the ratings given: a config without them resolves to the same bytes as before they existed.
   json ratings = json::object();
   if (c.ratings.vo_max_V > 0.0) ratings["vo_max"] = c.ratings.vo_max_V;

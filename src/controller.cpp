@@ -111,6 +111,7 @@ SwitchingController::SwitchingController(const Design& design, EstimatorForm for
   }
 
   const EstimatorRealization& e = rz.estimator;
+  continuous_ = e;
   const SampledEstimator& sd = rz.sampled;
   const Eigen::Index n = e.F.rows();
   if (n > kMaxStates) throw std::invalid_argument("SwitchingController: estimator too large");

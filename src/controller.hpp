@@ -191,6 +191,56 @@ class SwitchingController {
     return lookup_h(vin_V, iload_A, unused);
   }
 
+  // Steps 3-4 at any p̂ (no state change): h (1/s), v_r (V), p1c = max(u, p1_floor) (V) and iL_num.
+  struct Equilibrium {
+    double h = 0, vo_r = 0, p1c = 1, iL_num = 0;
+  };
+  Equilibrium equilibrium_at(double p1_V, double p2_A) const {
+    Equilibrium q;
+    double offset = vo_offset_nominal_;
+    q.h = h_scheduled_ ? lookup_h(p1_V, p2_A, offset) : h_nominal_;
+    q.vo_r = vo_ref_ + offset;
+    const double Io = q.vo_r * inv_Ro_ + p2_A;
+    const double u = equivalent_input_voltage(loss_, p1_V, p2_A, q.vo_r, Io);
+    q.p1c = u > p1_floor_ ? u : p1_floor_;
+    q.iL_num = q.vo_r * Io;
+    return q;
+  }
+
+  // The continuous controller of the exact engine (sim_exact.cpp, docs/simulator.md "Exact
+  // engine"): the estimator as the linear system ξ' = F ξ + B_σ y, p̂ = output(ξ, y), with y the
+  // estimator's input from a measurement, and the comparator at any p̂.
+  const EstimatorRealization& continuous_estimator() const { return continuous_; }
+  // y = (iL, z) from a measurement (iL, vo) with the plant in the controller's mode σ (the
+  // measurement map, docs/plant.md §3; y = (iL, vo) for the ideal converter).
+  Vector2 estimator_input(double iL_A, double vo_V, int sigma) const {
+    return {iL_A, measurement_map_ ? estimator_voltage(iL_A, vo_V, sigma) : vo_V};
+  }
+  // ξ at the first measurement y (the estimator's start from init(p̂0)).
+  void initial_estimator_state(const Vector2& y, double* xi) const {
+    for (int i = 0; i < n_; ++i) xi[i] = xi0_[static_cast<size_t>(i)] + Init_[static_cast<size_t>(2 * i)] * y(0) + Init_[static_cast<size_t>(2 * i + 1)] * y(1);
+  }
+  // p̂ from the estimator state ξ and its input y (step 2 with the shift and the dead-time map).
+  Vector2 output_estimate(const double* xi, const Vector2& y) const { return estimate_output(xi, y(0), y(1)); }
+  // The comparator at p̂ and a measurement (iL, vo): ≥ 0 where it leaves σ, with the band
+  // (band = false: stalled, h = 0); as switch_condition, but with x*(p̂) and h(p̂) of this p̂.
+  double switch_condition_at(double p1_V, double p2_A, double iL_A, double vo_V, int sigma, bool band) const {
+    return switch_condition_with(equilibrium_at(p1_V, p2_A), p2_A, iL_A, vo_V, sigma, band);
+  }
+  // The same with x*, h of q (computed once when p̂ does not move).
+  double switch_condition_with(const Equilibrium& q, double p2_A, double iL_A, double vo_V, int sigma, bool band) const {
+    const double s = surface_scaled_with(q.p1c, q.iL_num, q.vo_r, iL_A, capacitor_voltage_with(p2_A, iL_A, vo_V, sigma));
+    const double h = band ? q.h * q.p1c : 0.0;
+    return sigma ? s - h : -s - h;
+  }
+  // s at p̂ and (iL, vo) in σ (the exact engine's output rows).
+  double surface_at_estimate(double p1_V, double p2_A, double iL_A, double vo_V, int sigma) const {
+    const Equilibrium q = equilibrium_at(p1_V, p2_A);
+    return surface_scaled_with(q.p1c, q.iL_num, q.vo_r, iL_A, capacitor_voltage_with(p2_A, iL_A, vo_V, sigma)) / q.p1c;
+  }
+  double width_at(double p1_V, double p2_A) const { return equilibrium_at(p1_V, p2_A).h; }
+  Vector2 known_parameters() const { return p_known_; }
+
   // The multi-rate split (docs/firmware.md "Multi-rate controller"), as the generated
   // step_fast/step_slow run it when the slow path meets its deadline of one slow period: the fast
   // path every sample, the slow path on each completed block of N samples, its result taken into
@@ -208,6 +258,7 @@ class SwitchingController {
 
  private:
   void estimate_from(double iL_A, double vo_V);
+  Vector2 estimate_output(const double* xi, double iL_A, double vo_V) const;
   // Out of the step's inline path (kept short for the common n = 4): the first sample, and the
   // estimator update for the other dimensions (fixed-size kernels for n = 2, 6, generic otherwise).
   [[gnu::noinline]] void start(double iL_A, double vo_V) {
@@ -247,8 +298,11 @@ class SwitchingController {
   // The capacitor voltage behind a measured vo (docs/plant.md §1): vC = vo/ρ - r_C (iD - p̂2), iD =
   // iL in σ = 0 (the mode the plant held up to the sample: applied_); vo itself without ESR.
   double capacitor_voltage(double iL_A, double vo_V, int sigma) const {
+    return capacitor_voltage_with(p_hat_[1], iL_A, vo_V, sigma);
+  }
+  double capacitor_voltage_with(double p2_A, double iL_A, double vo_V, int sigma) const {
     if (r_C_ == 0.0) return vo_V;
-    return vo_V * inv_rho_ - r_C_ * ((sigma == 0 ? iL_A : 0.0) - p_hat_[1]);
+    return vo_V * inv_rho_ - r_C_ * ((sigma == 0 ? iL_A : 0.0) - p2_A);
   }
   // The estimator's coordinate z = (vo + v_f)/ρ - r_C iD (docs/plant.md §3), in which the plant
   // is x' = A_σ x + G p̃ exactly; vo itself for the ideal converter.
@@ -259,18 +313,18 @@ class SwitchingController {
   // (DESIGN.md §2). The division is left out of the per-step path: the comparator works on
   // s·p1c (p1c > 0), as the firmware does.
   void update_equilibrium() {
-    double offset = vo_offset_nominal_;
-    h_ = h_scheduled_ ? lookup_h(p_hat_[0], p_hat_[1], offset) : h_nominal_;
-    vo_r_ = vo_ref_ + offset;
-    const double Io = vo_r_ * inv_Ro_ + p_hat_[1];
-    const double u = equivalent_input_voltage(loss_, p_hat_[0], p_hat_[1], vo_r_, Io);
-    p1c_ = u > p1_floor_ ? u : p1_floor_;
-    iL_num_ = vo_r_ * Io;
+    const Equilibrium q = equilibrium_at(p_hat_[0], p_hat_[1]);
+    h_ = q.h;
+    vo_r_ = q.vo_r;
+    p1c_ = q.p1c;
+    iL_num_ = q.iL_num;
   }
   // s·p1c = (iL·p1c - iL_num)·(PD x)_0 + (vo - v_r)·p1c·(PD x)_1.
   double surface_scaled_at(double iL_A, double vo_V) const {
-    return (iL_A * p1c_ - iL_num_) * (M_[0] * iL_A + M_[1] * vo_V) +
-           (vo_V - vo_r_) * p1c_ * (M_[2] * iL_A + M_[3] * vo_V);
+    return surface_scaled_with(p1c_, iL_num_, vo_r_, iL_A, vo_V);
+  }
+  double surface_scaled_with(double p1c, double iL_num, double vo_r, double iL_A, double vo_V) const {
+    return (iL_A * p1c - iL_num) * (M_[0] * iL_A + M_[1] * vo_V) + (vo_V - vo_r) * p1c * (M_[2] * iL_A + M_[3] * vo_V);
   }
   // ξ ← ξ + (Fd - I) ξ + E_prev(σ̄) x_prev + E_curr(σ̄) x; NF > 0 fixes the dimension at compile
   // time, 0 uses n.
@@ -396,6 +450,7 @@ class SwitchingController {
   void publish();  // x*(p̂), h(p̂), the dither and the stall rule into next_
 
   EstimatorForm form_ = EstimatorForm::None;
+  EstimatorRealization continuous_;  // the continuous estimator (exact engine)
   int n_ = 0;     // estimator states
   double T_ = 0;  // controller period, s
   std::array<double, kMaxStates * kMaxStates> Fd_{};     // Fd - I, row-major n×n
@@ -477,6 +532,29 @@ class SwitchingController {
   int sigma_ = 0;
 };
 
+inline Vector2 SwitchingController::estimate_output(const double* xi, double iL_A, double vo_V) const {
+  double p0 = 0.0, p1 = 0.0;
+  if (select_[0] >= 0) {  // Cξ picks two states (constant and polynomial models)
+    p0 = xi[select_[0]];
+    p1 = xi[select_[1]];
+  } else {
+    for (int j = 0; j < m_; ++j) {  // Cξ = [C_p 0]: only the exo-states enter p̂
+      p0 += Cxi_[static_cast<size_t>(j)] * xi[j];
+      p1 += Cxi_[static_cast<size_t>(kMaxStates + j)] * xi[j];
+    }
+  }
+  if (feedthrough_) {  // basic form: p̂ += C_p κ x
+    p0 += Dxi_[0] * iL_A + Dxi_[1] * vo_V;
+    p1 += Dxi_[2] * iL_A + Dxi_[3] * vo_V;
+  }
+  if (iload_shift_ != 0.0) p1 = p1 + iload_shift_;
+  if (dead_fraction_ != 0.0) {  // the dead time's map (correct_dead_time)
+    p0 = p0 + ((dead_fraction_ * vo_V + v_dead_) + r_dead_ * iL_A);
+    p1 = p1 + dead_fraction_ * iL_A;
+  }
+  return {p0, p1};
+}
+
 inline void SwitchingController::estimate_from(double iL_A, double vo_V) {
   const int n = n_;
   if (!started_) {
@@ -488,23 +566,9 @@ inline void SwitchingController::estimate_from(double iL_A, double vo_V) {
   } else {
     propagate_other(n, iL_A, vo_V);
   }
-  double p0 = 0.0, p1 = 0.0;
-  if (select_[0] >= 0) {  // Cξ picks two states (constant and polynomial models)
-    p0 = xi_[static_cast<size_t>(select_[0])];
-    p1 = xi_[static_cast<size_t>(select_[1])];
-  } else {
-    for (int j = 0; j < m_; ++j) {  // Cξ = [C_p 0]: only the exo-states enter p̂
-      p0 += Cxi_[j] * xi_[j];
-      p1 += Cxi_[kMaxStates + j] * xi_[j];
-    }
-  }
-  if (feedthrough_) {  // basic form: p̂ += C_p κ x
-    p0 += Dxi_[0] * iL_A + Dxi_[1] * vo_V;
-    p1 += Dxi_[2] * iL_A + Dxi_[3] * vo_V;
-  }
-  p_hat_[0] = p0;
-  p_hat_[1] = iload_shift_ != 0.0 ? p1 + iload_shift_ : p1;
-  if (dead_fraction_ != 0.0) correct_dead_time(iL_A, vo_V);
+  const Vector2 p = estimate_output(xi_.data(), iL_A, vo_V);
+  p_hat_[0] = p(0);
+  p_hat_[1] = p(1);
   x_prev_[0] = iL_A;
   x_prev_[1] = vo_V;
 }

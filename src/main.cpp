@@ -122,6 +122,7 @@ struct SimulateArgs {
   std::optional<unsigned> seed;
   int decimation = 0;
   bool event_located = false;
+  std::optional<bd::SimEngine> engine;
   bool no_noise = false;
   bool plot = false;
   bool quiet = false;
@@ -201,6 +202,7 @@ int run_simulate(const SimulateArgs& a) {
   options.seed = a.seed;
   options.decimation = a.decimation;
   if (a.event_located) options.event_located = true;
+  options.engine = a.engine;
   if (a.no_noise) options.noise = false;
 
   const std::string dir = a.out_dir.empty() ? default_out_dir(d.config) : a.out_dir;
@@ -440,7 +442,10 @@ int main(int argc, char** argv) {
   sim_cmd->add_option_function<std::string>(
       "--decimation", [&](const std::string& v) { sim.decimation = bd::cli_input::decimation(v); },
       "Write every N-th step to the CSV (default: automatic)");
-  sim_cmd->add_flag("--event-located", sim.event_located, "Locate switching instants inside the step");
+  sim_cmd->add_flag("--event-located", sim.event_located, "Locate switching instants inside the step (--engine event-located)");
+  sim_cmd->add_option_function<std::string>(
+      "--engine", [&](const std::string& v) { sim.engine = bd::cli_input::engine(v); },
+      "fixed-step, event-located or exact (default: simulation.engine; docs/simulator.md)");
   sim_cmd->add_flag("--no-noise", sim.no_noise, "Disable measurement noise");
   sim_cmd->add_flag("--plot", sim.plot, "Draw PNG figures next to the CSV (python3-matplotlib)");
   sim_cmd->add_flag("-q,--quiet", sim.quiet, "Print nothing but errors");

@@ -213,6 +213,7 @@ nlohmann::json metrics_json(const SimResult& r) {
                       {"steps", r.steps},
                       {"switch_count", r.switch_count},
                       {"event_located", r.event_located},
+                      {"engine", to_string(r.engine)},
                       {"segments", segs}};
   if (r.pv_battery) {
     const PvBatteryMetrics& m = *r.pv_battery;

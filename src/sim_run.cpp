@@ -4,6 +4,7 @@
 #include <ostream>
 #include <set>
 
+#include "sim_exact.hpp"
 #include "sim_loop.hpp"
 #include "units.hpp"
 
@@ -104,7 +105,7 @@ RunSetup make_run_setup(const Design& design, const Scenario& sc, const SimOptio
   if (!(options.plant_Ro_ohm >= 0.0) || !std::isfinite(options.plant_Ro_ohm))
     throw ConfigError("plant_Ro", format_number(options.plant_Ro_ohm), "must be a finite number > 0 (0: Ro.nominal)");
   st.plant_Ro_ohm = options.plant_Ro_ohm > 0.0 ? options.plant_Ro_ohm : cfg.circuit.Ro_ohm.nominal;
-  ls.event_located = options.event_located.value_or(ss.event_located);
+  ls.event_located = effective_engine(design, options) != SimEngine::FixedStep;
   st.plant = options.plant_parasitics ? with_parasitics(cfg.circuit, *options.plant_parasitics) : cfg.circuit;
   const Parasitics& q = st.plant.parasitics;
   if (sc.pv_battery && !q.ideal())
@@ -165,14 +166,23 @@ void finish_result(const Design&, const Scenario& sc, const RunSetup& st, const 
   r.t_stop_s = static_cast<double>(out.steps) * st.loop.Ts_s;
   r.switch_count = out.switches;
   r.event_located = st.loop.event_located;
+  r.engine = st.loop.event_located ? SimEngine::EventLocated : SimEngine::FixedStep;
   r.segments = metrics.segments();
+}
+
+SimEngine effective_engine(const Design& design, const SimOptions& options) {
+  if (options.engine) return *options.engine;
+  if (options.event_located) return *options.event_located ? SimEngine::EventLocated : SimEngine::FixedStep;
+  return design.config.simulation.engine;
 }
 
 SimResult simulate(const Design& design, const Scenario& scenario, const SimOptions& options,
                    const SampleSink& sink) {
+  const SimEngine engine = effective_engine(design, options);
+  if (engine == SimEngine::Exact) return simulate_exact(design, scenario, options, sink);
   SwitchingController ctrl(design, scenario.estimator ? SwitchingController::configured_form(design)
                                                       : EstimatorForm::None);
-  if (options.event_located.value_or(design.config.simulation.event_located)) {
+  if (engine == SimEngine::EventLocated) {
     if (ctrl.multirate()) {  // the config refuses the pair; a CLI override must too
       SimResult r;
       r.status = SimStatus::Unsupported;

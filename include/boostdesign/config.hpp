@@ -122,10 +122,18 @@ struct NoiseSettings {
   unsigned seed = defaults::kNoiseSeed;
 };
 
+// The simulator's engine (docs/simulator.md): fixed steps of Ts with a sampled comparator; the
+// same steps with the comparator's crossings located inside them (continuous comparator); the
+// exact event-driven engine (continuous comparator and estimator, no time grid).
+enum class SimEngine { FixedStep, EventLocated, Exact };
+const char* to_string(SimEngine e);
+
 struct SimulationSettings {
   double Ts_s = 0.0;            // simulation step (default: the largest divisor of the control period ≤ 1/(100 fs))
   double controller_period_s = 0.0;  // controller sample period = 1 / firmware.f_ctrl (default Ts)
-  bool event_located = false;   // locate switching instants inside the step
+  bool sampled_controller = false;   // a control rate was given (firmware.f_ctrl or simulation.controller_period)
+  SimEngine engine = SimEngine::FixedStep;  // simulation.engine
+  bool event_located = false;   // the comparator is continuous: engine event-located or exact
   bool h_scheduled = true;      // controller updates h from p̂ via the schedule
   bool has_initial_state = false;  // false: "power-up" (iL = 0, vo = vin at the start)
   double iL0_A = 0.0;           // initial state (default power-up: iL = 0, vo = vin.nominal)

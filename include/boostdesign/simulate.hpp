@@ -79,7 +79,8 @@ struct SimResult {
   double t_stop_s = 0;           // reached
   long steps = 0;                // plant steps taken
   long switch_count = 0;         // total switch events
-  bool event_located = false;
+  bool event_located = false;    // the comparator was continuous (engine event-located or exact)
+  SimEngine engine = SimEngine::FixedStep;
   std::vector<SegmentMetrics> segments;
   std::optional<PvBatteryMetrics> pv_battery;
 };
@@ -88,7 +89,8 @@ struct SimOptions {
   double t_end_s = 0;               // > 0 overrides the scenario's horizon
   std::optional<unsigned> seed;     // overrides simulation.noise.seed
   std::optional<bool> noise;        // false: no measurement noise whatever the config says
-  std::optional<bool> event_located;  // overrides simulation.event_located
+  std::optional<bool> event_located;  // overrides simulation.event_located (true: engine event-located)
+  std::optional<SimEngine> engine;    // overrides simulation.engine and event_located
   int decimation = 0;               // > 0 overrides simulation.decimation
   // > 0: the plant's load resistance, Ω (validation's Ro corners); the controller keeps its
   // design value, circuit.Ro.nominal. 0: the nominal Ro.
@@ -147,7 +149,11 @@ class CsvWriter {
 SimResult simulate_to_csv(const Design& design, const Scenario& scenario, std::ostream& out,
                           const SimOptions& options = {});
 
-// {"scenario", "status", "message", "t_end", "t_stop", "steps", "switch_count", "event_located",
+// The engine a run uses: options.engine, else options.event_located (true: event-located), else
+// simulation.engine.
+SimEngine effective_engine(const Design& design, const SimOptions& options);
+
+// {"scenario", "status", "message", "t_end", "t_stop", "steps", "switch_count", "event_located", "engine",
 //  "segments": [{t_start, t_end, vo_mean, vo_error, vo_ripple_pp, iL_mean, fs_avg, settling_time,
 //  p1_hat_error, p2_hat_error, switch_count, settled, t_window_start, vin_mean, iload_mean,
 //  vo_peak, vo_min, iL_peak}],

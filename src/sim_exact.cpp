@@ -1,0 +1,798 @@
+// The exact event-driven engine (simulation.engine = "exact", docs/simulator.md "Exact engine"):
+// the plant and the continuous estimator of one mode form one linear system w' = A w + c, which
+// the engine carries from event to event on its power series (truncated below double rounding,
+// so the flow is exact to rounding, as the closed form would be), locating the comparator's and
+// the diodes' events on it by safeguarded root-finding, and integrating the metrics over every
+// piece exactly. No time grid: the pieces end at events, at scenario and output instants, and
+// where the series would need more than ExactModes<2>::kMaxTerms terms.
+#include "sim_exact.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include "sim_loop.hpp"
+#include "units.hpp"
+
+namespace boostdesign {
+
+namespace {
+
+constexpr int kMaxW = 2 + SwitchingController::kMaxStates;
+constexpr int kMaxTerms = ExactModes<2>::kMaxTerms;
+
+[[noreturn]] void refuse(const std::string& what, const std::string& rule) {
+  throw ConfigError("simulation.engine", "exact", what + ": " + rule);
+}
+
+// Osborne's balancing of |A| (a few sweeps): the ∞-norm of D⁻¹ A D bounds the series' terms in
+// the scaled state, so the truncation is judged where the state's components are comparable.
+double balanced_norm(const Eigen::MatrixXd& A) {
+  const Eigen::Index n = A.rows();
+  Eigen::VectorXd d = Eigen::VectorXd::Ones(n);
+  for (int sweep = 0; sweep < 20; ++sweep) {
+    bool changed = false;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      double r = 0.0, c = 0.0;
+      for (Eigen::Index j = 0; j < n; ++j)
+        if (j != i) {
+          r += std::fabs(A(i, j)) * d(j) / d(i);
+          c += std::fabs(A(j, i)) * d(i) / d(j);
+        }
+      if (r > 0.0 && c > 0.0) {
+        const double f = std::sqrt(r / c);
+        if (f < 0.9 || f > 1.1) {
+          d(i) *= f;
+          changed = true;
+        }
+      }
+    }
+    if (!changed) break;
+  }
+  double norm = 0.0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    double row = 0.0;
+    for (Eigen::Index j = 0; j < n; ++j) row += std::fabs(A(i, j)) * d(j) / d(i);
+    norm = std::max(norm, row);
+  }
+  return norm;
+}
+
+// Piecewise-constant profile (ramps refused before the run): the value right of t.
+struct StepProfile {
+  std::vector<double> t, v;
+  double value_at(double t_s) const {
+    size_t i = 0;
+    while (i + 1 < t.size() && t[i + 1] <= t_s) ++i;
+    return v[i];
+  }
+};
+StepProfile step_profile(const Profile& p, const std::string& channel) {
+  StepProfile s;
+  for (const ProfilePoint& pt : p.points) {
+    if (pt.ramp)
+      refuse("a ramp in the " + channel + " profile at t = " + format_number(pt.t_s) + " s",
+             "the exact engine runs piecewise-constant profiles (use engine \"event-located\")");
+    if (s.t.empty() && pt.t_s > 0.0) {
+      s.t.push_back(0.0);
+      s.v.push_back(pt.value);
+    }
+    s.t.push_back(pt.t_s);
+    s.v.push_back(pt.value);
+  }
+  if (s.t.empty()) {
+    s.t.push_back(0.0);
+    s.v.push_back(0.0);
+  }
+  return s;
+}
+
+// Per-segment metrics in continuous time, with the definitions of MetricsAccumulator (the same
+// windows, blocks of whole cycles for the settling time, extremes) but exact integrals.
+class ExactMetrics {
+ public:
+  ExactMetrics(std::vector<double> bounds, double t_end, double vo_ref, double fs_target_Hz, double steady_fraction,
+               double settling_floor_rel)
+      : bounds_(std::move(bounds)), t_end_(t_end), vo_ref_(vo_ref), period_(1.0 / fs_target_Hz),
+        steady_fraction_(steady_fraction), floor_rel_(settling_floor_rel) {
+    block_mean_.reserve(4096);
+    block_end_.reserve(4096);
+    block_len_.reserve(4096);
+  }
+  // The next instant at which the metrics need a piece to end (segment or window start).
+  double next_boundary() const { return next_; }
+  void at_boundary(double t, long switches) {
+    if (seg_ < bounds_.size() && t >= bounds_[seg_]) start_segment(t, switches);
+    if (!in_window_ && t >= window_start_) {
+      close_block(t);
+      in_window_ = true;
+      w_switches0_ = switches;
+    }
+    update_next();
+  }
+  // One piece of length dt with the means of vo, iL, p̂, p over it and the extremes of vo and |iL|.
+  void add(double dt, double vo_mean, double iL_mean, double p1_hat, double p2_hat, double p1, double p2,
+           double vo_lo, double vo_hi, double iL_abs_hi) {
+    blk_.t += dt;
+    blk_.vo += vo_mean * dt;
+    seg_vo_max_ = std::max(seg_vo_max_, vo_hi);
+    seg_vo_min_ = std::min(seg_vo_min_, vo_lo);
+    seg_iL_max_ = std::max(seg_iL_max_, iL_abs_hi);
+    if (in_window_) {
+      w_.t += dt;
+      w_.vo += vo_mean * dt;
+      w_.iL += iL_mean * dt;
+      w_.p1_hat += p1_hat * dt;
+      w_.p2_hat += p2_hat * dt;
+      w_.p1 += p1 * dt;
+      w_.p2 += p2 * dt;
+      w_vo_max_ = std::max(w_vo_max_, vo_hi);
+      w_vo_min_ = std::min(w_vo_min_, vo_lo);
+    }
+  }
+  // After a piece ending at t: a 0→1 switch there (rose) closes a block of ≥ 10 target periods;
+  // any block reaching 20 periods closes.
+  void after_piece(double t, bool rose) {
+    if ((rose && blk_.t >= 10.0 * period_ * block_scale_) || blk_.t >= 20.0 * period_ * block_scale_)
+      close_block(t);
+  }
+  void finish(double t_stop, long switches) {
+    if (open_) close_segment(t_stop, switches);
+  }
+  const std::vector<SegmentMetrics>& segments() const { return done_; }
+
+ private:
+  struct Sums {
+    double t = 0, vo = 0, iL = 0, p1_hat = 0, p2_hat = 0, p1 = 0, p2 = 0;
+  };
+  void update_next() {
+    const double seg_next = seg_ < bounds_.size() ? bounds_[seg_] : HUGE_VAL;
+    next_ = (!in_window_ && window_start_ < seg_next) ? window_start_ : seg_next;
+  }
+  void start_segment(double t, long switches) {
+    if (open_) close_segment(t, switches);
+    t0_ = t;
+    t1_ = seg_ + 1 < bounds_.size() ? bounds_[seg_ + 1] : t_end_;
+    ++seg_;
+    window_start_ = t1_ - steady_fraction_ * (t1_ - t0_);
+    cur_ = SegmentMetrics{};
+    cur_.t_start = t0_;
+    cur_.t_window_start = window_start_;
+    block_mean_.clear();
+    block_end_.clear();
+    block_len_.clear();
+    block_scale_ = 1.0;
+    blk_ = Sums{};
+    w_ = Sums{};
+    w_vo_max_ = seg_vo_max_ = -HUGE_VAL;
+    w_vo_min_ = seg_vo_min_ = HUGE_VAL;
+    seg_iL_max_ = 0.0;
+    in_window_ = false;
+    seg_switches0_ = switches;
+    open_ = true;
+  }
+  void close_block(double t) {
+    if (!(blk_.t > 0.0)) return;
+    block_mean_.push_back(blk_.vo / blk_.t);
+    block_end_.push_back(t);
+    block_len_.push_back(blk_.t);
+    blk_ = Sums{};
+    if (block_mean_.size() >= 4096) {  // merge neighbours (memory bounded, as MetricsAccumulator)
+      size_t j = 0;
+      for (size_t i = 0; i + 1 < block_mean_.size(); i += 2, ++j) {
+        const double len = block_len_[i] + block_len_[i + 1];
+        block_mean_[j] = (block_mean_[i] * block_len_[i] + block_mean_[i + 1] * block_len_[i + 1]) / len;
+        block_end_[j] = block_end_[i + 1];
+        block_len_[j] = len;
+      }
+      block_mean_.resize(j);
+      block_end_.resize(j);
+      block_len_.resize(j);
+      block_scale_ *= 2.0;
+    }
+  }
+  void close_segment(double t_stop, long switches) {
+    close_block(t_stop);
+    cur_.t_end = t_stop;
+    cur_.switch_count = switches - seg_switches0_;
+    const bool any = seg_vo_max_ >= seg_vo_min_;
+    cur_.vo_peak = any ? seg_vo_max_ : NAN;
+    cur_.vo_min = any ? seg_vo_min_ : NAN;
+    cur_.iL_peak = any ? seg_iL_max_ : NAN;
+    if (in_window_ && w_.t > 0.0) {
+      const double T = w_.t;
+      cur_.vo_mean = w_.vo / T;
+      cur_.vo_error = cur_.vo_mean - vo_ref_;
+      cur_.vo_ripple_pp = w_vo_max_ - w_vo_min_;
+      cur_.iL_mean = w_.iL / T;
+      cur_.fs_avg = static_cast<double>(switches - w_switches0_) / (2.0 * T);
+      cur_.p1_hat_error = (w_.p1_hat - w_.p1) / T;
+      cur_.p2_hat_error = (w_.p2_hat - w_.p2) / T;
+      cur_.vin_mean = w_.p1 / T;
+      cur_.iload_mean = w_.p2 / T;
+      // The settling rule of MetricsAccumulator::close_segment on the blocks' cycle averages.
+      size_t n_blocks = block_mean_.size();
+      if (n_blocks > 1 && block_len_[n_blocks - 1] < 10.0 * period_ * block_scale_ * (1.0 - 1e-9)) --n_blocks;
+      double max_dev = 0.0, window_sq = 0.0;
+      long window_blocks = 0;
+      for (size_t i = 0; i < n_blocks; ++i) {
+        const double dev = std::fabs(block_mean_[i] - cur_.vo_mean);
+        max_dev = std::max(max_dev, dev);
+        if (block_end_[i] - block_len_[i] >= window_start_ * (1.0 - 1e-12)) {
+          window_sq += dev * dev;
+          ++window_blocks;
+        }
+      }
+      const double window_std = window_blocks > 1 ? std::sqrt(window_sq / static_cast<double>(window_blocks)) : 0.0;
+      const double band = std::max({0.02 * max_dev, floor_rel_ * vo_ref_, std::min(3.0 * window_std, 0.1 * max_dev)});
+      double last_out = t0_;
+      for (size_t i = 0; i < n_blocks; ++i)
+        if (std::fabs(block_mean_[i] - cur_.vo_mean) > band) last_out = block_end_[i];
+      cur_.settling_time = last_out - t0_;
+      cur_.settled = last_out <= window_start_;
+    } else {
+      cur_.vo_mean = cur_.vo_error = cur_.vo_ripple_pp = cur_.iL_mean = cur_.fs_avg = NAN;
+      cur_.p1_hat_error = cur_.p2_hat_error = cur_.vin_mean = cur_.iload_mean = NAN;
+      cur_.settling_time = NAN;
+      cur_.settled = false;
+    }
+    done_.push_back(cur_);
+    open_ = false;
+  }
+
+  std::vector<double> bounds_;
+  double t_end_, vo_ref_, period_, steady_fraction_, floor_rel_;
+  size_t seg_ = 0;
+  bool open_ = false, in_window_ = false;
+  double t0_ = 0, t1_ = 0, window_start_ = 0, next_ = 0, block_scale_ = 1.0;
+  long seg_switches0_ = 0, w_switches0_ = 0;
+  SegmentMetrics cur_;
+  Sums blk_, w_;
+  double w_vo_max_ = -HUGE_VAL, w_vo_min_ = HUGE_VAL, seg_vo_max_ = -HUGE_VAL, seg_vo_min_ = HUGE_VAL, seg_iL_max_ = 0;
+  std::vector<double> block_mean_, block_end_, block_len_;
+  std::vector<SegmentMetrics> done_;
+};
+
+// Illinois (modified regula falsi) for the first τ in (lo, hi] with f(τ) ≥ 0, given f(lo) < 0 ≤
+// f(hi); returns the right end of the final bracket, width ≤ tol.
+template <class F>
+double illinois(F&& f, double lo, double hi, double flo, double fhi, double tol) {
+  int side = 0;
+  for (int it = 0; it < 100 && hi - lo > tol; ++it) {
+    const double tau = (fhi - flo > 0.0) ? lo + (hi - lo) * (-flo) / (fhi - flo) : 0.5 * (lo + hi);
+    const double t = (tau > lo && tau < hi) ? tau : 0.5 * (lo + hi);
+    const double v = f(t);
+    if (v >= 0.0) {
+      hi = t;
+      fhi = v;
+      if (side == 1) flo *= 0.5;
+      side = 1;
+      if (v == 0.0) break;
+    } else {
+      lo = t;
+      flo = v;
+      if (side == -1) fhi *= 0.5;
+      side = -1;
+    }
+  }
+  return hi;
+}
+
+// The engine for a joint state of NW components (2: the plant alone, p̂ fixed; Dynamic: the
+// plant and the estimator, at most kMaxW).
+// The largest ρ = ‖A‖ τ for which J series terms are exact to rounding (series_terms), J = 1 …
+// kMaxTerms: the term count of a piece is then a short table scan.
+struct TermTable {
+  double rho_max[kMaxTerms + 1] = {};
+  TermTable() {
+    for (int J = 1; J <= kMaxTerms; ++J) {
+      double lo = 0.0, hi = 4.0;  // bisection on series_terms(ρ) ≤ J
+      for (int it = 0; it < 60; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        const int need = series_terms(mid);
+        if (need >= 0 && need <= J) lo = mid;
+        else hi = mid;
+      }
+      rho_max[J] = lo;
+    }
+  }
+  int terms(double rho) const {
+    for (int J = 1; J < kMaxTerms; ++J)
+      if (rho <= rho_max[J]) return J;
+    return kMaxTerms;
+  }
+};
+
+// The engine for a joint state of NW components: 2 (the plant alone, p̂ fixed), 6 (the plant and
+// the constant model's four estimator states) or Dynamic (any estimator, at most kMaxW).
+template <int NW>
+class ExactEngine {
+ public:
+  static constexpr int kMax = NW == Eigen::Dynamic ? kMaxW : NW;
+  using VecW = Eigen::Matrix<double, NW, 1, 0, kMax, 1>;
+  using MatW = Eigen::Matrix<double, NW, NW, 0, kMax, kMax>;
+  using MatWU = Eigen::Matrix<double, NW, 2, 0, kMax, 2>;
+  using RowP = Eigen::Matrix<double, 2, NW, 0, 2, kMax>;
+  // What the events and metrics read of w: (iL, vC), and p̂ with an estimator.
+  using Proj = std::conditional_t<NW == 2, Eigen::Vector2d, Eigen::Vector4d>;
+
+  struct Key {  // one plant mode with one comparator σ
+    bool built = false;
+    MatW A;
+    MatWU B;    // input u = p = [vin, iLoad]
+    VecW f;
+    RowP Hp;    // p̂ = Hp w + Jp u + jp (estimator)
+    Eigen::Matrix2d Jp = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d jp = Eigen::Vector2d::Zero();
+    Eigen::Vector2d dvo = Eigen::Vector2d::Zero();  // vo = dvo·x + (terms in u): the output equation's slope
+    double norm = 0;  // balanced ∞-norm of A, 1/s
+  };
+
+  ExactEngine(const SwitchingController& ctrl, const ExactModes<2>& modes, const PlantOutput& po, int n)
+      : ctrl_(ctrl), modes_(modes), po_(po), n_(n), dim_(NW == Eigen::Dynamic ? 2 + n : NW) {
+    for (int j = 1; j <= kMaxTerms + 1; ++j) inv_[j] = 1.0 / j;
+  }
+
+  int dim() const { return dim_; }
+  bool estimator() const { return n_ > 0; }
+
+  const Key& key(int mode, int sigma) {
+    Key& k = keys_[mode * 2 + sigma];
+    if (!k.built) build(k, mode, sigma);
+    return k;
+  }
+
+  // Series of w(τ) from w with the constant drive c = B u + f: d_0 = w, d_1 = A w + c,
+  // d_j = A d_{j-1} / j, exact to rounding for τ ≤ span; and its projection on (iL, vC, p̂).
+  void series(const Key& k, const VecW& w, const Eigen::Vector2d& u, double span) {
+    J_ = terms_.terms(k.norm * span);
+    d_[0] = w;
+    d_[1].noalias() = k.A * w;
+    d_[1].noalias() += k.B * u;
+    d_[1] += k.f;
+    for (int j = 2; j <= J_; ++j) {
+      d_[j].noalias() = k.A * d_[j - 1];
+      d_[j] *= inv_[j];
+    }
+    if constexpr (NW == 2) {
+      for (int j = 0; j <= J_; ++j) proj_[j] = d_[j];
+    } else {
+      for (int j = 0; j <= J_; ++j) {
+        proj_[j].template head<2>() = d_[j].template head<2>();
+        proj_[j].template tail<2>().noalias() = k.Hp * d_[j];
+      }
+      proj_[0].template tail<2>() += k.Jp * u + k.jp;
+    }
+  }
+  VecW eval(double tau) const {
+    VecW v = d_[J_];
+    for (int j = J_ - 1; j >= 0; --j) v = d_[j] + tau * v;
+    return v;
+  }
+  // (iL, vC) and, with an estimator, (p̂1, p̂2) at τ.
+  Proj eval_proj(double tau) const {
+    Proj v = proj_[J_];
+    for (int j = J_ - 1; j >= 0; --j) v = proj_[j] + tau * v;
+    return v;
+  }
+  // d(iL, vC)/dτ at τ.
+  Eigen::Vector2d eval_dx(double tau) const {
+    Eigen::Vector2d v = J_ * proj_[J_].template head<2>();
+    for (int j = J_ - 1; j >= 1; --j) v = j * proj_[j].template head<2>() + tau * v;
+    return v;
+  }
+  // ∫_0^τ (iL, vC, p̂) dt / τ = Σ proj_j τ^j / (j + 1).
+  Proj mean_proj(double tau) const {
+    Proj v = proj_[J_] * inv_[J_ + 1];
+    for (int j = J_ - 1; j >= 0; --j) v = proj_[j] * inv_[j + 1] + tau * v;
+    return v;
+  }
+  double max_series_span(const Key& k) const {
+    return k.norm > 0.0 ? terms_.rho_max[kMaxTerms - 10] / k.norm : HUGE_VAL;
+  }
+
+ private:
+  // Estimator input y = (iL, z) as an affine map of the plant state and u in (mode, σ): the
+  // controller's own estimator_input probed at unit vectors (it is affine in them).
+  struct Affine2 {
+    Eigen::Matrix2d Cx = Eigen::Matrix2d::Zero(), Du = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d e = Eigen::Vector2d::Zero();
+  };
+  Affine2 estimator_input_map(int mode, int sigma) const {
+    auto y = [&](const Eigen::Vector2d& x, const Eigen::Vector2d& u) {
+      return ctrl_.estimator_input(x(0), po_.vo(x, mode, u), sigma);
+    };
+    Affine2 m;
+    const Eigen::Vector2d z = Eigen::Vector2d::Zero();
+    m.e = y(z, z);
+    for (int i = 0; i < 2; ++i) {
+      m.Cx.col(i) = y(Eigen::Vector2d::Unit(i), z) - m.e;
+      m.Du.col(i) = y(z, Eigen::Vector2d::Unit(i)) - m.e;
+    }
+    return m;
+  }
+
+  void build(Key& k, int mode, int sigma) const {
+    const int N = dim_;
+    k.A = MatW::Zero(N, N);
+    k.B = MatWU::Zero(N, 2);
+    k.f = VecW::Zero(N);
+    k.Hp = RowP::Zero(2, N);
+    k.A.template topLeftCorner<2, 2>() = modes_.A(mode);
+    k.B.template topRows<2>() = modes_.B(mode);
+    k.f.template head<2>() = modes_.f(mode);
+    const Eigen::Vector2d z = Eigen::Vector2d::Zero();
+    const double vo0 = po_.vo(z, mode, z);
+    k.dvo << po_.vo(Eigen::Vector2d::Unit(0), mode, z) - vo0, po_.vo(Eigen::Vector2d::Unit(1), mode, z) - vo0;
+    if (n_ > 0) {
+      const EstimatorRealization& e = ctrl_.continuous_estimator();
+      const bool dcm = mode == kModeDcm && sigma == 0 && e.dcm;
+      const Eigen::MatrixXd& F = dcm ? e.F_dcm : e.F;
+      const Eigen::MatrixXd& Bs = dcm ? e.B_dcm : (sigma ? e.B1 : e.B0);
+      const Affine2 y = estimator_input_map(mode, sigma);
+      k.A.block(2, 2, n_, n_) = F;
+      k.A.block(2, 0, n_, 2) = Bs * y.Cx;
+      k.B.block(2, 0, n_, 2) = Bs * y.Du;
+      k.f.segment(2, n_) = Bs * y.e;
+      // p̂ = P_ξ ξ + P_y y + p_0, probed on output_estimate (affine in ξ and y).
+      double xi[SwitchingController::kMaxStates] = {};
+      const Eigen::Vector2d p0 = ctrl_.output_estimate(xi, z);
+      Eigen::Matrix<double, 2, Eigen::Dynamic> Pxi(2, n_);
+      for (int i = 0; i < n_; ++i) {
+        xi[i] = 1.0;
+        Pxi.col(i) = ctrl_.output_estimate(xi, z) - p0;
+        xi[i] = 0.0;
+      }
+      Eigen::Matrix2d Py;
+      for (int i = 0; i < 2; ++i) Py.col(i) = ctrl_.output_estimate(xi, Eigen::Vector2d::Unit(i)) - p0;
+      k.Hp.block(0, 0, 2, 2) = Py * y.Cx;
+      k.Hp.block(0, 2, 2, n_) = Pxi;
+      k.Jp = Py * y.Du;
+      k.jp = Py * y.e + p0;
+    }
+    k.norm = balanced_norm(Eigen::MatrixXd(k.A));
+    k.built = true;
+  }
+
+  const SwitchingController& ctrl_;
+  const ExactModes<2>& modes_;
+  const PlantOutput& po_;
+  int n_;
+  int dim_;
+  TermTable terms_;
+  Key keys_[2 * ExactModes<2>::kMaxModes];
+  std::array<VecW, kMaxTerms + 1> d_;
+  std::array<Proj, kMaxTerms + 1> proj_;
+
+ public:
+  const Proj& start() const { return proj_[0]; }                                // (iL, vC, p̂) at τ = 0
+  Eigen::Vector2d start_slope() const { return proj_[1].template head<2>(); }  // d(iL, vC)/dτ at 0
+  int J_ = 1;
+  double inv_[kMaxTerms + 2] = {};
+};
+
+struct RunState {
+  double t = 0;
+  int sigma = 0, mode = kModeOff;
+  bool band = false;          // the hysteresis band in use (false: stalled, h = 0)
+  double stall_at = HUGE_VAL; // when the band drops (no switch for stall_samples samples)
+  double dead_end = -1.0;     // end of the running dead time (≤ 0: none)
+  long switches = 0, pieces = 0;
+};
+
+template <int NW>
+SimResult run_exact(SwitchingController& ctrl, const Design& design, const Scenario& sc, const SimOptions& options,
+                    const RunSetup& st, const SampleSink& sink) {
+  using Engine = ExactEngine<NW>;
+  using VecW = typename Engine::VecW;
+  using Key = typename Engine::Key;
+  using Proj = typename Engine::Proj;
+  const bool estimator = ctrl.form() != EstimatorForm::None;
+  const int n = estimator ? ctrl.estimator_states() : 0;
+  const ExactModes<2> modes = converter_modes(st.plant, st.loop.Ts_s, st.plant_Ro_ohm);
+  const PlantOutput& po = st.loop.plant;
+  Engine eng(ctrl, modes, po, n);
+  const int N = eng.dim();
+
+  const StepProfile vin = step_profile(sc.vin, "vin"), iload = step_profile(sc.iload, "iload");
+  std::vector<double> changes;
+  for (const StepProfile* p : {&vin, &iload})
+    for (double t : p->t)
+      if (t > 0.0) changes.push_back(t);
+  std::sort(changes.begin(), changes.end());
+  changes.erase(std::unique(changes.begin(), changes.end()), changes.end());
+  size_t change_i = 0;
+  auto u_at = [&](double t) { return Eigen::Vector2d(vin.value_at(t), iload.value_at(t)); };
+
+  const double t_end = st.t_end_s;
+  std::vector<double> bounds = {0.0};
+  for (double e : sc.events_s)
+    if (e > 0.0 && e < t_end) bounds.push_back(e);
+  std::sort(bounds.begin(), bounds.end());
+  bounds.erase(std::unique(bounds.begin(), bounds.end()), bounds.end());
+  ExactMetrics metrics(bounds, t_end, design.config.circuit.vo_ref_V, design.fs_target_Hz, options.steady_fraction,
+                       options.settling_floor_rel);
+  const double stall_time = static_cast<double>(ctrl.stall_samples() + 1) * ctrl.period_s();
+  // Output rows at the step engines' instants k·decimation·Ts, evaluated inside the pieces.
+  const long dec = std::max(1L, st.loop.decimation);
+  const double out_period = static_cast<double>(dec) * st.loop.Ts_s;
+  const long n_out = (st.loop.n_steps + dec - 1) / dec;
+  long out_k = 0;
+  const double guard_window = options.guard_window_periods / design.fs_target_Hz;
+  const long guard_max = st.loop.guard_max_switches;
+  double guard_t0 = 0.0;
+  long guard_switches = 0;
+  const double min_probe = 1e-3 / design.fs_target_Hz;
+
+  RunState rs;
+  VecW w = VecW::Zero(N);
+  w(0) = st.x0(0);
+  w(1) = st.x0(1);
+  Eigen::Vector2d u = u_at(0.0);
+  rs.mode = po.diode && w(0) <= 0.0 ? kModeDcm : kModeOff;
+  ctrl.init(st.loop.p1_guess, st.loop.p2_guess);
+  if constexpr (NW != 2) {  // the estimator starts from the first measurement
+    const Eigen::Vector2d x0 = w.template head<2>();
+    const Eigen::Vector2d y0 = ctrl.estimator_input(x0(0), po.vo(x0, rs.mode, u), 0);
+    double xi[SwitchingController::kMaxStates] = {};
+    ctrl.initial_estimator_state(y0, xi);
+    for (int i = 0; i < n; ++i) w(2 + i) = xi[i];
+  }
+  // p̂ fixed (no estimator): x* and h once.
+  const Eigen::Vector2d p_known = ctrl.known_parameters();
+  const SwitchingController::Equilibrium q_known = ctrl.equilibrium_at(p_known(0), p_known(1));
+  auto p_of = [&](const Key& k, const VecW& wv) -> Eigen::Vector2d {
+    if (!estimator) return p_known;
+    return k.Hp * wv + k.Jp * u + k.jp;
+  };
+  // The comparator's event function at (iL, vC, p̂) of a projection.
+  auto condition = [&](const Key& k, const Proj& v, int sigma, double vo_u) {
+    const Eigen::Vector2d x = v.template head<2>();
+    const double vo = k.dvo.dot(x) + vo_u;
+    if constexpr (NW == 2) return ctrl.switch_condition_with(q_known, p_known(1), x(0), vo, sigma, rs.band);
+    else return ctrl.switch_condition_at(v(2), v(3), x(0), vo, sigma, rs.band);
+  };
+  auto project = [&](const Key& k, const VecW& wv) {
+    Proj v;
+    v.template head<2>() = wv.template head<2>();
+    if constexpr (NW != 2) v.template tail<2>() = p_of(k, wv);
+    return v;
+  };
+  // The first decision has no band (the stall count starts full): σ = 1 where s ≤ 0.
+  if (condition(eng.key(rs.mode, 0), project(eng.key(rs.mode, 0), w), 0, po.vo(Eigen::Vector2d::Zero(), rs.mode, u)) >= 0.0) {
+    rs.sigma = 1;
+    rs.mode = po.mode_at_switch(1, w(0));
+    if (po.t_dead_s > 0.0) rs.dead_end = po.t_dead_s;
+  }
+  SimResult result;
+  result.scenario = sc.name;
+  result.t_end_s = t_end;
+  result.event_located = true;
+  result.engine = SimEngine::Exact;
+  double last_duration[2] = {0.25 / design.fs_target_Hz, 0.25 / design.fs_target_Hz};
+  double mode_started = 0.0;
+  int zero_pieces = 0;
+  metrics.at_boundary(0.0, 0);
+
+  auto emit = [&](const Key& k, const Proj& v, double t) {
+    const Eigen::Vector2d x = v.template head<2>();
+    Eigen::Vector2d p = p_known;
+    if constexpr (NW != 2) p = v.template tail<2>();
+    Sample s;
+    s.t_s = t;
+    s.iL_A = x(0);
+    s.vo_V = k.dvo.dot(x) + po.vo(Eigen::Vector2d::Zero(), rs.mode, u);
+    s.vin_V = u(0);
+    s.iload_A = u(1);
+    s.sigma = rs.sigma;
+    s.p1_hat_V = p(0);
+    s.p2_hat_A = p(1);
+    s.s = ctrl.surface_at_estimate(p(0), p(1), x(0), s.vo_V, rs.sigma);
+    s.h = ctrl.width_at(p(0), p(1));
+    s.irradiance_W_m2 = s.v_pv_V = s.i_pv_A = s.i_bat_A = s.v_bat_V = s.soc = NAN;
+    sink(s);
+  };
+  auto stop = [&](SimStatus status, const std::string& msg) {
+    result.status = status;
+    result.message = msg;
+  };
+
+  while (rs.t < t_end) {
+    if ((rs.pieces & 0xFFF) == 0 && interrupt_signal() != 0) {
+      stop(SimStatus::Interrupted, "interrupted by signal " + std::to_string(interrupt_signal()) + " at t = " +
+                                       std::to_string(rs.t) + " s");
+      break;
+    }
+    const Key& k = eng.key(rs.mode, rs.sigma);
+    // The piece's end: the earliest timed instant (profile change, metrics boundary, dead time's
+    // end, the band's drop, the series' reach).
+    double t_next = std::min(t_end, change_i < changes.size() ? changes[change_i] : HUGE_VAL);
+    t_next = std::min(t_next, metrics.next_boundary());
+    if (rs.dead_end > rs.t) t_next = std::min(t_next, rs.dead_end);
+    if (rs.band) t_next = std::min(t_next, rs.stall_at);
+    // The phase is expected to end after the last time spent in this σ (the rest of it, or half the
+    // time spent so far when it runs long: a stalled phase is crossed in geometrically growing
+    // pieces); the series is built for 1.5 times that, so that its terms are few.
+    const double elapsed = rs.t - mode_started;
+    const double expect =
+        std::max({last_duration[rs.sigma] - elapsed, 0.5 * elapsed, 0.25 * last_duration[rs.sigma], min_probe});
+    t_next = std::min(t_next, rs.t + std::min(eng.max_series_span(k), 1.5 * expect));
+    const double span = std::max(t_next - rs.t, 0.0);
+    eng.series(k, w, u, span);
+    const double vo_u = po.vo(Eigen::Vector2d::Zero(), rs.mode, u);
+    // State events inside the piece: the comparator leaving σ, a diode changing state. Probed at
+    // half the last time spent in this σ, at that time itself, then in quarters of it (a crossing
+    // that enters and leaves the band within one probe interval is not seen), then located by
+    // Illinois inside the bracket.
+    auto g = [&](double tau) { return condition(k, eng.eval_proj(tau), rs.sigma, vo_u); };
+    const bool diode_events = po.events && rs.mode != kModeOn;
+    auto e_diode = [&](double tau) {
+      const Proj v = eng.eval_proj(tau);
+      return po.diode_event(Eigen::Vector2d(v.template head<2>()), rs.mode, u);
+    };
+    double lo = 0.0, g_lo = condition(k, eng.start(), rs.sigma, vo_u);
+    double d_lo = diode_events ? po.diode_event(Eigen::Vector2d(eng.start().template head<2>()), rs.mode, u) : -1.0;
+    double tau_event = span;
+    int kind = 0;  // 0: none, 1: comparator, 2: diode
+    if (g_lo >= 0.0 || d_lo > 0.0) {
+      tau_event = 0.0;
+      kind = g_lo >= 0.0 ? 1 : 2;
+    } else {
+      for (int probe = 0; lo < span; ++probe) {
+        const double step = probe == 0 ? 0.5 * expect : (probe == 1 ? 0.5 * expect : 0.25 * expect);
+        const double hi = std::min(span, lo + step);
+        const double g_hi = g(hi);
+        const double d_hi = diode_events ? e_diode(hi) : -1.0;
+        if (g_hi >= 0.0 || d_hi > 0.0) {
+          const double tol = 1e-10 * hi;
+          const double t_c = g_hi >= 0.0 ? illinois(g, lo, hi, g_lo, g_hi, tol) : HUGE_VAL;
+          const double t_d = d_hi > 0.0 ? illinois(e_diode, lo, hi, d_lo, d_hi, tol) : HUGE_VAL;
+          kind = t_c <= t_d ? 1 : 2;
+          tau_event = std::min(t_c, t_d);
+          break;
+        }
+        lo = hi;
+        g_lo = g_hi;
+        d_lo = d_hi;
+      }
+    }
+    const double t_piece_end = kind == 0 ? t_next : rs.t + tau_event;
+    // Output rows inside the piece.
+    if (sink)
+      while (out_k < n_out && static_cast<double>(out_k) * out_period < t_piece_end) {
+        const double t_row = static_cast<double>(out_k) * out_period;
+        emit(k, eng.eval_proj(std::max(t_row - rs.t, 0.0)), t_row);
+        ++out_k;
+      }
+    // Metrics over [0, τ]: exact means; extremes of vo and iL at the ends or where their
+    // derivative changes sign inside.
+    if (tau_event > 0.0) {
+      const Proj m = eng.mean_proj(tau_event);
+      const Proj v1 = eng.eval_proj(tau_event);
+      const Proj& v0 = eng.start();
+      const double vo0 = k.dvo.dot(v0.template head<2>()) + vo_u, vo1 = k.dvo.dot(v1.template head<2>()) + vo_u;
+      double vo_lo = std::min(vo0, vo1), vo_hi = std::max(vo0, vo1);
+      double iL_hi = std::max(std::fabs(v0(0)), std::fabs(v1(0)));
+      const Eigen::Vector2d dx0 = eng.start_slope(), dx1 = eng.eval_dx(tau_event);
+      auto interior = [&](double a, double b, auto&& deriv, auto&& value) {
+        if (!((a > 0.0 && b < 0.0) || (a < 0.0 && b > 0.0))) return std::numeric_limits<double>::quiet_NaN();
+        const double sgn = a < 0.0 ? 1.0 : -1.0;
+        const double t_x = illinois([&](double tt) { return sgn * deriv(tt); }, 0.0, tau_event, sgn * a, sgn * b,
+                                    1e-9 * tau_event);
+        return value(t_x);
+      };
+      const double vo_x = interior(
+          k.dvo.dot(dx0), k.dvo.dot(dx1), [&](double tt) { return k.dvo.dot(eng.eval_dx(tt)); },
+          [&](double tt) { return k.dvo.dot(eng.eval_proj(tt).template head<2>()) + vo_u; });
+      if (vo_x == vo_x) {
+        vo_lo = std::min(vo_lo, vo_x);
+        vo_hi = std::max(vo_hi, vo_x);
+      }
+      const double iL_x = interior(
+          dx0(0), dx1(0), [&](double tt) { return eng.eval_dx(tt)(0); },
+          [&](double tt) { return std::fabs(eng.eval_proj(tt)(0)); });
+      if (iL_x == iL_x) iL_hi = std::max(iL_hi, iL_x);
+      const double vo_mean = k.dvo.dot(m.template head<2>()) + vo_u;
+      Eigen::Vector2d pm = p_known;
+      if constexpr (NW != 2) pm = m.template tail<2>();
+      metrics.add(tau_event, vo_mean, m(0), pm(0), pm(1), u(0), u(1), vo_lo, vo_hi, iL_hi);
+      if constexpr (NW == 2) w = v1;
+      else w = eng.eval(tau_event);
+      zero_pieces = 0;
+    } else if (++zero_pieces > 16) {
+      stop(SimStatus::ChatteringGuard, "more than 16 events at one instant t = " + std::to_string(rs.t) + " s");
+      break;
+    }
+    rs.t = t_piece_end;
+    ++rs.pieces;
+    bool rose = false;
+    if (kind == 1) {
+      last_duration[rs.sigma] = std::max(rs.t - mode_started, min_probe);
+      mode_started = rs.t;
+      rs.sigma = 1 - rs.sigma;
+      rs.mode = po.mode_at_switch(rs.sigma, w(0));
+      if (rs.mode == kModeDcm) w(0) = 0.0;
+      if (po.t_dead_s > 0.0) rs.dead_end = rs.t + po.t_dead_s;
+      rs.band = true;
+      rs.stall_at = rs.t + stall_time;
+      ++rs.switches;
+      ++guard_switches;
+      rose = rs.sigma == 1;
+      if (!std::isfinite(w.sum())) {
+        stop(SimStatus::NonFinite, "state not finite at t = " + std::to_string(rs.t) + " s");
+        break;
+      }
+    } else if (kind == 2) {
+      rs.mode = po.mode_after_diode_event(rs.mode);
+      if (rs.mode == kModeDcm) w(0) = 0.0;
+    } else {
+      if (rs.dead_end > 0.0 && rs.t >= rs.dead_end) {  // the synchronous switch σ takes over
+        rs.dead_end = -1.0;
+        rs.mode = rs.sigma;
+      }
+      if (rs.band && rs.t >= rs.stall_at) {
+        rs.band = false;
+        rs.stall_at = HUGE_VAL;
+      }
+      if (change_i < changes.size() && rs.t >= changes[change_i]) {
+        ++change_i;
+        u = u_at(rs.t);
+      }
+    }
+    if (rs.t >= metrics.next_boundary()) metrics.at_boundary(rs.t, rs.switches);
+    metrics.after_piece(rs.t, rose);
+    if (rs.t >= guard_t0 + guard_window) {
+      guard_t0 = rs.t;
+      guard_switches = 0;
+    }
+    if (guard_switches > guard_max) {
+      stop(SimStatus::ChatteringGuard, std::to_string(guard_switches) + " switch events within " +
+                                           format_number(guard_window) + " s (bound " + std::to_string(guard_max) +
+                                           ") at t = " + std::to_string(rs.t) + " s");
+      break;
+    }
+  }
+  if (result.status == SimStatus::Completed && !std::isfinite(w.sum())) stop(SimStatus::NonFinite, "state not finite at t_end");
+  metrics.finish(std::min(rs.t, t_end), rs.switches);
+  result.t_stop_s = std::min(rs.t, t_end);
+  result.steps = rs.pieces;
+  result.switch_count = rs.switches;
+  result.segments = metrics.segments();
+  return result;
+}
+
+}  // namespace
+
+void check_exact_engine(const Design& design, const Scenario& sc, const RunSetup& st) {
+  if (sc.pv_battery)
+    refuse("scenario " + sc.name + " (PV array and battery)", "the exact engine runs profile scenarios (S1, S2, custom)");
+  if (st.noise_on)
+    refuse("measurement noise on",
+           "the continuous controller has no sample instants to take noise at: run without noise (--no-noise, "
+           "simulation.noise.power = 0)");
+  if (design.config.measurement.given)
+    refuse("a measurement section", "ADCs, sample phase and delays belong to the sampled loop (use engine \"event-located\")");
+  if (design.config.simulation.sampled_controller)
+    refuse("a control rate (firmware.f_ctrl or simulation.controller_period)",
+           "the exact engine runs the continuous controller; a sampled one runs on \"event-located\"");
+  (void)step_profile(sc.vin, "vin");
+  (void)step_profile(sc.iload, "iload");
+}
+
+SimResult simulate_exact(const Design& design, const Scenario& scenario, const SimOptions& options,
+                         const SampleSink& sink) {
+  const RunSetup setup = make_run_setup(design, scenario, options);
+  check_exact_engine(design, scenario, setup);
+  SwitchingController ctrl(design, scenario.estimator ? SwitchingController::configured_form(design)
+                                                      : EstimatorForm::None);
+  if (ctrl.multirate()) refuse("firmware.slow_divider > 1", "the multi-rate controller samples its comparator");
+  ctrl.use_continuous_comparator();
+  if (ctrl.form() == EstimatorForm::None) return run_exact<2>(ctrl, design, scenario, options, setup, sink);
+  if (ctrl.estimator_states() == 4) return run_exact<6>(ctrl, design, scenario, options, setup, sink);
+  return run_exact<Eigen::Dynamic>(ctrl, design, scenario, options, setup, sink);
+}
+
+}  // namespace boostdesign
