@@ -106,8 +106,7 @@ class ExactMetrics {
   double next_boundary() const { return next_; }
   void at_boundary(double t, long switches) {
     if (seg_ < bounds_.size() && t >= bounds_[seg_]) start_segment(t, switches);
-    if (!in_window_ && t >= window_start_) {
-      close_block(t);
+    if (!in_window_ && t >= window_start_) {  // the open block runs on (whole cycles)
       in_window_ = true;
       w_switches0_ = switches;
     }
@@ -515,7 +514,9 @@ SimResult run_exact(SwitchingController& ctrl, const Design& design, const Scena
   bounds.erase(std::unique(bounds.begin(), bounds.end()), bounds.end());
   ExactMetrics metrics(bounds, t_end, design.config.circuit.vo_ref_V, design.fs_target_Hz, options.steady_fraction,
                        options.settling_floor_rel);
-  const double stall_time = static_cast<double>(ctrl.stall_samples() + 1) * ctrl.period_s();
+  // The stall rule drops the band at the (stall_samples + 1)-th sample after a switch, which lies
+  // (stall_samples + 1/2) periods after it on average over the switch's place in its period.
+  const double stall_time = (static_cast<double>(ctrl.stall_samples()) + 0.5) * ctrl.period_s();
   // Output rows at the step engines' instants k·decimation·Ts, evaluated inside the pieces.
   const long dec = std::max(1L, st.loop.decimation);
   const double out_period = static_cast<double>(dec) * st.loop.Ts_s;
@@ -561,11 +562,14 @@ SimResult run_exact(SwitchingController& ctrl, const Design& design, const Scena
     if constexpr (NW != 2) v.template tail<2>() = p_of(k, wv);
     return v;
   };
-  // The first decision has no band (the stall count starts full): σ = 1 where s ≤ 0.
+  // The first decision has no band (the stall count starts full): σ = 1 where s ≤ 0, which is a
+  // switch from the controller's initial σ = 0 and so brings the band back (controller.hpp step 4).
   if (condition(eng.key(rs.mode, 0), project(eng.key(rs.mode, 0), w), 0, po.vo(Eigen::Vector2d::Zero(), rs.mode, u)) >= 0.0) {
     rs.sigma = 1;
     rs.mode = po.mode_at_switch(1, w(0));
     if (po.t_dead_s > 0.0) rs.dead_end = po.t_dead_s;
+    rs.band = true;
+    rs.stall_at = stall_time;
   }
   SimResult result;
   result.scenario = sc.name;

@@ -1,0 +1,220 @@
+// The exact event-driven engine (issue 12, docs/simulator.md "Exact engine"): against the
+// event-located engine at a short step (the issue's accuracy criterion on S1 and S2), against the
+// calibration's independent periodic-orbit solution, on every plant mode (diode DCM, dead time,
+// ESR), and its refusals.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <sstream>
+#include <string>
+
+#include "boostdesign/config.hpp"
+#include "boostdesign/design.hpp"
+#include "boostdesign/errors.hpp"
+#include "boostdesign/scenario.hpp"
+#include "boostdesign/simulate.hpp"
+#include "calibration.hpp"
+
+namespace bd = boostdesign;
+
+namespace {
+
+std::string config_path(const std::string& name) { return std::string(BOOSTDESIGN_SOURCE_DIR) + "/configs/" + name; }
+
+// A config's design for the continuous comparator without noise: the loop the exact engine runs.
+bd::Design continuous_design(const std::string& name, const std::function<void(bd::Config&)>& edit = {}) {
+  bd::Config cfg = bd::load_config(config_path(name));
+  cfg.simulation.event_located = true;
+  cfg.simulation.engine = bd::SimEngine::EventLocated;
+  cfg.simulation.noise.power = 0.0;
+  if (edit) edit(cfg);
+  const bd::DesignResult r = bd::synthesize(cfg);
+  EXPECT_EQ(r.status, bd::DesignStatus::Done) << r.message;
+  return r.design;
+}
+
+// The same design simulated at another step (and control period) Ts: the reference runs.
+bd::Design at_step(bd::Design d, double Ts_s) {
+  d.config.simulation.Ts_s = Ts_s;
+  d.config.simulation.controller_period_s = Ts_s;
+  return d;
+}
+
+bd::SimResult run(const bd::Design& d, const bd::Scenario& sc, bd::SimEngine engine, double t_end = 0.0) {
+  bd::SimOptions o;
+  o.engine = engine;
+  o.noise = false;
+  o.t_end_s = t_end;
+  return bd::simulate(d, sc, o);
+}
+
+double rel(double a, double b) { return std::fabs(a - b) / std::max(std::fabs(b), 1e-300); }
+
+// Per segment: switch count within ±count_tol, vo and iL means within mean_tol relative, fs within
+// fs_tol relative (equal when both are 0: a stalled segment).
+void expect_agreement(const bd::SimResult& exact, const bd::SimResult& ref, long count_tol, double mean_tol,
+                      double fs_tol, const std::string& what) {
+  ASSERT_EQ(exact.status, bd::SimStatus::Completed) << what << ": " << exact.message;
+  ASSERT_EQ(ref.status, bd::SimStatus::Completed) << what << ": " << ref.message;
+  ASSERT_EQ(exact.segments.size(), ref.segments.size()) << what;
+  long worst_count = 0;
+  double worst_mean = 0.0, worst_fs = 0.0;
+  for (size_t i = 0; i < ref.segments.size(); ++i) {
+    const bd::SegmentMetrics &e = exact.segments[i], &r = ref.segments[i];
+    worst_count = std::max(worst_count, std::labs(e.switch_count - r.switch_count));
+    worst_mean = std::max({worst_mean, rel(e.vo_mean, r.vo_mean), rel(e.iL_mean, r.iL_mean)});
+    if (r.fs_avg > 0.0) worst_fs = std::max(worst_fs, rel(e.fs_avg, r.fs_avg));
+  }
+  std::printf("[ measured ] %s: switch counts within %ld, means within %.2g, fs within %.2g\n", what.c_str(),
+              worst_count, worst_mean, worst_fs);
+  for (size_t i = 0; i < ref.segments.size(); ++i) {
+    const bd::SegmentMetrics &e = exact.segments[i], &r = ref.segments[i];
+    SCOPED_TRACE(what + " segment " + std::to_string(i));
+    EXPECT_LE(std::labs(e.switch_count - r.switch_count), count_tol) << e.switch_count << " vs " << r.switch_count;
+    EXPECT_LE(rel(e.vo_mean, r.vo_mean), mean_tol) << e.vo_mean << " vs " << r.vo_mean;
+    EXPECT_LE(rel(e.iL_mean, r.iL_mean), mean_tol) << e.iL_mean << " vs " << r.iL_mean;
+    if (r.fs_avg == 0.0) EXPECT_EQ(e.fs_avg, 0.0);
+    else EXPECT_LE(rel(e.fs_avg, r.fs_avg), fs_tol) << e.fs_avg << " vs " << r.fs_avg;
+  }
+}
+
+const bd::Design& paper_continuous() {
+  static const bd::Design d = continuous_design("paper.json");
+  return d;
+}
+
+}  // namespace
+
+// The issue's criterion: S1 and S2 of the paper without noise against the event-located engine at
+// Ts = 5 ns (80 M steps each): switch counts within ±2, segment means of vo and iL within 1e-6, fs
+// within 1e-5. Measured: counts within 1; means within 1.5e-8 (S2) and 7.2e-7 (S1, whose fourth
+// segment runs with the wrong p known and the stall rule timing each phase); fs within 1e-11.
+TEST(SimExact, PaperS1AndS2AgreeWithEventLocatedAtFiveNanoseconds) {
+  const bd::Design& d = paper_continuous();
+  const bd::Design ref = at_step(d, 5e-9);
+  for (const bd::Scenario& sc : {bd::scenario_s1(d.config.circuit), bd::scenario_s2(d.config.circuit)}) {
+    const bd::SimResult e = run(d, sc, bd::SimEngine::Exact);
+    const bd::SimResult r = run(ref, sc, bd::SimEngine::EventLocated);
+    EXPECT_EQ(e.engine, bd::SimEngine::Exact);
+    EXPECT_EQ(r.engine, bd::SimEngine::EventLocated);
+    expect_agreement(e, r, 2, 1e-6, 1e-5, sc.name);
+    // The exact engine has no time grid: its pieces are the events, the scenario's instants and
+    // the ends of long phases (the series' reach, the stall rule).
+    EXPECT_LE(e.steps, e.switch_count * 1.02 + 200) << sc.name;
+  }
+}
+
+// An independent exact solution: the calibration's periodic orbit (Newton on the closed-form flows
+// between the band edges) at the nominal point with the controller's own h and correction. The
+// engine's S1 first segment (p known, 0.1 s) must reach it: fs within one switch event of the
+// window count, vo and iL means within 1e-8 relative.
+TEST(SimExact, PaperSteadyStateIsThePeriodicOrbit) {
+  const bd::Design& d = paper_continuous();
+  const bd::Circuit& c = d.config.circuit;
+  const bd::Vector2 p = bd::nominal_parameters(c);
+  const bd::LoopModel L = bd::loop_model(d);
+  ASSERT_EQ(L.method(), bd::SteadyStateMethod::PeriodicOrbit);
+  const double h = d.schedule.lookup(p(0), p(1)), offset = d.schedule.offset(p(0), p(1));
+  const bd::SteadyState orbit = bd::steady_state(d, L, p, h, offset);
+  ASSERT_TRUE(orbit.ok) << orbit.why;
+  const bd::SimResult e = run(d, bd::scenario_s1(c), bd::SimEngine::Exact, 0.1);
+  ASSERT_EQ(e.status, bd::SimStatus::Completed) << e.message;
+  const bd::SegmentMetrics& s = e.segments.front();
+  const double window = s.t_end - s.t_window_start;
+  EXPECT_NEAR(s.fs_avg, orbit.fs_Hz, 1.01 / (2.0 * window));
+  EXPECT_LE(rel(s.vo_mean, orbit.vo_mean_V), 1e-8) << s.vo_mean << " vs " << orbit.vo_mean_V;
+  EXPECT_LE(rel(s.iL_mean, orbit.iL_mean_A), 1e-8) << s.iL_mean << " vs " << orbit.iL_mean_A;
+  // The ripple extremes are located, not sampled: the orbit's own (64 points a phase) is ≤ it.
+  EXPECT_GE(s.vo_ripple_pp, orbit.vo_ripple_pp_V * (1.0 - 1e-9));
+  EXPECT_LE(s.vo_ripple_pp, orbit.vo_ripple_pp_V * (1.0 + 1e-3));
+}
+
+// Every plant mode against the event-located engine at Ts = 10 ns on the same design, S1's first
+// 0.05 s from power-up (p known: the plant and the comparator alone): the diode in discontinuous
+// conduction (the light-load design at iLoad = 0, without ESR), the dead time's body-diode modes,
+// and ESR (the measured vo jumps by ρ r_C iL at every switch; the reference's step-start sums see
+// each jump up to a step late, a bias of at most ρ r_C iL Ts fs = 2e-6 of vo* that averages out
+// over many cycles). Measured: switch counts within 1, means within 1.5e-7 (DCM), 9e-9 (dead
+// time), 4e-8 (ESR).
+TEST(SimExact, PlantModesAgreeWithEventLocated) {
+  struct Case {
+    const char* config;
+    bool drop_esr;
+  };
+  for (const Case& k : {Case{"asbuilt_light_12to24.json", true}, Case{"deadtime_12to24.json", false},
+                        Case{"asbuilt_12to24.json", false}}) {
+    const bd::Design d = continuous_design(k.config, [&](bd::Config& cfg) {
+      if (k.drop_esr) cfg.circuit.parasitics.r_C_ohm = 0.0;
+      cfg.circuit.iload_A.nominal = cfg.circuit.iload_A.min;  // S1's first segment at the known p
+    });
+    const bd::Design ref = at_step(d, 1e-8);
+    const bd::Scenario sc = bd::scenario_s1(d.config.circuit);
+    const bd::SimResult e = run(d, sc, bd::SimEngine::Exact, 0.05);
+    const bd::SimResult r = run(ref, sc, bd::SimEngine::EventLocated, 0.05);
+    expect_agreement(e, r, 2, 1e-6, 1e-5, k.config);
+  }
+}
+
+// The continuous estimator in discontinuous conduction (the light-load design at iLoad = 0, S2's
+// first segment): with F_dcm, B_dcm while the diode blocks it settles on p itself (the sampled
+// estimator keeps a bias of a few mV there, docs/plant.md §3).
+TEST(SimExact, ContinuousEstimatorIsUnbiasedInDiscontinuousConduction) {
+  const bd::Design d = continuous_design("asbuilt_light_12to24.json");
+  const bd::SimResult e = run(d, bd::scenario_s2(d.config.circuit), bd::SimEngine::Exact, 0.1);
+  ASSERT_EQ(e.status, bd::SimStatus::Completed) << e.message;
+  const bd::SegmentMetrics& s = e.segments.front();
+  EXPECT_GT(s.iL_peak, 2.0 * s.iL_mean);  // the plant is in DCM
+  EXPECT_LE(std::fabs(s.p1_hat_error), 1e-9);
+  EXPECT_LE(std::fabs(s.p2_hat_error), 1e-9);
+}
+
+// What the exact engine does not run is refused before the first step, naming simulation.engine
+// and the reason: noise, S3, a measurement chain, a sampled control rate, a ramp.
+TEST(SimExact, RefusesWhatItDoesNotRun) {
+  const bd::Design& d = paper_continuous();
+  auto refused = [&](const bd::Design& dd, const bd::Scenario& sc, bd::SimOptions o, const std::string& needle) {
+    o.engine = bd::SimEngine::Exact;
+    try {
+      (void)bd::simulate(dd, sc, o);
+      ADD_FAILURE() << "not refused: " << needle;
+    } catch (const bd::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("simulation.engine"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  bd::SimOptions noisy;
+  bd::Design with_noise = d;
+  with_noise.config.simulation.noise.power = 1e-6;
+  refused(with_noise, bd::scenario_s2(d.config.circuit), noisy, "noise");
+  bd::SimOptions quiet;
+  quiet.noise = false;
+  refused(d, bd::scenario_s3(d.config.circuit), quiet, "S3");
+  bd::Design sampled = d;
+  sampled.config.simulation.sampled_controller = true;
+  refused(sampled, bd::scenario_s2(d.config.circuit), quiet, "control rate");
+  bd::Scenario ramp = bd::scenario_s2(d.config.circuit);
+  ramp.vin.points.push_back({0.35, 320.0, true});
+  refused(d, ramp, quiet, "ramp");
+}
+
+// Same input, same bytes: two runs write identical CSV and metrics.
+TEST(SimExact, Deterministic) {
+  const bd::Design& d = paper_continuous();
+  bd::SimOptions o;
+  o.engine = bd::SimEngine::Exact;
+  o.noise = false;
+  o.t_end_s = 0.02;
+  std::ostringstream a, b;
+  const bd::SimResult ra = bd::simulate_to_csv(d, bd::scenario_s2(d.config.circuit), a, o);
+  const bd::SimResult rb = bd::simulate_to_csv(d, bd::scenario_s2(d.config.circuit), b, o);
+  EXPECT_EQ(a.str(), b.str());
+  EXPECT_EQ(bd::metrics_json(ra).dump(), bd::metrics_json(rb).dump());
+  // The CSV has the step engines' rows (every decimation·Ts), the state evaluated inside pieces.
+  const std::string csv = a.str();
+  const long rows = static_cast<long>(std::count(csv.begin(), csv.end(), '\n')) - 1;
+  const long dec = bd::effective_decimation(d, bd::scenario_s2(d.config.circuit), o);
+  EXPECT_EQ(rows, (std::lround(0.02 / d.config.simulation.Ts_s) + dec - 1) / dec);
+}
