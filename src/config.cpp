@@ -896,7 +896,15 @@ json resolved_config(const Config& cfg) {
   }
   // The engine only when "exact" (the other two follow from event_located): every config without it
   // resolves (and hashes) as before the key existed.
-  if (cfg.simulation.engine == SimEngine::Exact) out["simulation"]["engine"] = name_of(kEngineNames, SimEngine::Exact);
+  if (cfg.simulation.engine == SimEngine::Exact) {
+    out["simulation"]["engine"] = name_of(kEngineNames, SimEngine::Exact);
+    // The continuous controller has no control rate: written (controller_period, f_ctrl), it would
+    // read back as a sampled one.
+    if (!cfg.simulation.sampled_controller) {
+      out["simulation"].erase("controller_period");
+      out["firmware"].erase("f_ctrl");
+    }
+  }
   // Only the ratings given: a config without them resolves to the same bytes as before they existed.
   json ratings = json::object();
   if (c.ratings.vo_max_V > 0.0) ratings["vo_max"] = c.ratings.vo_max_V;

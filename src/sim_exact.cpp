@@ -770,29 +770,41 @@ SimResult run_exact(SwitchingController& ctrl, const Design& design, const Scena
 
 }  // namespace
 
-void check_exact_engine(const Design& design, const Scenario& sc, const RunSetup& st) {
+void check_exact_engine(const Design& design, const Scenario& sc, const SimOptions& options) {
+  const SimulationSettings& ss = design.config.simulation;
+  const bool noise_on = options.noise.value_or(true) && ss.noise.power > 0.0 && ss.noise.seen_by != NoiseSeenBy::None;
   if (sc.pv_battery)
     refuse("scenario " + sc.name + " (PV array and battery)", "the exact engine runs profile scenarios (S1, S2, custom)");
-  if (st.noise_on)
+  if (noise_on)
     refuse("measurement noise on",
            "the continuous controller has no sample instants to take noise at: run without noise (--no-noise, "
            "simulation.noise.power = 0)");
   if (design.config.measurement.given)
     refuse("a measurement section", "ADCs, sample phase and delays belong to the sampled loop (use engine \"event-located\")");
-  if (design.config.simulation.sampled_controller)
+  if (ss.sampled_controller)
     refuse("a control rate (firmware.f_ctrl or simulation.controller_period)",
            "the exact engine runs the continuous controller; a sampled one runs on \"event-located\"");
+  if (design.config.firmware.slow_divider > 1)
+    refuse("firmware.slow_divider > 1", "the multi-rate controller samples its comparator");
   (void)step_profile(sc.vin, "vin");
   (void)step_profile(sc.iload, "iload");
 }
 
+bool exact_engine_covers(const Design& design, const Scenario& scenario, const SimOptions& options) {
+  try {
+    check_exact_engine(design, scenario, options);
+  } catch (const ConfigError&) {
+    return false;
+  }
+  return true;
+}
+
 SimResult simulate_exact(const Design& design, const Scenario& scenario, const SimOptions& options,
                          const SampleSink& sink) {
+  check_exact_engine(design, scenario, options);
   const RunSetup setup = make_run_setup(design, scenario, options);
-  check_exact_engine(design, scenario, setup);
   SwitchingController ctrl(design, scenario.estimator ? SwitchingController::configured_form(design)
                                                       : EstimatorForm::None);
-  if (ctrl.multirate()) refuse("firmware.slow_divider > 1", "the multi-rate controller samples its comparator");
   ctrl.use_continuous_comparator();
   if (ctrl.form() == EstimatorForm::None) return run_exact<2>(ctrl, design, scenario, options, setup, sink);
   if (ctrl.estimator_states() == 4) return run_exact<6>(ctrl, design, scenario, options, setup, sink);

@@ -69,6 +69,7 @@ long effective_decimation(const Design& design, const Scenario& scenario, const 
 }
 
 void check_simulation_bounds(const Design& design, const Scenario& sc, const SimOptions& options, bool csv) {
+  if (effective_engine(design, options) == SimEngine::Exact) check_exact_engine(design, sc, options);
   const double Ts = design.config.simulation.Ts_s;
   const double t_end = options.t_end_s > 0 ? options.t_end_s : sc.t_end_s;
   const double steps = t_end / Ts;  // in double: the step count itself may not fit a long

@@ -9,6 +9,7 @@
 
 #include "boostdesign/scenario.hpp"
 #include "interrupt.hpp"
+#include "sim_exact.hpp"
 #include "sliding.hpp"
 #include "units.hpp"
 
@@ -196,6 +197,11 @@ ValidationResult validate_design(const Design& d, const ValidationOptions& opt) 
     SimOptions run_options = so;
     run_options.plant_Ro_ohm = plant.Ro_ohm;
     run_options.plant_parasitics = plant.parasitics;
+    // A continuous comparator's noise-free runs on the exact engine (issue 12): no time grid, and
+    // the same loop the event-located engine approximates.
+    if (!noisy && d.config.simulation.event_located && !run_options.engine &&
+        exact_engine_covers(d, sc, run_options))
+      run_options.engine = SimEngine::Exact;
     const SimResult r = simulate(d, sc, run_options);
     throw_if_interrupted();
     out.simulated_s += r.t_stop_s;

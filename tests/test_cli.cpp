@@ -154,6 +154,33 @@ TEST(Cli, SimulateReadsAnIrradianceCsvAndRejectsABadOne) {
   EXPECT_NE(wrong.err.find("S3 only"), std::string::npos) << wrong.err;
 }
 
+// simulate --engine (docs/simulator.md "Exact engine"): exact writes the CSV and metrics naming the
+// engine; a name it does not know, and a run it does not cover (noise on), are exit 2 with one
+// message and no output folder.
+TEST(Cli, SimulateEngineOption) {
+  const std::string dir = fresh_dir("cli_engine");
+  const std::string config = paper_with(dir, "simulation", {{"event_located", true}, {"noise", {{"power", 0}}}});
+  const CliRun ok = run_cli("simulate '" + config + "' -s S1 --t-end 0.01 --engine exact -q -o out", dir);
+  ASSERT_EQ(ok.exit_code, 0) << ok.err;
+  const nlohmann::json m = nlohmann::json::parse(slurp(dir + "/out/S1_metrics.json"));
+  EXPECT_EQ(m["engine"], "exact");
+  EXPECT_EQ(m["status"], "completed");
+  EXPECT_GT(m["switch_count"].get<long>(), 3000);  // 10 ms at ~200 kHz
+  EXPECT_TRUE(fs::exists(dir + "/out/S1.csv"));
+  const CliRun bad = run_cli("simulate '" + config + "' -s S1 --engine rk4 -q -o bad_out", dir);
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--engine"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("\"rk4\""), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(dir + "/bad_out"));
+  const std::string noisy = source_dir() + "/configs/paper.json";
+  const CliRun refused = run_cli("simulate '" + noisy + "' -s S1 --engine exact -q -o noisy_out", dir);
+  EXPECT_EQ(refused.exit_code, 2);
+  EXPECT_NE(refused.err.find("simulation.engine"), std::string::npos) << refused.err;
+  EXPECT_NE(refused.err.find("noise"), std::string::npos) << refused.err;
+  EXPECT_EQ(std::count(refused.err.begin(), refused.err.end(), '\n'), 1) << "one message: " << refused.err;
+  EXPECT_FALSE(fs::exists(dir + "/noisy_out"));
+}
+
 // simulate --plot draws the paper's figure set (scripts/plot.py, matplotlib): one PNG per run whose
 // height tells the number of stacked panels (8 × 2.2·n inches at 120 dpi): S1 vo, iL; S2 also vin
 // with p̂1 and iLoad with p̂2; S3 also irradiance, battery current and battery voltage.

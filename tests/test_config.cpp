@@ -587,6 +587,16 @@ std::vector<RuleCase> rule_cases() {
        "hysteresis.calibration",
        "\"exact\"",
        "must be one of \"implementation\", \"formula\""},
+      {"EngineUnknown",
+       {{"/simulation", {{"engine", "rk4"}}}},
+       "simulation.engine",
+       "\"rk4\"",
+       "must be one of \"fixed-step\", \"event-located\", \"exact\""},
+      {"EngineContradictsEventLocated",
+       {{"/simulation", {{"engine", "fixed-step"}, {"event_located", true}}}},
+       "simulation.event_located",
+       "true",
+       "contradicts simulation.engine = \"fixed-step\""},
       {"EventLocatedNumber",
        {{"/simulation", {{"event_located", 1}}}},
        "simulation.event_located",
@@ -801,6 +811,8 @@ TEST(Config, EveryDefaultIsFilled) {
   EXPECT_NEAR(cfg.simulation.Ts_s, 50e-9, 50e-9 * tol::kAlgebraRel);
   EXPECT_EQ(cfg.simulation.controller_period_s, cfg.simulation.Ts_s);
   EXPECT_FALSE(cfg.simulation.event_located);
+  EXPECT_EQ(cfg.simulation.engine, SimEngine::FixedStep);
+  EXPECT_FALSE(cfg.simulation.sampled_controller);  // no control rate given
   EXPECT_TRUE(cfg.simulation.h_scheduled);
   EXPECT_FALSE(cfg.simulation.has_initial_state);
   EXPECT_EQ(cfg.simulation.iL0_A, 0.0);    // power-up: inductor empty
@@ -910,6 +922,32 @@ TEST(Config, EdgeValuesOnTheRightSideOfEachRuleAreAccepted) {
 
 // ---------------------------------------------------------------------------------------
 // Exo-models (DESIGN.md §5).
+
+// simulation.engine (docs/config-reference.md): "exact" means a continuous comparator, as
+// event_located = true does for "event-located"; the resolved config keeps it (and no control
+// period, which would read back as a sampled controller) and hashes every other config as before.
+TEST(Config, EngineIsReadAndRoundTrips) {
+  json j = paper_json();
+  j["simulation"] = {{"engine", "exact"}};
+  const Config cfg = parse_config(j);
+  EXPECT_EQ(cfg.simulation.engine, SimEngine::Exact);
+  EXPECT_TRUE(cfg.simulation.event_located);
+  EXPECT_FALSE(cfg.simulation.sampled_controller);
+  const json resolved = resolved_config(cfg);
+  EXPECT_EQ(resolved["simulation"]["engine"], "exact");
+  EXPECT_FALSE(resolved["simulation"].contains("controller_period"));
+  const Config back = parse_config(resolved);
+  EXPECT_EQ(back.simulation.engine, SimEngine::Exact);
+  EXPECT_FALSE(back.simulation.sampled_controller);
+  EXPECT_EQ(resolved_config(back).dump(), resolved.dump());
+  j["simulation"] = {{"engine", "event-located"}, {"event_located", true}};
+  EXPECT_EQ(parse_config(j).simulation.engine, SimEngine::EventLocated);
+  j["simulation"] = {{"event_located", true}};
+  EXPECT_EQ(parse_config(j).simulation.engine, SimEngine::EventLocated);
+  EXPECT_FALSE(resolved_config(parse_config(j))["simulation"].contains("engine"));
+  j["firmware"] = {{"f_ctrl", "10 MHz"}};
+  EXPECT_TRUE(parse_config(j).simulation.sampled_controller);
+}
 
 TEST(Config, PolynomialExoModelIsAnIntegratorChainPerChannel) {
   for (int k = 1; k <= 4; ++k) {

@@ -117,7 +117,7 @@ inline constexpr double kMaxCsvRows = 5e6;          // rows of one simulate CSV:
 }  // namespace sim_limits
 
 // Throws ConfigError when the run would take more than kMaxStepsPerRun steps or (csv) write
-// more than kMaxCsvRows rows. make_run_setup calls it for every run; the CLI calls it before
+// more than kMaxCsvRows rows, or the exact engine is asked for a run it does not cover. make_run_setup calls it for every run; the CLI calls it before
 // creating the output folder.
 void check_simulation_bounds(const Design& design, const Scenario& scenario, const SimOptions& options,
                              bool csv);
