@@ -352,9 +352,19 @@ class ExactEngine {
     d_[1].noalias() = k.A * w;
     d_[1].noalias() += k.B * u;
     d_[1] += k.f;
-    for (int j = 2; j <= J_; ++j) {
-      d_[j].noalias() = k.A * d_[j - 1];
-      d_[j] *= inv_[j];
+    if constexpr (NW == 6) {
+      // A = [[A_m, 0], [B_σ C_y, F]]: the plant's rows need only its own 2×2 block.
+      const Eigen::Matrix2d Ax = k.A.template topLeftCorner<2, 2>();
+      const Eigen::Matrix<double, 4, 6> Ae = k.A.template bottomRows<4>();
+      for (int j = 2; j <= J_; ++j) {
+        d_[j].template head<2>().noalias() = (Ax * d_[j - 1].template head<2>()) * inv_[j];
+        d_[j].template tail<4>().noalias() = (Ae * d_[j - 1]) * inv_[j];
+      }
+    } else {
+      for (int j = 2; j <= J_; ++j) {
+        d_[j].noalias() = k.A * d_[j - 1];
+        d_[j] *= inv_[j];
+      }
     }
     if constexpr (NW == 2) {
       for (int j = 0; j <= J_; ++j) proj_[j] = d_[j];
