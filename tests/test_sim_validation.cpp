@@ -139,7 +139,7 @@ INSTANTIATE_TEST_SUITE_P(Configs, ShippedConfigValidation,
                                            "polynomial.json", "usb_3v3to5.json", "auto_12to24.json",
                                            "telecom_24to48.json", "led_5to12.json", "ev_500to800.json",
                                            "asbuilt_12to24.json", "asbuilt_light_12to24.json",
-                                           "asbuilt_range_12to24.json", "deadtime_12to24.json"));
+                                           "asbuilt_range_12to24.json", "deadtime_12to24.json", "paper_exact.json"));
 
 // Start-up (issue 9): every shipped design starts switching from the power-up state (iL = 0,
 // vo = vin) at every corner of its box, noise-free, and reaches vo* within the noise-free
@@ -181,7 +181,7 @@ INSTANTIATE_TEST_SUITE_P(Configs, ShippedConfigStartUp,
                          ::testing::Values("paper.json", "lv_12to24.json", "ev_400to800.json", "ro_range.json",
                                            "polynomial.json", "usb_3v3to5.json", "auto_12to24.json",
                                            "telecom_24to48.json", "led_5to12.json", "ev_500to800.json",
-                                           "asbuilt_light_12to24.json"));
+                                           "asbuilt_light_12to24.json", "paper_exact.json"));
 
 // Timing-error shaping of the sampled comparator (controller.hpp step 6): at 50 samples a period
 // each decision is up to a sample late, and without shaping those errors random-walk through the
