@@ -90,33 +90,47 @@ namespace {
 // The exact engine (issue 12): S1 and S2 of the paper's design calibrated for the continuous
 // comparator without noise (the loop the engine runs), 0.4 s each. Reports the pieces (intervals
 // between events) per second and the switch events per second of wall time.
-const bd::Design& paper_exact() {
-  static const bd::Design d = [] {
-    bd::Config cfg = bd::load_config(std::string(BOOSTDESIGN_SOURCE_DIR) + "/configs/paper.json");
-    cfg.simulation.engine = bd::SimEngine::Exact;
-    cfg.simulation.event_located = true;
-    cfg.simulation.noise.power = 0.0;
+const bd::Design& paper_exact(int fs_factor) {
+  static const bd::Design d1 = bd::synthesize(bd::load_config(std::string(BOOSTDESIGN_SOURCE_DIR) + "/configs/paper_exact.json")).design;
+  static const bd::Design d4 = [] {  // the same circuit switching 4 times faster
+    bd::Config cfg = bd::load_config(std::string(BOOSTDESIGN_SOURCE_DIR) + "/configs/paper_exact.json");
+    cfg.controller.fs_Hz *= 4.0;
+    cfg.simulation.Ts_s /= 4.0;
+    cfg.simulation.controller_period_s /= 4.0;
     return bd::synthesize(cfg).design;
   }();
-  return d;
+  return fs_factor == 4 ? d4 : d1;
 }
 
+// Args: {scenario 1/2, horizon factor, fs factor}. The horizon ×10 holds the last segment 10×
+// longer; fs ×4 is the same circuit designed for 800 kHz (4× the switching events).
 void BM_SimulateExact(benchmark::State& state) {
-  const bd::Circuit& c = paper_exact().config.circuit;
+  const bd::Design& d = paper_exact(static_cast<int>(state.range(2)));
+  const bd::Circuit& c = d.config.circuit;
   const bool s2 = state.range(0) == 2;
   bd::Scenario sc = s2 ? bd::scenario_s2(c) : bd::scenario_s1(c);
-  sc.t_end_s *= static_cast<double>(state.range(1));  // the horizon ×1 or ×10: the last segment held longer
+  sc.t_end_s *= static_cast<double>(state.range(1));
   long pieces = 0, switches = 0;
   for (auto _ : state) {
-    const bd::SimResult r = bd::simulate(paper_exact(), sc);
+    const bd::SimResult r = bd::simulate(d, sc);
     benchmark::DoNotOptimize(r.switch_count);
     pieces += r.steps;
     switches += r.switch_count;
   }
   state.counters["pieces_per_s"] = benchmark::Counter(static_cast<double>(pieces), benchmark::Counter::kIsRate);
   state.counters["switches_per_s"] = benchmark::Counter(static_cast<double>(switches), benchmark::Counter::kIsRate);
-  state.SetLabel(std::string(s2 ? "S2" : "S1") + ", horizon x" + std::to_string(state.range(1)));
+  state.counters["switches"] = static_cast<double>(switches) / static_cast<double>(state.iterations());
+  state.SetLabel(std::string(s2 ? "S2" : "S1") + ", horizon x" + std::to_string(state.range(1)) + ", fs x" +
+                 std::to_string(state.range(2)));
 }
-BENCHMARK(BM_SimulateExact)->ArgsProduct({{1, 2}, {1, 10}})->ArgNames({"S", "horizon"})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SimulateExact)
+    ->Args({1, 1, 1})
+    ->Args({2, 1, 1})
+    ->Args({1, 10, 1})
+    ->Args({2, 10, 1})
+    ->Args({1, 1, 4})
+    ->Args({2, 1, 4})
+    ->ArgNames({"S", "horizon", "fs"})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace

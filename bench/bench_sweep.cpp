@@ -1,6 +1,7 @@
 // Sweep throughput (issue 5): points per second for a prefix of configs/sweeps/tolerance_1000.json
 // (Monte Carlo samples of the paper circuit), with and without validation, at -j 1 (in process) and
-// -j 2 (two worker processes). Targets: ≥ 200 points/s per core without validation; ≥ 1.8× from 1 to 2.
+// -j 2 (two worker processes), on the paper's config (sampled comparator with noise: its
+// calibration simulates the noisy loop, ~0.5 s a point) and on its exact-engine variant.
 // Run: boostdesign_bench --benchmark_filter=Sweep   (docs/sweeps.md "Speed" has the figures)
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
@@ -35,12 +36,19 @@ SweepSpec study_prefix(std::uint64_t samples) {
   return spec;
 }
 
-// Args: {threads, validate (0/1), points}.
+// Args: {threads, validate (0/1), points, exact (0/1)}. exact = 1: the base is the paper's
+// design for the continuous comparator without noise on the exact engine (configs/paper_exact.json:
+// periodic-orbit calibration, validation on the exact engine, issue 12).
 void BM_Sweep(benchmark::State& state) {
   const auto threads = static_cast<unsigned>(state.range(0));
   const bool validate = state.range(1) != 0;
   const auto points = static_cast<std::uint64_t>(state.range(2));
-  const SweepSpec spec = study_prefix(points);
+  SweepSpec spec = study_prefix(points);
+  if (state.range(3) != 0) {
+    spec.name += "_exact";
+    spec.base["name"] = "paper_exact";
+    spec.base["simulation"] = {{"engine", "exact"}, {"noise", {{"power", 0}}}};
+  }
   SweepOptions options;
   options.threads = threads;
   options.validate = validate;
@@ -59,11 +67,15 @@ void BM_Sweep(benchmark::State& state) {
 }
 
 BENCHMARK(BM_Sweep)
-    ->ArgNames({"threads", "validate", "points"})
-    ->Args({1, 0, 1000})
-    ->Args({2, 0, 1000})
-    ->Args({1, 1, 40})
-    ->Args({2, 1, 40})
+    ->ArgNames({"threads", "validate", "points", "exact"})
+    ->Args({1, 0, 40, 0})
+    ->Args({2, 0, 40, 0})
+    ->Args({1, 1, 10, 0})
+    ->Args({2, 1, 10, 0})
+    ->Args({1, 0, 1000, 1})
+    ->Args({2, 0, 1000, 1})
+    ->Args({1, 1, 200, 1})
+    ->Args({2, 1, 200, 1})
     ->Iterations(1)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);

@@ -629,11 +629,11 @@ SimResult run_exact(SwitchingController& ctrl, const Design& design, const Scena
     if (rs.band) t_next = std::min(t_next, rs.stall_at);
     // The phase is expected to end after the last time spent in this σ (the rest of it, or half the
     // time spent so far when it runs long: a stalled phase is crossed in geometrically growing
-    // pieces); the series is built for 1.5 times that, so that its terms are few.
+    // pieces); the series is built for 1.25 times that (the probes below), so that its terms are few.
     const double elapsed = rs.t - mode_started;
     const double expect =
         std::max({last_duration[rs.sigma] - elapsed, 0.5 * elapsed, 0.25 * last_duration[rs.sigma], min_probe});
-    t_next = std::min(t_next, rs.t + std::min(eng.max_series_span(k), 1.5 * expect));
+    t_next = std::min(t_next, rs.t + std::min(eng.max_series_span(k), 1.25 * expect));
     const double span = std::max(t_next - rs.t, 0.0);
     eng.series(k, w, u, span);
     const double vo_u = po.vo(Eigen::Vector2d::Zero(), rs.mode, u);
