@@ -71,9 +71,10 @@ struct Flow {
 };
 
 Flow flow(const Matrix2& A, const Vector2& g, double t) {
-  Eigen::MatrixXd D, Gam;
-  affine_expm1(A, g, t, D, Gam);
-  return {Matrix2::Identity() + D, Gam.col(0)};
+  Matrix2 D;
+  Vector2 Gam;
+  affine_expm1<2, 1>(A, g, t, D, Gam);
+  return {Matrix2::Identity() + D, Gam};
 }
 
 struct OrbitProblem {
@@ -96,12 +97,13 @@ void orbit_statistics(const OrbitProblem& o, const Vector2& xa, double t1, doubl
   for (int sg : {1, 0}) {
     const double t = sg ? t1 : t0;
     // ∫ x dt over the phase from the augmented system [x; q], q' = x (Van Loan).
-    Eigen::MatrixXd AA = Eigen::MatrixXd::Zero(4, 4), BB = Eigen::MatrixXd::Zero(4, 1), D, Gam;
-    AA.topLeftCorner(2, 2) = o.A[sg];
-    AA.bottomLeftCorner(2, 2) = Matrix2::Identity();
-    BB.topRows(2) = o.g[sg];
-    affine_expm1(AA, BB, t, D, Gam);
-    integral += D.bottomLeftCorner(2, 2) * x + Gam.bottomRows(2);
+    Eigen::Matrix4d AA = Eigen::Matrix4d::Zero(), D;
+    Eigen::Vector4d BB = Eigen::Vector4d::Zero(), Gam;
+    AA.topLeftCorner<2, 2>() = o.A[sg];
+    AA.bottomLeftCorner<2, 2>() = Matrix2::Identity();
+    BB.head<2>() = o.g[sg];
+    affine_expm1<4, 1>(AA, BB, t, D, Gam);
+    integral += D.bottomLeftCorner<2, 2>() * x + Gam.tail<2>();
     const Flow step = flow(o.A[sg], o.g[sg], t / kPoints);
     for (int i = 0; i < kPoints; ++i) {
       iL_lo = std::min(iL_lo, x(0));
