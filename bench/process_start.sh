@@ -3,8 +3,9 @@
 #   a C hello-world (built here with the system cc), `boostdesign --version`, `--help`,
 #   `simulate --help` (no LMI solved: the solver module is not loaded) and
 #   `synth configs/paper.json --no-validate` (which loads it),
-# and the ratio --version / hello-world. The runs are interleaved (one of each in turn) so
-# that load from elsewhere on the machine falls on all of them alike.
+# and the ratio --version / hello-world, of the medians and of the minima (the minimum is the
+# figure least disturbed by load from elsewhere). The runs are interleaved (one of each in turn)
+# so that such load falls on all of them alike.
 # Usage: bench/process_start.sh [runs (default 50)] [path/to/boostdesign (default build/boostdesign)]
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -64,7 +65,7 @@ int main(int argc, char** argv) {
   for (int c = 0; c < ncmd; ++c) {
     qsort(t + (size_t)c * (size_t)runs, (size_t)runs, sizeof *t, cmp);
     const double* s = t + (size_t)c * (size_t)runs;
-    printf("%.3f\n", runs % 2 ? s[runs / 2] : 0.5 * (s[runs / 2 - 1] + s[runs / 2]));
+    printf("%.3f %.3f\n", runs % 2 ? s[runs / 2] : 0.5 * (s[runs / 2 - 1] + s[runs / 2]), s[0]);
   }
   return 0;
 }
@@ -77,6 +78,13 @@ labels=("C hello-world" "boostdesign --version" "boostdesign --help" "boostdesig
         "boostdesign synth configs/paper.json --no-validate")
 mapfile -t ms < <("$tmp/timer" "$runs" "$tmp/hello" "$exe${US}--version" "$exe${US}--help" \
   "$exe${US}simulate${US}--help" "$exe${US}synth${US}$here/configs/paper.json${US}--no-validate${US}-o${US}$tmp/out")
-echo "process start, median of $runs runs each (interleaved), $(basename "$exe") = $exe"
-for i in "${!labels[@]}"; do printf '%10s ms  %s\n' "${ms[$i]}" "${labels[$i]}"; done
-awk -v v="${ms[1]}" -v h="${ms[0]}" 'BEGIN { printf "%10.2f     ratio --version / hello-world (target <= 2)\n", v / h }'
+echo "process start, $runs runs each (interleaved), $(basename "$exe") = $exe; load average $(cut -d' ' -f1 /proc/loadavg)"
+printf '%10s  %10s\n' "median" "min"
+for i in "${!labels[@]}"; do
+  read -r med min <<< "${ms[$i]}"
+  printf '%7s ms  %7s ms  %s\n' "$med" "$min" "${labels[$i]}"
+done
+read -r hello_med hello_min <<< "${ms[0]}"
+read -r version_med version_min <<< "${ms[1]}"
+awk -v vm="$version_med" -v hm="$hello_med" -v vn="$version_min" -v hn="$hello_min" \
+  'BEGIN { printf "%10.2f  %10.2f     ratio --version / hello-world (target <= 2)\n", vm / hm, vn / hn }'
