@@ -580,6 +580,7 @@ SimResult run_exact(SwitchingController& ctrl, const Design& design, const Scena
     if (po.t_dead_s > 0.0) rs.dead_end = po.t_dead_s;
     rs.band = true;
     rs.stall_at = stall_time;
+    rs.switches = 1;  // counted as the step engines count the first decision
   }
   SimResult result;
   result.scenario = sc.name;

@@ -174,7 +174,11 @@ void finish_result(const Design&, const Scenario& sc, const RunSetup& st, const 
 SimEngine effective_engine(const Design& design, const SimOptions& options) {
   if (options.engine) return *options.engine;
   if (options.event_located) return *options.event_located ? SimEngine::EventLocated : SimEngine::FixedStep;
-  return design.config.simulation.engine;
+  // event_located says whether the comparator is continuous (code may set it alone); engine
+  // "exact" refines a continuous one.
+  const SimulationSettings& ss = design.config.simulation;
+  if (!ss.event_located) return SimEngine::FixedStep;
+  return ss.engine == SimEngine::Exact ? SimEngine::Exact : SimEngine::EventLocated;
 }
 
 SimResult simulate(const Design& design, const Scenario& scenario, const SimOptions& options,

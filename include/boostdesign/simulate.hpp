@@ -150,7 +150,8 @@ SimResult simulate_to_csv(const Design& design, const Scenario& scenario, std::o
                           const SimOptions& options = {});
 
 // The engine a run uses: options.engine, else options.event_located (true: event-located), else
-// simulation.engine.
+// the config's: fixed-step unless simulation.event_located, then "exact" when simulation.engine
+// says so, else event-located.
 SimEngine effective_engine(const Design& design, const SimOptions& options);
 
 // {"scenario", "status", "message", "t_end", "t_stop", "steps", "switch_count", "event_located", "engine",
