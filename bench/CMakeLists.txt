@@ -7,3 +7,7 @@ if(BOOSTDESIGN_BENCH_SOURCES)
   target_include_directories(boostdesign_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/src)
   target_compile_definitions(boostdesign_bench PRIVATE BOOSTDESIGN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
+
+# The reference run of bench/ngspice_vs_exact.sh (S1 of the config's design at a short step).
+add_executable(boostdesign_s1_reference ${CMAKE_CURRENT_SOURCE_DIR}/ngspice/s1_reference.cpp)
+target_link_libraries(boostdesign_s1_reference PRIVATE boostdesign boostdesign_warnings)

@@ -61,3 +61,10 @@ set_tests_properties(public_headers_standalone public_headers_private_unreachabl
 # Passes only on the compiler's "not found" for the probe's include (gcc and clang wordings).
 set_tests_properties(public_headers_private_unreachable PROPERTIES
   PASS_REGULAR_EXPRESSION "sim_loop\\.hpp.*(No such file or directory|file not found)")
+
+# The S1 netlist of bench/ngspice_vs_exact.sh (issue 12): generated from the export, its steps equal
+# the simulator's, and 2 ms of it switch as the event-located simulator does (bench/ngspice/).
+add_test(NAME ngspice_s1_netlist
+  COMMAND ${PROJECT_SOURCE_DIR}/bench/ngspice/check_s1_netlist.sh $<TARGET_FILE:boostdesign_cli>
+    ${PROJECT_SOURCE_DIR}/configs/paper.json ${CMAKE_CURRENT_BINARY_DIR}/ngspice_s1_netlist)
+set_tests_properties(ngspice_s1_netlist PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
