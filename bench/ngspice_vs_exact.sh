@@ -69,18 +69,23 @@ for _ in $(seq "$repeats"); do
 done
 
 # 3. The reference: the same design, event-located at Ts = 5 ns.
+t0=$(now)
 "$ref" "$config" "$work/ref_metrics.json" 5e-9
+t1=$(now)
+ref_s=$(elapsed "$t0" "$t1")
 
 # 4. ngspice, once (minutes), its default adaptive stepping.
 echo "running ngspice -b s1.cir (minutes)..."
-t0=$(now)
-(cd "$work" && ngspice -b s1.cir >ngspice.log 2>&1)
-t1=$(now)
-ng_s=$(elapsed "$t0" "$t1")
-printf 'ngspice_s %s\nboostdesign_s %s\nengine %s\n' "$ng_s" "${bd_times[*]}" "$engine" >"$work/times.txt"
+# bash's time: wall, user and system seconds of the whole process
+TIMEFORMAT='%R %U %S'
+{ time (cd "$work" && ngspice -b s1.cir >ngspice.log 2>&1); } 2>"$work/ngspice_time.txt"
+read -r ng_s ng_user ng_sys <"$work/ngspice_time.txt"
+printf 'ngspice_s %s (user %s, sys %s)\nboostdesign_s %s\nreference_s %s\nengine %s\n' "$ng_s" "$ng_user" "$ng_sys" \
+  "${bd_times[*]}" "$ref_s" "$engine" >"$work/times.txt"
 [[ -s $work/s1_results.txt ]] || { echo "ngspice wrote no results: see $work/ngspice.log" >&2; exit 1; }
 
 echo
 python3 "$root/bench/ngspice/s1_compare.py" report --config "$config" --ngspice "$work/s1_results.txt" \
-  --ngspice-s "$ng_s" --bd "$work/bd/S1_metrics.json" --bd-s "$(IFS=,; echo "${bd_times[*]}")" \
+  --ngspice-s "$ng_s" --ngspice-cpu-s "$(python3 -c "import sys; print(float(sys.argv[1]) + float(sys.argv[2]))" "$ng_user" "$ng_sys")" \
+  --ref-s "$ref_s" --bd "$work/bd/S1_metrics.json" --bd-s "$(IFS=,; echo "${bd_times[*]}")" \
   --ref "$work/ref_metrics.json" --engine="$engine" --tolerances "$tolerances"

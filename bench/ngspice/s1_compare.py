@@ -37,7 +37,11 @@ def first_segment(metrics_path):
 
 
 def rel(a, b):
-    return (a - b) / b if b else float("nan")
+    """(a - b) / b, 0 when they agree to rounding (fs from ngspice is a count over a window)."""
+    if not b:
+        return float("nan")
+    r = (a - b) / b
+    return 0.0 if abs(r) < 1e-14 else r
 
 
 def report(a):
@@ -52,11 +56,12 @@ def report(a):
           % (a.config, ref_m["t_end"], ref_m["Ts"], ref_m["controller_period"]))
     print("")
     print("whole process wall time")
-    print("  ngspice -b (default adaptive stepping, %s tolerances, %d time points): %.2f s"
-          % (a.tolerances, ng["npts"], a.ngspice_s))
+    print("  ngspice -b (default adaptive stepping, %s tolerances, %d time points): %.2f s (CPU %.2f s)"
+          % (a.tolerances, ng["npts"], a.ngspice_s, a.ngspice_cpu_s))
     print("  boostdesign simulate %s: median %.4f s of %d (%s)"
           % (a.engine, bd_med, len(bd_times), ", ".join("%.4f" % t for t in bd_times)))
     print("  ratio ngspice / boostdesign: %.0f x" % (a.ngspice_s / bd_med))
+    print("  (reference run: %.2f s)" % a.ref_s)
     print("")
     print("first segment [%g, %g] s (vin %g V, iLoad %g A), steady-state window from %g s"
           % (ref["t_start"], ref["t_end"], ref["vin_mean"], ref["iload_mean"], tw))
@@ -135,6 +140,8 @@ def main():
     r.add_argument("--config", required=True)
     r.add_argument("--ngspice", required=True)
     r.add_argument("--ngspice-s", type=float, required=True)
+    r.add_argument("--ngspice-cpu-s", type=float, required=True)
+    r.add_argument("--ref-s", type=float, required=True)
     r.add_argument("--bd", required=True)
     r.add_argument("--bd-s", required=True)
     r.add_argument("--ref", required=True)
