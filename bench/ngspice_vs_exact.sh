@@ -38,6 +38,13 @@ command -v ngspice >/dev/null || { echo "ngspice_vs_exact: ngspice not on PATH (
 
 now() { date +%s.%N; }
 elapsed() { python3 -c "import sys; print('%.6f' % (float(sys.argv[2]) - float(sys.argv[1])))" "$1" "$2"; }
+# Runs a command as a whole process and prints "wall cpu" (s, cpu = user + system, bash's time).
+timed() {
+  local TIMEFORMAT='%R %U %S' w u s
+  { time "$@" >/dev/null 2>"$work/timed_err.txt"; } 2>"$work/timed.txt" || { cat "$work/timed_err.txt" >&2; return 1; }
+  read -r w u s <"$work/timed.txt"
+  python3 -c "import sys; print(sys.argv[1], float(sys.argv[2]) + float(sys.argv[3]))" "$w" "$u" "$s"
+}
 
 echo "work folder: $work"
 name=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['name'])" "$config")
@@ -59,13 +66,17 @@ if ! "$bd" simulate "$config" --scenario S1 $engine --no-noise -o "$work/bd" -q 
     exit 1
   fi
 fi
-bd_times=()
+bd_times=() bd_cpu=() synth_times=()
 for _ in $(seq "$repeats"); do
-  t0=$(now)
   # shellcheck disable=SC2086
-  "$bd" simulate "$config" --scenario S1 $engine --no-noise -o "$work/bd" -q
-  t1=$(now)
-  bd_times+=("$(elapsed "$t0" "$t1")")
+  read -r w c < <(timed "$bd" simulate "$config" --scenario S1 $engine --no-noise -o "$work/bd" -q)
+  bd_times+=("$w")
+  bd_cpu+=("$c")
+done
+# What the design costs of that: simulate synthesizes first (the h calibration included).
+for _ in $(seq "$repeats"); do
+  read -r w _ < <(timed "$bd" synth "$config" --no-validate -o "$work/synth" -q)
+  synth_times+=("$w")
 done
 
 # 3. The reference: the same design, event-located at Ts = 5 ns.
@@ -88,4 +99,5 @@ echo
 python3 "$root/bench/ngspice/s1_compare.py" report --config "$config" --ngspice "$work/s1_results.txt" \
   --ngspice-s "$ng_s" --ngspice-cpu-s "$(python3 -c "import sys; print(float(sys.argv[1]) + float(sys.argv[2]))" "$ng_user" "$ng_sys")" \
   --ref-s "$ref_s" --bd "$work/bd/S1_metrics.json" --bd-s "$(IFS=,; echo "${bd_times[*]}")" \
+  --bd-cpu-s "$(IFS=,; echo "${bd_cpu[*]}")" --synth-s "$(IFS=,; echo "${synth_times[*]}")" \
   --ref "$work/ref_metrics.json" --engine="$engine" --tolerances "$tolerances"

@@ -3,7 +3,7 @@
 # 1. It is generated from 'boostdesign export spice' (s1_netlist.py fails when the export's lines
 #    it rewrites change) and its PWL sources equal the vin and iLoad boostdesign simulates in S1.
 # 2. ngspice runs its first 2 ms (start-up from power-up, about 180 switching periods, < 2 s) and
-#    switches as often as boostdesign's event-located run, in the whole 2 ms and in the last 20 %,
+#    switches as often as boostdesign's event-located and exact runs, in the whole 2 ms and in the last 20 %,
 #    within 2 switch events (measured: -1 and 0; the start-up's first decision counts in boostdesign).
 # Usage: check_s1_netlist.sh BOOSTDESIGN_EXE CONFIG.json WORK_DIR. Exit 77 (skip) without ngspice.
 set -euo pipefail
@@ -26,5 +26,8 @@ if ! command -v ngspice >/dev/null; then
 fi
 python3 "$here/s1_netlist.py" "$config" "$work/export/$name.cir" "$work/s1_2ms.cir" --t-end 2e-3
 (cd "$work" && ngspice -b s1_2ms.cir >ngspice.log 2>&1)
-"$bd" simulate "$config" --scenario S1 --event-located --no-noise --t-end 2e-3 -o "$work/bd_2ms" -q
-python3 "$here/s1_compare.py" check --ngspice "$work/s1_results.txt" --bd "$work/bd_2ms/S1_metrics.json" --tol 2
+for engine in event-located exact; do
+  "$bd" simulate "$config" --scenario S1 --engine "$engine" --no-noise --t-end 2e-3 -o "$work/bd_2ms_$engine" -q
+  echo "boostdesign --engine $engine:"
+  python3 "$here/s1_compare.py" check --ngspice "$work/s1_results.txt" --bd "$work/bd_2ms_$engine/S1_metrics.json" --tol 2
+done

@@ -58,8 +58,12 @@ def report(a):
     print("whole process wall time")
     print("  ngspice -b (default adaptive stepping, %s tolerances, %d time points): %.2f s (CPU %.2f s)"
           % (a.tolerances, ng["npts"], a.ngspice_s, a.ngspice_cpu_s))
-    print("  boostdesign simulate %s: median %.4f s of %d (%s)"
-          % (a.engine, bd_med, len(bd_times), ", ".join("%.4f" % t for t in bd_times)))
+    bd_cpu = statistics.median(float(x) for x in a.bd_cpu_s.split(","))
+    synth = sorted(float(x) for x in a.synth_s.split(","))
+    print("  boostdesign simulate %s: median %.4f s of %d (%s), CPU median %.4f s"
+          % (a.engine, bd_med, len(bd_times), ", ".join("%.4f" % t for t in bd_times), bd_cpu))
+    print("    synth --no-validate alone, the design simulate makes first (median of %d): %.4f s"
+          % (len(synth), statistics.median(synth)))
     print("  ratio ngspice / boostdesign: %.0f x" % (a.ngspice_s / bd_med))
     print("  (reference run: %.2f s)" % a.ref_s)
     print("")
@@ -144,6 +148,8 @@ def main():
     r.add_argument("--ref-s", type=float, required=True)
     r.add_argument("--bd", required=True)
     r.add_argument("--bd-s", required=True)
+    r.add_argument("--bd-cpu-s", required=True)
+    r.add_argument("--synth-s", required=True)
     r.add_argument("--ref", required=True)
     r.add_argument("--engine", required=True)
     r.add_argument("--tolerances", default="export")

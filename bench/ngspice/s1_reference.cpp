@@ -36,7 +36,7 @@ int main(int argc, char** argv) {
     d.config.simulation.Ts_s = Ts_s;
     bd::SimOptions o;
     o.noise = false;
-    o.event_located = true;
+    o.engine = bd::SimEngine::EventLocated;
     const bd::SimResult r = bd::simulate(d, bd::scenario_s1(d.config.circuit), o);
     nlohmann::json j = bd::metrics_json(r);
     j["Ts"] = Ts_s;
