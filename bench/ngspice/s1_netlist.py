@@ -106,10 +106,11 @@ def main():
     bounds = sorted({t for t, _ in vin + iload if 0.0 < t < a.t_end} | {0.0, a.t_end})
     head = [
         "* Scenario S1 (src/scenario.cpp paper_steps, estimator off, p_hat = nominal p) over %s s, written by" % fmt(a.t_end),
-        "* bench/ngspice/s1_netlist.py from the netlist above: Vin and Iload are the S1 steps (PWL, %s s rise ending at each event)," % fmt(STEP_RISE_S),
+        "* bench/ngspice/s1_netlist.py from the export's netlist (its header follows): Vin and Iload are the S1 steps",
+        "* (PWL, %s s rise ending at each event)," % fmt(STEP_RISE_S),
         "* the .control block counts sigma's transitions and measures vo and iL per segment into %s." % a.results,
         "* Tolerances: %s." % ("the export's" if a.tolerances == "export" else "ngspice's defaults (reltol 1e-3 ...)"),
-        "* The header above describes the export's own .tran and measurements, which this replaces.",
+        "* The export's header below describes its own .tran and measurements, which this replaces.",
         "",
     ]
     tran = "tran %s %s%s uic" % (fmt(a.tstep), fmt(a.t_end), (" 0 " + fmt(a.tmax)) if a.tmax > 0 else "")
