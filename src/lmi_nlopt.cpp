@@ -11,7 +11,6 @@
 #include "lmi.hpp"
 #include "lmi_barrier.hpp"
 #include "lmi_nlopt.hpp"
-#include "solver_module.hpp"
 
 namespace boostdesign {
 
@@ -55,7 +54,7 @@ double objective(unsigned dim, const double* u, double* grad, void* data) {
 
 }  // namespace
 
-LmiSolution solvers::analytic_center_nlopt(const LmiProblem& problem) {
+LmiSolution solve_analytic_center_nlopt(const LmiProblem& problem) {
   const detail::CenterStart start = detail::start_center_solve(problem, "nlopt:LD_LBFGS");
   if (start.done) return start.sol;
   LmiSolution sol = start.sol;
