@@ -158,6 +158,24 @@ TEST(SimExact, PlantModesAgreeWithEventLocated) {
   }
 }
 
+// Any other estimator runs on the engine's dynamic-size path (the constant model's 6 states have a
+// fixed-size one): the first-order polynomial exo-model, 4 exo-states and 2 filter states, 8
+// states with the plant, on S2 against event-located at Ts = 10 ns. Measured: counts within 1,
+// means within 1e-7; the continuous estimator settles on p to 1e-11 where the sampled one keeps
+// its zero-order-hold bias (a few µV at 10 ns).
+TEST(SimExact, PolynomialEstimatorRunsOnTheDynamicPath) {
+  const bd::Design d = continuous_design("polynomial.json");
+  ASSERT_EQ(d.config.estimator.model, bd::ExoModelKind::Polynomial);
+  const bd::Scenario sc = bd::scenario_s2(d.config.circuit);
+  const bd::SimResult e = run(d, sc, bd::SimEngine::Exact);
+  const bd::SimResult r = run(at_step(d, 1e-8), sc, bd::SimEngine::EventLocated);
+  expect_agreement(e, r, 2, 1e-6, 1e-5, "polynomial S2");
+  for (const bd::SegmentMetrics& s : e.segments) {
+    EXPECT_LE(std::fabs(s.p1_hat_error), 1e-9);
+    EXPECT_LE(std::fabs(s.p2_hat_error), 1e-9);
+  }
+}
+
 // The continuous estimator in discontinuous conduction (the light-load design at iLoad = 0, S2's
 // first segment): with F_dcm, B_dcm while the diode blocks it settles on p itself (the sampled
 // estimator keeps a bias of a few mV there, docs/plant.md §3).
