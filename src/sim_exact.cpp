@@ -255,31 +255,6 @@ class ExactMetrics {
   std::vector<SegmentMetrics> done_;
 };
 
-// Illinois (modified regula falsi) for the first τ in (lo, hi] with f(τ) ≥ 0, given f(lo) < 0 ≤
-// f(hi); returns the right end of the final bracket, width ≤ tol.
-template <class F>
-double illinois(F&& f, double lo, double hi, double flo, double fhi, double tol) {
-  int side = 0;
-  for (int it = 0; it < 100 && hi - lo > tol; ++it) {
-    const double tau = (fhi - flo > 0.0) ? lo + (hi - lo) * (-flo) / (fhi - flo) : 0.5 * (lo + hi);
-    const double t = (tau > lo && tau < hi) ? tau : 0.5 * (lo + hi);
-    const double v = f(t);
-    if (v >= 0.0) {
-      hi = t;
-      fhi = v;
-      if (side == 1) flo *= 0.5;
-      side = 1;
-      if (v == 0.0) break;
-    } else {
-      lo = t;
-      flo = v;
-      if (side == -1) fhi *= 0.5;
-      side = -1;
-    }
-  }
-  return hi;
-}
-
 // The engine for a joint state of NW components (2: the plant alone, p̂ fixed; Dynamic: the
 // plant and the estimator, at most kMaxW).
 // The largest ρ = ‖A‖ τ for which J series terms are exact to rounding (series_terms), J = 1 …
@@ -812,8 +787,7 @@ bool exact_engine_covers(const Design& design, const Scenario& scenario, const S
 
 SimResult simulate_exact(const Design& design, const Scenario& scenario, const SimOptions& options,
                          const SampleSink& sink) {
-  check_exact_engine(design, scenario, options);
-  const RunSetup setup = make_run_setup(design, scenario, options);
+  const RunSetup setup = make_run_setup(design, scenario, options);  // checks check_exact_engine too
   SwitchingController ctrl(design, scenario.estimator ? SwitchingController::configured_form(design)
                                                       : EstimatorForm::None);
   ctrl.use_continuous_comparator();

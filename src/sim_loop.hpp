@@ -457,34 +457,39 @@ struct has_event_interface<C, std::void_t<decltype(std::declval<const C&>().swit
                                           decltype(std::declval<C&>().set_applied_duty(0.0))>>
     : std::true_type {};
 
-// First time τ in (0, rem] where the event function e(x(τ)) reaches 0, given e(0) = e0 < 0 ≤
-// e(rem) = e1, on the exact series solution: Illinois (modified regula falsi), which converges
-// superlinearly on the nearly linear e of a short step and never leaves the bracket. Returns
-// the right end of the final bracket (e ≥ 0 there), bracket width ≤ 1e-10 rem.
-template <class Modes, class EventFn>
-double locate_crossing(const typename Modes::Series& series, double rem, double e0, double e1,
-                       EventFn&& event) {
-  if (e0 >= 0.0) return 0.0;
-  double lo = 0.0, hi = rem, elo = e0, ehi = e1;
+// Illinois (modified regula falsi) for the first τ in (lo, hi] with f(τ) ≥ 0, given f(lo) < 0 ≤
+// f(hi): it converges superlinearly on a nearly linear f and never leaves the bracket. Returns the
+// right end of the final bracket (f ≥ 0 there), bracket width ≤ tol.
+template <class F>
+double illinois(F&& f, double lo, double hi, double flo, double fhi, double tol) {
   int side = 0;
-  for (int it = 0; it < 100 && hi - lo > 1e-10 * rem; ++it) {
-    const double tau = (ehi - elo > 0.0) ? lo + (hi - lo) * (-elo) / (ehi - elo) : 0.5 * (lo + hi);
+  for (int it = 0; it < 100 && hi - lo > tol; ++it) {
+    const double tau = (fhi - flo > 0.0) ? lo + (hi - lo) * (-flo) / (fhi - flo) : 0.5 * (lo + hi);
     const double t = (tau > lo && tau < hi) ? tau : 0.5 * (lo + hi);
-    const double e = event(Modes::eval(series, t));
-    if (e >= 0.0) {
+    const double v = f(t);
+    if (v >= 0.0) {
       hi = t;
-      ehi = e;
-      if (side == 1) elo *= 0.5;
+      fhi = v;
+      if (side == 1) flo *= 0.5;
       side = 1;
-      if (e == 0.0) break;
+      if (v == 0.0) break;
     } else {
       lo = t;
-      elo = e;
-      if (side == -1) ehi *= 0.5;
+      flo = v;
+      if (side == -1) fhi *= 0.5;
       side = -1;
     }
   }
   return hi;
+}
+
+// First time τ in (0, rem] where the event function e(x(τ)) reaches 0, given e(0) = e0 < 0 ≤
+// e(rem) = e1, on the exact series solution (illinois, bracket width ≤ 1e-10 rem).
+template <class Modes, class EventFn>
+double locate_crossing(const typename Modes::Series& series, double rem, double e0, double e1,
+                       EventFn&& event) {
+  if (e0 >= 0.0) return 0.0;
+  return illinois([&](double t) { return event(Modes::eval(series, t)); }, 0.0, rem, e0, e1, 1e-10 * rem);
 }
 
 // The events inside one step of length Ts from x in plant mode `mode` (σ the controller's), given
