@@ -30,28 +30,61 @@ target_compile_options(boostdesign_warnings INTERFACE -Wall -Wextra -Wpedantic -
   $<$<BOOL:${BOOSTDESIGN_WERROR}>:-Werror>)
 
 file(GLOB BOOSTDESIGN_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
-list(REMOVE_ITEM BOOSTDESIGN_SOURCES ${PROJECT_SOURCE_DIR}/src/main.cpp)
-add_library(boostdesign STATIC ${BOOSTDESIGN_SOURCES})
+# The solver module (src/solver_module.hpp): Ipopt, NLopt and the code that calls them, a shared
+# module the library dlopens on the first solve, so that nothing else maps the solver stack.
+set(BOOSTDESIGN_SOLVER_SOURCES ${PROJECT_SOURCE_DIR}/src/lmi_ipopt.cpp ${PROJECT_SOURCE_DIR}/src/lmi_nlopt.cpp
+  ${PROJECT_SOURCE_DIR}/src/fast_sliding.cpp ${PROJECT_SOURCE_DIR}/src/solver_module.cpp)
+list(REMOVE_ITEM BOOSTDESIGN_SOURCES ${PROJECT_SOURCE_DIR}/src/main.cpp ${BOOSTDESIGN_SOLVER_SOURCES})
+# Everything but the solvers, with their loader (src/solver_loader.cpp); the module links it too
+# but never pulls the loader in (nothing the module calls refers to it).
+add_library(boostdesign_core STATIC ${BOOSTDESIGN_SOURCES})
 # include/: the public API (README "Library API"); src/: private headers, never installed.
-target_include_directories(boostdesign PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${PROJECT_SOURCE_DIR}/src)
-target_compile_definitions(boostdesign PUBLIC BOOSTDESIGN_VERSION="${PROJECT_VERSION}")
-target_link_libraries(boostdesign
-  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE PkgConfig::IPOPT NLopt::nlopt boostdesign_warnings)
+target_include_directories(boostdesign_core PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_compile_definitions(boostdesign_core PUBLIC BOOSTDESIGN_VERSION="${PROJECT_VERSION}")
+target_link_libraries(boostdesign_core
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS}
+  PRIVATE boostdesign_warnings)
 # Eigen's headers trip -Wshadow etc. under some versions: mark them as system headers.
 get_target_property(_eigen_inc Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
-target_include_directories(boostdesign SYSTEM PUBLIC ${_eigen_inc})
-set_target_properties(boostdesign PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_include_directories(boostdesign_core SYSTEM PUBLIC ${_eigen_inc})
+set_target_properties(boostdesign_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 if(BOOSTDESIGN_SANITIZE)
-  # PUBLIC: every executable linking the library (CLI, tests, bench) gets the runtime.
-  target_compile_options(boostdesign PUBLIC -fsanitize=${BOOSTDESIGN_SANITIZE}
+  # PUBLIC: every executable linking the library (CLI, tests, bench) and the module get the runtime.
+  target_compile_options(boostdesign_core PUBLIC -fsanitize=${BOOSTDESIGN_SANITIZE}
     -fno-sanitize-recover=all -fno-omit-frame-pointer)
-  target_link_options(boostdesign PUBLIC -fsanitize=${BOOSTDESIGN_SANITIZE})
+  target_link_options(boostdesign_core PUBLIC -fsanitize=${BOOSTDESIGN_SANITIZE})
 endif()
+
+# It holds its own copy of the core code it calls (the same objects, so the same numbers) and
+# exports one symbol (src/solver_module.map), so nothing of it can interpose on the program.
+add_library(boostdesign_solvers MODULE ${BOOSTDESIGN_SOLVER_SOURCES})
+target_include_directories(boostdesign_solvers PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(boostdesign_solvers PRIVATE boostdesign_core PkgConfig::IPOPT NLopt::nlopt boostdesign_warnings)
+target_link_options(boostdesign_solvers PRIVATE -Wl,--version-script=${PROJECT_SOURCE_DIR}/src/solver_module.map)
+set_target_properties(boostdesign_solvers PROPERTIES
+  LINK_DEPENDS ${PROJECT_SOURCE_DIR}/src/solver_module.map
+  LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+
+# The loader's last place to look: the build tree (tests and benchmarks run from subdirectories).
+set_source_files_properties(${PROJECT_SOURCE_DIR}/src/solver_loader.cpp PROPERTIES COMPILE_DEFINITIONS
+  "BOOSTDESIGN_SOLVER_MODULE_BUILD_PATH=\"${PROJECT_BINARY_DIR}/libboostdesign_solvers.so\"")
+
+# The library as its users (CLI, tests, bench) link it: the core, with the module built first.
+add_library(boostdesign INTERFACE)
+target_link_libraries(boostdesign INTERFACE boostdesign_core)
+add_dependencies(boostdesign boostdesign_solvers)
 
 add_executable(boostdesign_cli src/main.cpp)
 set_target_properties(boostdesign_cli PROPERTIES OUTPUT_NAME boostdesign)
 target_link_libraries(boostdesign_cli PRIVATE boostdesign CLI11::CLI11 boostdesign_warnings)
+# Process start (README "Process start"): with the solver stack in the module, the shared
+# libstdc++'s loading, relocation and initialisation are most of what is left: linked in, the
+# CLI starts in about 1.6x a C hello-world's time instead of 2.5x. The module and Ipopt keep the
+# shared libstdc++; the values that cross the module's table are the same types built by the
+# same compiler and freed by the same malloc. Sanitizer builds keep one shared libstdc++.
+if(NOT BOOSTDESIGN_SANITIZE)
+  target_link_options(boostdesign_cli PRIVATE -static-libstdc++)
+endif()
 # The CLI is part of the tool, not a library user: like the tests it uses private headers
 # (cli_input, interrupt, io).
 target_include_directories(boostdesign_cli PRIVATE ${PROJECT_SOURCE_DIR}/src)

@@ -8,6 +8,7 @@
 #include "lmi_barrier.hpp"
 #include "lmi_nlopt.hpp"
 #include "sliding.hpp"
+#include "solver_module.hpp"
 
 namespace boostdesign {
 
@@ -74,9 +75,9 @@ bool satisfies_margins(const SearchData& d, const VectorXd& x) {
 
 }  // namespace
 
-FastSlidingResult optimize_fast_sliding(const Circuit& c, const LmiProblem& problem,
-                                        const LmiSolution& center, const std::vector<Vector2>& points,
-                                        double margin_rel) {
+FastSlidingResult solvers::fast_sliding(const Circuit& c, const LmiProblem& problem,
+                                       const LmiSolution& center, const std::vector<Vector2>& points,
+                                       double margin_rel) {
   const long long t0 = detail::now_ns();
   FastSlidingResult out;
   out.margin_rel = margin_rel;

@@ -26,6 +26,8 @@ namespace boostdesign {
 // Independent check in physical units (Eigen's self-adjoint eigen solver).
 Certificate certify(const MatrixXd& P, const std::vector<MatrixXd>& vertices, double alpha_per_s);
 
+// The two solvers below and optimize_fast_sliding run in the solver module, loaded on the first
+// call (solver_module.hpp); without it they return SolverFailure saying why.
 // Analytic center with Ipopt (TNLP, exact gradient and Hessian), started from phase 1.
 LmiSolution solve_analytic_center_ipopt(const LmiProblem& problem);
 // The same barrier problem solved independently with NLopt (LD_LBFGS; the normalization is

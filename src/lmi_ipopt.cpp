@@ -9,6 +9,7 @@
 #include "IpTNLP.hpp"
 #include "lmi.hpp"
 #include "lmi_barrier.hpp"
+#include "solver_module.hpp"
 
 namespace boostdesign {
 
@@ -253,7 +254,7 @@ struct IpoptRunner {
 
 }  // namespace
 
-LmiSolution solve_analytic_center_ipopt(const LmiProblem& problem) {
+LmiSolution solvers::analytic_center_ipopt(const LmiProblem& problem) {
   const detail::CenterStart start = detail::start_center_solve(problem, "ipopt");
   if (start.done) return start.sol;
   LmiSolution sol = start.sol;

@@ -11,6 +11,7 @@
 #include "lmi.hpp"
 #include "lmi_barrier.hpp"
 #include "lmi_nlopt.hpp"
+#include "solver_module.hpp"
 
 namespace boostdesign {
 
@@ -54,7 +55,7 @@ double objective(unsigned dim, const double* u, double* grad, void* data) {
 
 }  // namespace
 
-LmiSolution solve_analytic_center_nlopt(const LmiProblem& problem) {
+LmiSolution solvers::analytic_center_nlopt(const LmiProblem& problem) {
   const detail::CenterStart start = detail::start_center_solve(problem, "nlopt:LD_LBFGS");
   if (start.done) return start.sol;
   LmiSolution sol = start.sol;

@@ -27,6 +27,7 @@
 #include "boostdesign/validation.hpp"
 #include "interrupt.hpp"
 #include "io.hpp"
+#include "solver_module.hpp"
 #include "sweep_detail.hpp"
 
 namespace boostdesign {
@@ -279,6 +280,8 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepOptions& options, const
     // Every set-up above is done: the workers inherit the spec and columns and share nothing
     // else with this process. Each pipe's write end lives only in its worker, so end of file
     // on a pipe means that worker has gone.
+    // The solver module too (solver_module.hpp): loaded once here, inherited by every worker.
+    load_solver_module();
     Workers workers;
     for (unsigned w = 0; w < threads; ++w) {
       int fds[2];

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
@@ -57,6 +58,43 @@ TEST(Cli, VersionAndHelp) {
   EXPECT_EQ(sh.exit_code, 0);
   EXPECT_NE(sh.out.find("--json"), std::string::npos);
   EXPECT_NE(sh.out.find("--out"), std::string::npos);
+}
+
+// The solver module (src/solver_module.hpp) is loaded on the first solve only: the commands that
+// solve nothing never map it nor the solver stack. glibc's LD_DEBUG=files names every object the
+// loader maps (on stderr, the shell's too); the control run shows the trace does see the module.
+TEST(Cli, SolverModuleIsLoadedOnlyToSolve) {
+  const std::string dir = fresh_dir("cli_module");
+  ASSERT_EQ(::setenv("LD_DEBUG", "files", 1), 0);
+  const CliRun synth = run_cli("synth '" + source_dir() + "/configs/paper.json' --no-validate -o out", dir);
+  std::vector<std::pair<std::string, CliRun>> idle;
+  for (const char* args : {"--version", "--help", "simulate --help", "sweep --help"})
+    idle.emplace_back(args, run_cli(args, dir));
+  ::unsetenv("LD_DEBUG");
+
+  EXPECT_EQ(synth.exit_code, 0) << synth.err;
+  EXPECT_NE(synth.err.find("libboostdesign_solvers.so [0];  dynamically loaded by"), std::string::npos) << synth.err;
+  EXPECT_NE(synth.err.find("file=libipopt"), std::string::npos);
+  for (const auto& [args, run] : idle) {
+    EXPECT_EQ(run.exit_code, 0) << args;
+    EXPECT_NE(run.err.find("file=libc.so.6 [0];  needed by " BOOSTDESIGN_CLI), std::string::npos) << args << run.err;
+    EXPECT_EQ(run.err.find("libboostdesign_solvers"), std::string::npos) << args;
+    EXPECT_EQ(run.err.find("libipopt"), std::string::npos) << args;
+    EXPECT_EQ(run.err.find("libnlopt"), std::string::npos) << args;
+  }
+}
+
+// A module that cannot be found is a solver failure (exit 4) that says where it was looked for,
+// and nothing is written.
+TEST(Cli, MissingSolverModuleExitsFourAndSaysWhere) {
+  const std::string dir = fresh_dir("cli_no_module");
+  ASSERT_EQ(::setenv("BOOSTDESIGN_SOLVER_MODULE", (dir + "/absent.so").c_str(), 1), 0);
+  const CliRun r = run_cli("synth '" + source_dir() + "/configs/paper.json' --no-validate -o out", dir);
+  ::unsetenv("BOOSTDESIGN_SOLVER_MODULE");
+  EXPECT_EQ(r.exit_code, 4) << r.err;
+  EXPECT_NE(r.err.find("solver module not loaded"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(dir + "/absent.so: no such file"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir + "/out"));
 }
 
 TEST(Cli, UsageErrorsExitTwo) {

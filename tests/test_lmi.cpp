@@ -9,12 +9,15 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "boost_lmi.hpp"
 #include "lmi.hpp"
+#include "solver_module.hpp"
 #include "paper_circuit.hpp"
 #include "tolerances.hpp"
 
@@ -153,6 +156,19 @@ double alpha_max_by_grid(const Circuit& c, const LmiProblem& problem) {
     half_width_b *= 0.05;
   }
   return best;
+}
+
+// The tests link the library, not the CLI: the solver module comes from the build tree, the
+// last place the loader looks (solver_module.hpp), and the solvers are the module's.
+TEST(SolverModule, LoadsFromTheBuildTreeAndSolves) {
+  if (std::getenv("BOOSTDESIGN_SOLVER_MODULE") != nullptr) GTEST_SKIP() << "BOOSTDESIGN_SOLVER_MODULE is set";
+  EXPECT_EQ(load_solver_module(), "");
+  const std::filesystem::path path = solver_module_path();
+  EXPECT_EQ(path.filename(), solvers::kModuleFileName);
+  EXPECT_TRUE(std::filesystem::is_regular_file(path)) << path;
+  const LmiSolution sol = solve_analytic_center_ipopt(boost_lmi_problem(testing::paper_circuit(), 40.0));
+  EXPECT_EQ(sol.status, LmiStatus::Solved) << sol.message;
+  EXPECT_EQ(sol.solver.name, "ipopt");
 }
 
 TEST(Lmi, PaperCircuitAnalyticCenterIsCertifiedAndNormalised) {
