@@ -9,6 +9,16 @@ option(BOOSTDESIGN_WERROR "Treat warnings as errors" OFF)
 set(BOOSTDESIGN_SANITIZE "" CACHE STRING "Comma-separated -fsanitize= list for our targets (empty: none)")
 # libFuzzer targets of the input layer (tests/fuzz/, preset fuzz); needs clang.
 option(BOOSTDESIGN_FUZZ "Build the libFuzzer targets (clang)" OFF)
+# The solver stack behind dlopen (src/solver_module.hpp, README "Process start"). Sanitizer
+# builds link it in instead: GCC 12's LeakSanitizer crashes in its exit scan on the dynamic TLS
+# of a dlopen'ed libgfortran/libipopt (glibc 2.36), so there the solvers are ordinary code.
+if(BOOSTDESIGN_SANITIZE)
+  set(_solver_module_default OFF)
+else()
+  set(_solver_module_default ON)
+endif()
+option(BOOSTDESIGN_SOLVER_MODULE "Load Ipopt and NLopt from a dlopen'ed module on the first solve"
+  ${_solver_module_default})
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -34,10 +44,21 @@ file(GLOB BOOSTDESIGN_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
 # module the library dlopens on the first solve, so that nothing else maps the solver stack.
 set(BOOSTDESIGN_SOLVER_SOURCES ${PROJECT_SOURCE_DIR}/src/lmi_ipopt.cpp ${PROJECT_SOURCE_DIR}/src/lmi_nlopt.cpp
   ${PROJECT_SOURCE_DIR}/src/fast_sliding.cpp ${PROJECT_SOURCE_DIR}/src/solver_module.cpp)
-list(REMOVE_ITEM BOOSTDESIGN_SOURCES ${PROJECT_SOURCE_DIR}/src/main.cpp ${BOOSTDESIGN_SOLVER_SOURCES})
-# Everything but the solvers, with their loader (src/solver_loader.cpp); the module links it too
-# but never pulls the loader in (nothing the module calls refers to it).
-add_library(boostdesign_core STATIC ${BOOSTDESIGN_SOURCES})
+list(REMOVE_ITEM BOOSTDESIGN_SOURCES ${PROJECT_SOURCE_DIR}/src/main.cpp ${BOOSTDESIGN_SOLVER_SOURCES}
+  ${PROJECT_SOURCE_DIR}/src/solver_loader.cpp ${PROJECT_SOURCE_DIR}/src/solver_linked.cpp)
+# Everything but the solvers, with their entry points: the loader (src/solver_loader.cpp), or
+# the solvers themselves with direct calls (src/solver_linked.cpp) when the module is off. The
+# module links the core too but never pulls the loader in (nothing the module calls refers to it).
+if(BOOSTDESIGN_SOLVER_MODULE)
+  add_library(boostdesign_core STATIC ${BOOSTDESIGN_SOURCES} ${PROJECT_SOURCE_DIR}/src/solver_loader.cpp)
+else()
+  list(REMOVE_ITEM BOOSTDESIGN_SOLVER_SOURCES ${PROJECT_SOURCE_DIR}/src/solver_module.cpp)
+  add_library(boostdesign_core STATIC ${BOOSTDESIGN_SOURCES} ${BOOSTDESIGN_SOLVER_SOURCES}
+    ${PROJECT_SOURCE_DIR}/src/solver_linked.cpp)
+  target_link_libraries(boostdesign_core PRIVATE PkgConfig::IPOPT NLopt::nlopt)
+  # The module's own tests skip themselves (tests/test_cli.cpp, tests/test_lmi.cpp).
+  target_compile_definitions(boostdesign_core PUBLIC BOOSTDESIGN_SOLVERS_LINKED=1)
+endif()
 # include/: the public API (README "Library API"); src/: private headers, never installed.
 target_include_directories(boostdesign_core PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(boostdesign_core PUBLIC BOOSTDESIGN_VERSION="${PROJECT_VERSION}")
@@ -55,24 +76,24 @@ if(BOOSTDESIGN_SANITIZE)
   target_link_options(boostdesign_core PUBLIC -fsanitize=${BOOSTDESIGN_SANITIZE})
 endif()
 
-# It holds its own copy of the core code it calls (the same objects, so the same numbers) and
-# exports one symbol (src/solver_module.map), so nothing of it can interpose on the program.
-add_library(boostdesign_solvers MODULE ${BOOSTDESIGN_SOLVER_SOURCES})
-target_include_directories(boostdesign_solvers PRIVATE ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(boostdesign_solvers PRIVATE boostdesign_core PkgConfig::IPOPT NLopt::nlopt boostdesign_warnings)
-target_link_options(boostdesign_solvers PRIVATE -Wl,--version-script=${PROJECT_SOURCE_DIR}/src/solver_module.map)
-set_target_properties(boostdesign_solvers PROPERTIES
-  LINK_DEPENDS ${PROJECT_SOURCE_DIR}/src/solver_module.map
-  LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
-
-# The loader's last place to look: the build tree (tests and benchmarks run from subdirectories).
-set_source_files_properties(${PROJECT_SOURCE_DIR}/src/solver_loader.cpp PROPERTIES COMPILE_DEFINITIONS
-  "BOOSTDESIGN_SOLVER_MODULE_BUILD_PATH=\"${PROJECT_BINARY_DIR}/libboostdesign_solvers.so\"")
-
 # The library as its users (CLI, tests, bench) link it: the core, with the module built first.
 add_library(boostdesign INTERFACE)
 target_link_libraries(boostdesign INTERFACE boostdesign_core)
-add_dependencies(boostdesign boostdesign_solvers)
+if(BOOSTDESIGN_SOLVER_MODULE)
+  # It holds its own copy of the core code it calls (the same objects, so the same numbers) and
+  # exports one symbol (src/solver_module.map), so nothing of it can interpose on the program.
+  add_library(boostdesign_solvers MODULE ${BOOSTDESIGN_SOLVER_SOURCES})
+  target_include_directories(boostdesign_solvers PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(boostdesign_solvers PRIVATE boostdesign_core PkgConfig::IPOPT NLopt::nlopt boostdesign_warnings)
+  target_link_options(boostdesign_solvers PRIVATE -Wl,--version-script=${PROJECT_SOURCE_DIR}/src/solver_module.map)
+  set_target_properties(boostdesign_solvers PROPERTIES
+    LINK_DEPENDS ${PROJECT_SOURCE_DIR}/src/solver_module.map
+    LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+  # The loader's last place to look: the build tree (tests and benchmarks run from subdirectories).
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/src/solver_loader.cpp PROPERTIES COMPILE_DEFINITIONS
+    "BOOSTDESIGN_SOLVER_MODULE_BUILD_PATH=\"${PROJECT_BINARY_DIR}/libboostdesign_solvers.so\"")
+  add_dependencies(boostdesign boostdesign_solvers)
+endif()
 
 add_executable(boostdesign_cli src/main.cpp)
 set_target_properties(boostdesign_cli PROPERTIES OUTPUT_NAME boostdesign)
@@ -81,8 +102,9 @@ target_link_libraries(boostdesign_cli PRIVATE boostdesign CLI11::CLI11 boostdesi
 # libstdc++'s loading, relocation and initialisation are most of what is left: linked in, the
 # CLI starts in about 1.6x a C hello-world's time instead of 2.5x. The module and Ipopt keep the
 # shared libstdc++; the values that cross the module's table are the same types built by the
-# same compiler and freed by the same malloc. Sanitizer builds keep one shared libstdc++.
-if(NOT BOOSTDESIGN_SANITIZE)
+# same compiler and freed by the same malloc. Sanitizer builds, and builds that link the solvers
+# in (Ipopt then shares the CLI's process image), keep one shared libstdc++.
+if(BOOSTDESIGN_SOLVER_MODULE AND NOT BOOSTDESIGN_SANITIZE)
   target_link_options(boostdesign_cli PRIVATE -static-libstdc++)
 endif()
 # The CLI is part of the tool, not a library user: like the tests it uses private headers
@@ -110,4 +132,4 @@ endif()
 message(STATUS "boostdesign ${PROJECT_VERSION}: build type ${CMAKE_BUILD_TYPE}, "
   "tests ${BOOSTDESIGN_BUILD_TESTS}, bench ${BOOSTDESIGN_BUILD_BENCH}, Werror ${BOOSTDESIGN_WERROR}, "
   "Ipopt ${IPOPT_VERSION}, NLopt ${NLopt_VERSION}, Eigen ${Eigen3_VERSION}, "
-  "sanitize '${BOOSTDESIGN_SANITIZE}', fuzz ${BOOSTDESIGN_FUZZ}")
+  "sanitize '${BOOSTDESIGN_SANITIZE}', fuzz ${BOOSTDESIGN_FUZZ}, solver module ${BOOSTDESIGN_SOLVER_MODULE}")

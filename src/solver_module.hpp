@@ -14,6 +14,9 @@
 //   1. $BOOSTDESIGN_SOLVER_MODULE, when set and not empty (a path; then only there);
 //   2. the executable's own directory (readlink /proc/self/exe), where the build puts it;
 //   3. the build tree's path compiled in by CMake (tests and benchmarks live in subdirectories).
+//
+// With the CMake option BOOSTDESIGN_SOLVER_MODULE off (the sanitizer builds' default) there is no
+// module: the solvers are linked in and solver_linked.cpp calls them directly.
 #pragma once
 
 #include <cstddef>

@@ -64,6 +64,9 @@ TEST(Cli, VersionAndHelp) {
 // solve nothing never map it nor the solver stack. glibc's LD_DEBUG=files names every object the
 // loader maps (on stderr, the shell's too); the control run shows the trace does see the module.
 TEST(Cli, SolverModuleIsLoadedOnlyToSolve) {
+#ifdef BOOSTDESIGN_SOLVERS_LINKED
+  GTEST_SKIP() << "this build links the solvers in (BOOSTDESIGN_SOLVER_MODULE off)";
+#endif
   const std::string dir = fresh_dir("cli_module");
   ASSERT_EQ(::setenv("LD_DEBUG", "files", 1), 0);
   const CliRun synth = run_cli("synth '" + source_dir() + "/configs/paper.json' --no-validate -o out", dir);
@@ -87,6 +90,9 @@ TEST(Cli, SolverModuleIsLoadedOnlyToSolve) {
 // A module that cannot be found is a solver failure (exit 4) that says where it was looked for,
 // and nothing is written.
 TEST(Cli, MissingSolverModuleExitsFourAndSaysWhere) {
+#ifdef BOOSTDESIGN_SOLVERS_LINKED
+  GTEST_SKIP() << "this build links the solvers in (BOOSTDESIGN_SOLVER_MODULE off)";
+#endif
   const std::string dir = fresh_dir("cli_no_module");
   ASSERT_EQ(::setenv("BOOSTDESIGN_SOLVER_MODULE", (dir + "/absent.so").c_str(), 1), 0);
   const CliRun r = run_cli("synth '" + source_dir() + "/configs/paper.json' --no-validate -o out", dir);

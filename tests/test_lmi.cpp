@@ -161,6 +161,9 @@ double alpha_max_by_grid(const Circuit& c, const LmiProblem& problem) {
 // The tests link the library, not the CLI: the solver module comes from the build tree, the
 // last place the loader looks (solver_module.hpp), and the solvers are the module's.
 TEST(SolverModule, LoadsFromTheBuildTreeAndSolves) {
+#ifdef BOOSTDESIGN_SOLVERS_LINKED
+  GTEST_SKIP() << "this build links the solvers in (BOOSTDESIGN_SOLVER_MODULE off)";
+#endif
   if (std::getenv("BOOSTDESIGN_SOLVER_MODULE") != nullptr) GTEST_SKIP() << "BOOSTDESIGN_SOLVER_MODULE is set";
   EXPECT_EQ(load_solver_module(), "");
   const std::filesystem::path path = solver_module_path();
