@@ -97,11 +97,7 @@ class ExactMetrics {
   ExactMetrics(std::vector<double> bounds, double t_end, double vo_ref, double fs_target_Hz, double steady_fraction,
                double settling_floor_rel)
       : bounds_(std::move(bounds)), t_end_(t_end), vo_ref_(vo_ref), period_(1.0 / fs_target_Hz),
-        steady_fraction_(steady_fraction), floor_rel_(settling_floor_rel) {
-    block_mean_.reserve(4096);
-    block_end_.reserve(4096);
-    block_len_.reserve(4096);
-  }
+        steady_fraction_(steady_fraction), floor_rel_(settling_floor_rel) {}
   // The next instant at which the metrics need a piece to end (segment or window start).
   double next_boundary() const { return next_; }
   void at_boundary(double t, long switches) {
@@ -160,9 +156,7 @@ class ExactMetrics {
     cur_ = SegmentMetrics{};
     cur_.t_start = t0_;
     cur_.t_window_start = window_start_;
-    block_mean_.clear();
-    block_end_.clear();
-    block_len_.clear();
+    blocks_.clear();
     block_scale_ = 1.0;
     blk_ = Sums{};
     w_ = Sums{};
@@ -175,23 +169,9 @@ class ExactMetrics {
   }
   void close_block(double t) {
     if (!(blk_.t > 0.0)) return;
-    block_mean_.push_back(blk_.vo / blk_.t);
-    block_end_.push_back(t);
-    block_len_.push_back(blk_.t);
+    const bool merged = blocks_.push(blk_.vo / blk_.t, t, blk_.t);
     blk_ = Sums{};
-    if (block_mean_.size() >= 4096) {  // merge neighbours (memory bounded, as MetricsAccumulator)
-      size_t j = 0;
-      for (size_t i = 0; i + 1 < block_mean_.size(); i += 2, ++j) {
-        const double len = block_len_[i] + block_len_[i + 1];
-        block_mean_[j] = (block_mean_[i] * block_len_[i] + block_mean_[i + 1] * block_len_[i + 1]) / len;
-        block_end_[j] = block_end_[i + 1];
-        block_len_[j] = len;
-      }
-      block_mean_.resize(j);
-      block_end_.resize(j);
-      block_len_.resize(j);
-      block_scale_ *= 2.0;
-    }
+    if (merged) block_scale_ *= 2.0;
   }
   void close_segment(double t_stop, long switches) {
     close_block(t_stop);
@@ -212,24 +192,10 @@ class ExactMetrics {
       cur_.p2_hat_error = (w_.p2_hat - w_.p2) / T;
       cur_.vin_mean = w_.p1 / T;
       cur_.iload_mean = w_.p2 / T;
-      // The settling rule of MetricsAccumulator::close_segment on the blocks' cycle averages.
-      size_t n_blocks = block_mean_.size();
-      if (n_blocks > 1 && block_len_[n_blocks - 1] < 10.0 * period_ * block_scale_ * (1.0 - 1e-9)) --n_blocks;
-      double max_dev = 0.0, window_sq = 0.0;
-      long window_blocks = 0;
-      for (size_t i = 0; i < n_blocks; ++i) {
-        const double dev = std::fabs(block_mean_[i] - cur_.vo_mean);
-        max_dev = std::max(max_dev, dev);
-        if (block_end_[i] - block_len_[i] >= window_start_ * (1.0 - 1e-12)) {
-          window_sq += dev * dev;
-          ++window_blocks;
-        }
-      }
-      const double window_std = window_blocks > 1 ? std::sqrt(window_sq / static_cast<double>(window_blocks)) : 0.0;
-      const double band = std::max({0.02 * max_dev, floor_rel_ * vo_ref_, std::min(3.0 * window_std, 0.1 * max_dev)});
-      double last_out = t0_;
-      for (size_t i = 0; i < n_blocks; ++i)
-        if (std::fabs(block_mean_[i] - cur_.vo_mean) > band) last_out = block_end_[i];
+      // The step engines' settling rule; times in seconds, compared with a rounding margin.
+      const double last_out = blocks_.last_outside_band(cur_.vo_mean, t0_, window_start_ * (1.0 - 1e-12),
+                                                        10.0 * period_ * block_scale_ * (1.0 - 1e-9),
+                                                        floor_rel_ * vo_ref_);
       cur_.settling_time = last_out - t0_;
       cur_.settled = last_out <= window_start_;
     } else {
@@ -251,7 +217,7 @@ class ExactMetrics {
   SegmentMetrics cur_;
   Sums blk_, w_;
   double w_vo_max_ = -HUGE_VAL, w_vo_min_ = HUGE_VAL, seg_vo_max_ = -HUGE_VAL, seg_vo_min_ = HUGE_VAL, seg_iL_max_ = 0;
-  std::vector<double> block_mean_, block_end_, block_len_;
+  SettlingBlocks<double> blocks_{4096};
   std::vector<SegmentMetrics> done_;
 };
 

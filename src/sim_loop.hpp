@@ -273,6 +273,74 @@ struct BlockSums {
   }
 };
 
+// A segment's cycle-averaged vo, in blocks of whole switching cycles, for the settling time; in
+// the engine's unit of time T: steps (long, the step engines) or seconds (double, the exact engine).
+template <class T>
+class SettlingBlocks {
+ public:
+  explicit SettlingBlocks(size_t max_blocks) : max_(max_blocks) {
+    mean_.reserve(max_);
+    end_.reserve(max_);
+    len_.reserve(max_);
+  }
+  void clear() {
+    mean_.clear();
+    end_.clear();
+    len_.clear();
+  }
+  // Appends the block [end - len, end) of mean vo. At max_blocks, neighbours merge: still whole
+  // cycles, half the resolution, memory bounded. Returns true then: the caller's blocks double.
+  bool push(double vo_mean, T end, T len) {
+    mean_.push_back(vo_mean);
+    end_.push_back(end);
+    len_.push_back(len);
+    if (mean_.size() < max_) return false;
+    size_t j = 0;
+    for (size_t i = 0; i + 1 < mean_.size(); i += 2, ++j) {
+      const T n = len_[i] + len_[i + 1];
+      mean_[j] = (mean_[i] * static_cast<double>(len_[i]) + mean_[i + 1] * static_cast<double>(len_[i + 1])) /
+                 static_cast<double>(n);
+      end_[j] = end_[i + 1];
+      len_[j] = n;
+    }
+    mean_.resize(j);
+    end_.resize(j);
+    len_.resize(j);
+    return true;
+  }
+  // 2 % settling on the cycle-averaged vo: the end of the last block outside ±2 % of the peak
+  // deviation from the final (steady-state) value vo_final; deviations below floor_V, or within 3
+  // standard deviations of the window's own cycle averages (noise, dither), do not count; seg_start
+  // when none is outside. The blocks that start at or after window_from are the window's. The
+  // segment's last block is cut by the segment end: shorter than short_below it is part of a
+  // cycle, and its mean carries ripple, not the cycle average (judged only if it is alone).
+  T last_outside_band(double vo_final, T seg_start, T window_from, T short_below, double floor_V) const {
+    size_t n_blocks = mean_.size();
+    if (n_blocks > 1 && len_[n_blocks - 1] < short_below) --n_blocks;
+    double max_dev = 0.0, window_sq = 0.0;
+    long window_blocks = 0;
+    for (size_t i = 0; i < n_blocks; ++i) {
+      const double dev = std::fabs(mean_[i] - vo_final);
+      max_dev = std::max(max_dev, dev);
+      if (end_[i] - len_[i] >= window_from) {
+        window_sq += dev * dev;
+        ++window_blocks;
+      }
+    }
+    const double window_std = window_blocks > 1 ? std::sqrt(window_sq / static_cast<double>(window_blocks)) : 0.0;
+    const double band = std::max({0.02 * max_dev, floor_V, std::min(3.0 * window_std, 0.1 * max_dev)});
+    T last_out = seg_start;
+    for (size_t i = 0; i < n_blocks; ++i)
+      if (std::fabs(mean_[i] - vo_final) > band) last_out = end_[i];
+    return last_out;
+  }
+
+ private:
+  size_t max_;
+  std::vector<double> mean_;
+  std::vector<T> end_, len_;
+};
+
 // Per step the loop adds the plant state at the step start, the estimate and the true p to a
 // BlockSums; a block closes on a 0→1 switch event after block_min steps or at block_max steps
 // (whole switching cycles: cycle-averaged vo for the settling time), and at segment ends. The
@@ -303,7 +371,6 @@ class MetricsAccumulator {
   // Folds a block's extremes into the segment's (vo_peak, vo_min, iL_peak).
   void fold_extremes(const BlockSums& b);
 
-  static constexpr size_t kMaxBlocks = 8192;
   std::vector<long> bounds_;
   long n_steps_;
   double Ts_, vo_ref_, steady_fraction_, settling_floor_rel_;
@@ -314,8 +381,7 @@ class MetricsAccumulator {
   long seg_switches0_ = 0, w_switches0_ = 0;  // switch totals at segment and window start
   SegmentMetrics cur_;
   // Cycle-averaged vo: blocks that end on a 0→1 switch event (whole switching cycles).
-  std::vector<double> block_mean_;
-  std::vector<long> block_end_, block_len_;
+  SettlingBlocks<long> blocks_{8192};
   long block_min_ = 1, block_max_ = 1;
   BlockSums pre_window_;  // the part of the open block before the window start
   BlockSums window_;      // window sums (n unused: the window length follows from k)

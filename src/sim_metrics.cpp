@@ -26,9 +26,6 @@ MetricsAccumulator::MetricsAccumulator(std::vector<long> boundaries, long n_step
   period_steps_ = std::max(1L, std::lround(1.0 / (fs_target_Hz * Ts)));
   next_boundary_ = 0;
   next_event_ = 0;
-  block_mean_.reserve(kMaxBlocks);
-  block_end_.reserve(kMaxBlocks);
-  block_len_.reserve(kMaxBlocks);
 }
 
 void MetricsAccumulator::update_next_event() {
@@ -61,9 +58,7 @@ void MetricsAccumulator::start_segment(long k, BlockSums& open, long switches) {
   cur_ = SegmentMetrics{};
   cur_.t_start = static_cast<double>(seg_k0_) * Ts_;
   cur_.t_window_start = static_cast<double>(window_start_) * Ts_;
-  block_mean_.clear();
-  block_end_.clear();
-  block_len_.clear();
+  blocks_.clear();
   // Blocks of ≥ 10 target periods ending on a 0→1 event: whole cycles (no ripple), with the
   // cycle-to-cycle jitter that measurement noise causes averaged down.
   block_min_ = 10 * period_steps_;
@@ -98,23 +93,9 @@ void MetricsAccumulator::close_block(long k_end, BlockSums& b) {
     window_.vo_max = std::max(window_.vo_max, b.vo_max);
     pre_window_ = BlockSums{};
   }
-  block_mean_.push_back(b.vo / static_cast<double>(b.n));
-  block_end_.push_back(k_end);
-  block_len_.push_back(b.n);
+  const bool merged = blocks_.push(b.vo / static_cast<double>(b.n), k_end, b.n);
   b = BlockSums{};
-  if (block_mean_.size() >= kMaxBlocks) {
-    // Merge neighbours: still whole cycles, half the resolution, memory bounded.
-    size_t j = 0;
-    for (size_t i = 0; i + 1 < block_mean_.size(); i += 2, ++j) {
-      const long n = block_len_[i] + block_len_[i + 1];
-      block_mean_[j] = (block_mean_[i] * static_cast<double>(block_len_[i]) +
-                        block_mean_[i + 1] * static_cast<double>(block_len_[i + 1])) / static_cast<double>(n);
-      block_end_[j] = block_end_[i + 1];
-      block_len_[j] = n;
-    }
-    block_mean_.resize(j);
-    block_end_.resize(j);
-    block_len_.resize(j);
+  if (merged) {
     block_min_ *= 2;
     block_max_ *= 2;
   }
@@ -140,29 +121,8 @@ void MetricsAccumulator::close_segment(long k_stop, BlockSums& open, long switch
     cur_.p2_hat_error = (window_.p2_hat - window_.p2) / n;
     cur_.vin_mean = window_.p1 / n;
     cur_.iload_mean = window_.p2 / n;
-    // 2 % settling on the cycle-averaged vo: the last block outside ±2 % of the peak deviation
-    // from the final (steady-state) value; deviations below settling_floor_rel vo*, or within 3
-    // standard deviations of the window's own cycle averages (noise, dither), do not count.
-    // The segment's last block is cut by the segment end: shorter than block_min it is part of
-    // a cycle, and its mean carries ripple, not the cycle average (judged only if it is alone).
-    size_t n_blocks = block_mean_.size();
-    if (n_blocks > 1 && block_len_[n_blocks - 1] < block_min_) --n_blocks;
-    double max_dev = 0.0, window_sq = 0.0;
-    long window_blocks = 0;
-    for (size_t i = 0; i < n_blocks; ++i) {
-      const double dev = std::fabs(block_mean_[i] - cur_.vo_mean);
-      max_dev = std::max(max_dev, dev);
-      if (block_end_[i] - block_len_[i] >= window_start_) {
-        window_sq += dev * dev;
-        ++window_blocks;
-      }
-    }
-    const double window_std = window_blocks > 1 ? std::sqrt(window_sq / static_cast<double>(window_blocks)) : 0.0;
-    const double band =
-        std::max({0.02 * max_dev, settling_floor_rel_ * vo_ref_, std::min(3.0 * window_std, 0.1 * max_dev)});
-    long last_out = seg_k0_;
-    for (size_t i = 0; i < n_blocks; ++i)
-      if (std::fabs(block_mean_[i] - cur_.vo_mean) > band) last_out = block_end_[i];
+    const long last_out = blocks_.last_outside_band(cur_.vo_mean, seg_k0_, window_start_, block_min_,
+                                                    settling_floor_rel_ * vo_ref_);
     cur_.settling_time = static_cast<double>(last_out - seg_k0_) * Ts_;
     cur_.settled = last_out <= window_start_;
   } else {
