@@ -332,24 +332,7 @@ Vector2 mode_drift(const Circuit& c, int sigma, const Vector2& x_star, const Vec
 using Eigen::MatrixXd;
 
 void affine_expm1(const MatrixXd& A, const MatrixXd& B, double t, MatrixXd& PhiMinusI, MatrixXd& Gam) {
-  const Eigen::Index n = A.rows(), m = B.cols();
-  MatrixXd X = MatrixXd::Zero(n + m, n + m);
-  X.topLeftCorner(n, n) = A * t;
-  X.topRightCorner(n, m) = B * t;
-  // Only the top block row is non-zero in every power of X, so work on it alone: X = [F, H].
-  const double norm = X.cwiseAbs().rowwise().sum().maxCoeff();
-  int squarings = 0;
-  if (norm > 0.125) squarings = static_cast<int>(std::ceil(std::log2(norm / 0.125)));
-  X /= std::ldexp(1.0, squarings);
-  // D = e^X - I = Σ_{k≥1} X^k / k!.
-  MatrixXd term = X, D = X;
-  for (int k = 2; k <= 18; ++k) {
-    term = (term * X) / static_cast<double>(k);
-    D += term;
-  }
-  for (int s = 0; s < squarings; ++s) D = D * D + 2.0 * D;
-  PhiMinusI = D.topLeftCorner(n, n);
-  Gam = D.topRightCorner(n, m);
+  affine_expm1<Eigen::Dynamic, Eigen::Dynamic>(A, B, t, PhiMinusI, Gam);
 }
 
 }  // namespace boostdesign

@@ -219,37 +219,38 @@ struct OperatingPoint {
 // (η ~ θ x ~ 5e6 in the filtered estimator).
 void affine_expm1(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, double t, Eigen::MatrixXd& PhiMinusI,
                   Eigen::MatrixXd& Gam);
-// The same method on fixed sizes (no heap: the calibration's orbit evaluates it thousands of times).
+// The method of both forms, at fixed sizes (no heap: the calibration's orbit evaluates it
+// thousands of times) or with N = M = Eigen::Dynamic (the dynamic form above forwards to it).
 template <int N, int M>
 void affine_expm1(const Eigen::Matrix<double, N, N>& A, const Eigen::Matrix<double, N, M>& B, double t,
                   Eigen::Matrix<double, N, N>& PhiMinusI, Eigen::Matrix<double, N, M>& Gam) {
-  using Top = Eigen::Matrix<double, N, N + M>;  // the top block row [F, H] of X (the rest is 0)
-  Top X;
-  X.template leftCols<N>() = A * t;
-  X.template rightCols<M>() = B * t;
+  constexpr int kCols = (N == Eigen::Dynamic || M == Eigen::Dynamic) ? Eigen::Dynamic : N + M;
+  using Top = Eigen::Matrix<double, N, kCols>;  // the top block row [F, H] of X (the rest is 0)
+  const Eigen::Index n = A.rows(), m = B.cols();
+  Top X(n, n + m);
+  X.template leftCols<N>(n) = A * t;
+  X.template rightCols<M>(m) = B * t;
   const double norm = X.cwiseAbs().rowwise().sum().maxCoeff();
   int squarings = 0;
   if (norm > 0.125) squarings = static_cast<int>(std::ceil(std::log2(norm / 0.125)));
   X /= std::ldexp(1.0, squarings);
   // D = e^X - I = Σ_{k≥1} X^k / k!; with X's top row [F, H], the top row of term_{k-1} X is
   // [T_F F, T_F H] for term_{k-1}'s [T_F, T_H].
-  Top term = X, D = X;
+  Top term = X, D = X, next(n, n + m);
   for (int k = 2; k <= 18; ++k) {
-    Top next;
-    next.template leftCols<N>().noalias() = term.template leftCols<N>() * X.template leftCols<N>();
-    next.template rightCols<M>().noalias() = term.template leftCols<N>() * X.template rightCols<M>();
+    next.template leftCols<N>(n).noalias() = term.template leftCols<N>(n) * X.template leftCols<N>(n);
+    next.template rightCols<M>(m).noalias() = term.template leftCols<N>(n) * X.template rightCols<M>(m);
     term = next / static_cast<double>(k);
     D += term;
   }
   // (e^{2X} - I) = (e^X - I)² + 2 (e^X - I), on the top row: [DF DF + 2 DF, DF DH + 2 DH].
   for (int s = 0; s < squarings; ++s) {
-    Top sq;
-    sq.template leftCols<N>().noalias() = D.template leftCols<N>() * D.template leftCols<N>();
-    sq.template rightCols<M>().noalias() = D.template leftCols<N>() * D.template rightCols<M>();
-    D = sq + 2.0 * D;
+    next.template leftCols<N>(n).noalias() = D.template leftCols<N>(n) * D.template leftCols<N>(n);
+    next.template rightCols<M>(m).noalias() = D.template leftCols<N>(n) * D.template rightCols<M>(m);
+    D = next + 2.0 * D;
   }
-  PhiMinusI = D.template leftCols<N>();
-  Gam = D.template rightCols<M>();
+  PhiMinusI = D.template leftCols<N>(n);
+  Gam = D.template rightCols<M>(m);
 }
 
 // Affine drift of mode σ at x*: b_σ = A_σ x* + G p + f_σ (DESIGN.md §4).
