@@ -61,6 +61,48 @@ double balanced_norm(const Eigen::MatrixXd& A) {
   return norm;
 }
 
+// The zero of f in (lo, hi] bracketed by f(lo) < 0 <= f(hi), to hi - lo <= tol: Illinois (modified
+// regula falsi, as sim_loop.hpp's illinois) with a closing step: an estimate within tol/2 of an end
+// is moved tol/2 inside, so a secant converging from one side closes the bracket with one more
+// evaluation instead of shrinking the stale end by halvings. Returns hi (f(hi) >= 0).
+template <class F>
+double locate_root(F&& f, double lo, double hi, double flo, double fhi, double tol) {
+  const double close = 0.5 * tol;
+  int side = 0;
+  for (int it = 0; it < 100 && hi - lo > tol; ++it) {
+    double t = (fhi - flo > 0.0) ? lo + (hi - lo) * (-flo) / (fhi - flo) : 0.5 * (lo + hi);
+    if (!(t > lo && t < hi)) t = 0.5 * (lo + hi);
+    if (t - lo < close) t = lo + close;
+    else if (hi - t < close) t = hi - close;
+    const double v = f(t);
+    if (v >= 0.0) {
+      hi = t;
+      fhi = v;
+      if (side == 1) flo *= 0.5;
+      side = 1;
+      if (v == 0.0) break;
+    } else {
+      lo = t;
+      flo = v;
+      if (side == -1) fhi *= 0.5;
+      side = -1;
+    }
+  }
+  return hi;
+}
+
+// Σ c_j τ^j and its derivative (Horner), j ≤ J.
+double series_value(const double* c, int J, double tau) {
+  double v = c[J];
+  for (int j = J - 1; j >= 0; --j) v = c[j] + tau * v;
+  return v;
+}
+double series_slope(const double* c, int J, double tau) {
+  double v = J * c[J];
+  for (int j = J - 1; j >= 1; --j) v = j * c[j] + tau * v;
+  return v;
+}
+
 // Piecewise-constant profile (ramps refused before the run): the value right of t.
 struct StepProfile {
   std::vector<double> t, v;
@@ -299,6 +341,9 @@ class ExactEngine {
     MatWU B;    // input u = p = [vin, iLoad]
     VecW f;
     RowP Hp;    // p̂ = Hp w + Jp u + jp (estimator)
+    // The components of w that p̂ is when Hp selects two of them and Jp, jp vanish (the constant
+    // model: p̂ is two of ξ's states), else -1: the projection is then a copy, not a product.
+    int p_index[2] = {-1, -1};
     Eigen::Matrix2d Jp = Eigen::Matrix2d::Zero();
     Eigen::Vector2d jp = Eigen::Vector2d::Zero();
     Eigen::Vector2d dvo = Eigen::Vector2d::Zero();  // vo = dvo·x + (terms in u): the output equation's slope
@@ -344,11 +389,23 @@ class ExactEngine {
     if constexpr (NW == 2) {
       for (int j = 0; j <= J_; ++j) proj_[j] = d_[j];
     } else {
-      for (int j = 0; j <= J_; ++j) {
-        proj_[j].template head<2>() = d_[j].template head<2>();
-        proj_[j].template tail<2>().noalias() = k.Hp * d_[j];
+      if (k.p_index[0] >= 0) {
+        const int i0 = k.p_index[0], i1 = k.p_index[1];
+        for (int j = 0; j <= J_; ++j) {
+          Proj& pj = proj_[j];
+          const VecW& dj = d_[j];
+          pj(0) = dj(0);
+          pj(1) = dj(1);
+          pj(2) = dj(i0);
+          pj(3) = dj(i1);
+        }
+      } else {
+        for (int j = 0; j <= J_; ++j) {
+          proj_[j].template head<2>() = d_[j].template head<2>();
+          proj_[j].template tail<2>().noalias() = k.Hp * d_[j];
+        }
+        proj_[0].template tail<2>() += k.Jp * u + k.jp;
       }
-      proj_[0].template tail<2>() += k.Jp * u + k.jp;
     }
   }
   VecW eval(double tau) const {
@@ -436,6 +493,11 @@ class ExactEngine {
       k.Hp.block(0, 2, 2, n_) = Pxi;
       k.Jp = Py * y.Du;
       k.jp = Py * y.e + p0;
+      if (k.Jp.isZero(0.0) && k.jp.isZero(0.0))
+        for (int r = 0; r < 2; ++r)
+          for (int c = 0; c < N; ++c)
+            if (k.Hp(r, c) == 1.0 && k.Hp.row(r).cwiseAbs().sum() == 1.0) k.p_index[r] = c;
+      if (k.p_index[0] < 0 || k.p_index[1] < 0) k.p_index[0] = k.p_index[1] = -1;
     }
     k.norm = balanced_norm(Eigen::MatrixXd(k.A));
     k.built = true;
@@ -452,6 +514,7 @@ class ExactEngine {
   std::array<Proj, kMaxTerms + 1> proj_;
 
  public:
+  const Proj* proj_data() const { return proj_.data(); }                    // the projection's terms
   const Proj& start() const { return proj_[0]; }                                // (iL, vC, p̂) at τ = 0
   Eigen::Vector2d start_slope() const { return proj_[1].template head<2>(); }  // d(iL, vC)/dτ at 0
   int J_ = 1;
@@ -565,6 +628,7 @@ SimResult run_exact(SwitchingController& ctrl, const Design& design, const Scena
   double last_duration[2] = {0.25 / design.fs_target_Hz, 0.25 / design.fs_target_Hz};
   double mode_started = 0.0;
   int zero_pieces = 0;
+  double vo_c[kMaxTerms + 1], iL_c[kMaxTerms + 1];
   metrics.at_boundary(0.0, 0);
 
   auto emit = [&](const Key& k, const Proj& v, double t) {
@@ -615,8 +679,8 @@ SimResult run_exact(SwitchingController& ctrl, const Design& design, const Scena
     const double vo_u = po.vo(Eigen::Vector2d::Zero(), rs.mode, u);
     // State events inside the piece: the comparator leaving σ, a diode changing state. Probed at
     // half the last time spent in this σ, at that time itself, then in quarters of it (a crossing
-    // that enters and leaves the band within one probe interval is not seen), then located by
-    // Illinois inside the bracket.
+    // that enters and leaves the band within one probe interval is not seen), then located inside
+    // the bracket (locate_root).
     auto g = [&](double tau) { return condition(k, eng.eval_proj(tau), rs.sigma, vo_u); };
     const bool diode_events = po.events && rs.mode != kModeOn;
     auto e_diode = [&](double tau) {
@@ -632,14 +696,14 @@ SimResult run_exact(SwitchingController& ctrl, const Design& design, const Scena
       kind = g_lo >= 0.0 ? 1 : 2;
     } else {
       for (int probe = 0; lo < span; ++probe) {
-        const double step = probe == 0 ? 0.5 * expect : (probe == 1 ? 0.5 * expect : 0.25 * expect);
+        const double step = probe <= 1 ? 0.5 * expect : 0.25 * expect;
         const double hi = std::min(span, lo + step);
         const double g_hi = g(hi);
         const double d_hi = diode_events ? e_diode(hi) : -1.0;
         if (g_hi >= 0.0 || d_hi > 0.0) {
           const double tol = 1e-10 * hi;
-          const double t_c = g_hi >= 0.0 ? illinois(g, lo, hi, g_lo, g_hi, tol) : HUGE_VAL;
-          const double t_d = d_hi > 0.0 ? illinois(e_diode, lo, hi, d_lo, d_hi, tol) : HUGE_VAL;
+          const double t_c = g_hi >= 0.0 ? locate_root(g, lo, hi, g_lo, g_hi, tol) : HUGE_VAL;
+          const double t_d = d_hi > 0.0 ? locate_root(e_diode, lo, hi, d_lo, d_hi, tol) : HUGE_VAL;
           kind = t_c <= t_d ? 1 : 2;
           tau_event = std::min(t_c, t_d);
           break;
@@ -661,36 +725,40 @@ SimResult run_exact(SwitchingController& ctrl, const Design& design, const Scena
     // derivative changes sign inside.
     if (tau_event > 0.0) {
       const Proj m = eng.mean_proj(tau_event);
-      const Proj v1 = eng.eval_proj(tau_event);
-      const Proj& v0 = eng.start();
-      const double vo0 = k.dvo.dot(v0.template head<2>()) + vo_u, vo1 = k.dvo.dot(v1.template head<2>()) + vo_u;
+      if constexpr (NW == 2) w = eng.eval_proj(tau_event);
+      else w = eng.eval(tau_event);
+      // vo and iL as scalar series (vo = dvo·x + vo_u), for the values and derivatives below.
+      const int J = eng.J_;
+      const Proj* pj = eng.proj_data();
+      const double dvo_iL = k.dvo(0), dvo_vC = k.dvo(1);
+      for (int j = 0; j <= J; ++j) {
+        vo_c[j] = dvo_iL * pj[j](0) + dvo_vC * pj[j](1);
+        iL_c[j] = pj[j](0);
+      }
+      vo_c[0] += vo_u;
+      const double vo0 = vo_c[0], vo1 = k.dvo.dot(w.template head<2>()) + vo_u;
       double vo_lo = std::min(vo0, vo1), vo_hi = std::max(vo0, vo1);
-      double iL_hi = std::max(std::fabs(v0(0)), std::fabs(v1(0)));
-      const Eigen::Vector2d dx0 = eng.start_slope(), dx1 = eng.eval_dx(tau_event);
-      auto interior = [&](double a, double b, auto&& deriv, auto&& value) {
+      double iL_hi = std::max(std::fabs(iL_c[0]), std::fabs(w(0)));
+      // An interior extreme where the derivative series changes sign (located to 1e-9 of τ).
+      auto interior = [&](const double* c) {
+        const double a = c[1], b = series_slope(c, J, tau_event);
         if (!((a > 0.0 && b < 0.0) || (a < 0.0 && b > 0.0))) return std::numeric_limits<double>::quiet_NaN();
         const double sgn = a < 0.0 ? 1.0 : -1.0;
-        const double t_x = illinois([&](double tt) { return sgn * deriv(tt); }, 0.0, tau_event, sgn * a, sgn * b,
-                                    1e-9 * tau_event);
-        return value(t_x);
+        const double t_x = locate_root([&](double tt) { return sgn * series_slope(c, J, tt); }, 0.0, tau_event,
+                                       sgn * a, sgn * b, 1e-9 * tau_event);
+        return series_value(c, J, t_x);
       };
-      const double vo_x = interior(
-          k.dvo.dot(dx0), k.dvo.dot(dx1), [&](double tt) { return k.dvo.dot(eng.eval_dx(tt)); },
-          [&](double tt) { return k.dvo.dot(eng.eval_proj(tt).template head<2>()) + vo_u; });
+      const double vo_x = interior(vo_c);
       if (vo_x == vo_x) {
         vo_lo = std::min(vo_lo, vo_x);
         vo_hi = std::max(vo_hi, vo_x);
       }
-      const double iL_x = interior(
-          dx0(0), dx1(0), [&](double tt) { return eng.eval_dx(tt)(0); },
-          [&](double tt) { return std::fabs(eng.eval_proj(tt)(0)); });
-      if (iL_x == iL_x) iL_hi = std::max(iL_hi, iL_x);
+      const double iL_x = interior(iL_c);
+      if (iL_x == iL_x) iL_hi = std::max(iL_hi, std::fabs(iL_x));
       const double vo_mean = k.dvo.dot(m.template head<2>()) + vo_u;
       Eigen::Vector2d pm = p_known;
       if constexpr (NW != 2) pm = m.template tail<2>();
       metrics.add(tau_event, vo_mean, m(0), pm(0), pm(1), u(0), u(1), vo_lo, vo_hi, iL_hi);
-      if constexpr (NW == 2) w = v1;
-      else w = eng.eval(tau_event);
       zero_pieces = 0;
     } else if (++zero_pieces > 16) {
       stop(SimStatus::ChatteringGuard, "more than 16 events at one instant t = " + std::to_string(rs.t) + " s");

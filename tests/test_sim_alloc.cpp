@@ -2,7 +2,8 @@
 // memory flat in the horizon): this executable replaces the global operator new and the C
 // allocator (malloc, calloc, realloc and the aligned forms, glibc's __libc_* underneath) to count
 // heap allocations of either kind, and a run four times as long makes exactly as many as a short
-// one, for the constant-model (paper) and the polynomial-model estimators.
+// one, for the constant-model (paper) and the polynomial-model estimators, on the step engines and
+// on the exact event-driven engine.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -134,12 +135,14 @@ const bd::Design& dead_time_design() {
 }
 
 // Heap allocations made by one simulate() of S2 over t_end (no output sink).
-Counts allocations_for(const bd::Design& d, double t_end_s, bool noise, bool event_located) {
+Counts allocations_for(const bd::Design& d, double t_end_s, bool noise, bool event_located,
+                       bd::SimEngine engine = bd::SimEngine::FixedStep) {
   const bd::Scenario s2 = bd::scenario_s2(d.config.circuit);
   bd::SimOptions o;
   o.t_end_s = t_end_s;
   o.noise = noise;
   o.event_located = event_located;
+  if (engine == bd::SimEngine::Exact) o.engine = engine;
   const long new0 = g_new.load(), malloc0 = g_malloc.load();
   const bd::SimResult r = bd::simulate(d, s2, o);
   const Counts n{g_new.load() - new0, g_malloc.load() - malloc0};
@@ -170,6 +173,18 @@ TEST(SimAllocation, StepLoopAllocatesNothingWhateverTheHorizon) {
         EXPECT_EQ(long_run.mallocs, short_run.mallocs) << what;
         EXPECT_GT(short_run.news, 0) << what;  // the counter does count (set-up allocates)
       }
+  // The exact engine (noise-free: it refuses noise), on its 6-state path (constant model) and its
+  // dynamic-size path (polynomial model).
+  for (const auto& [name, design] : {designs[0], designs[1]}) {
+    const Counts short_run = allocations_for(*design, 0.02, false, true, bd::SimEngine::Exact);
+    const Counts long_run = allocations_for(*design, 0.08, false, true, bd::SimEngine::Exact);
+    std::cout << "[figure] allocations, " << name << ", exact engine: new " << short_run.news << " / malloc "
+              << short_run.mallocs << " for 0.02 s, new " << long_run.news << " / malloc " << long_run.mallocs
+              << " for 0.08 s\n";
+    EXPECT_EQ(long_run.news, short_run.news) << name << ", exact engine";
+    EXPECT_EQ(long_run.mallocs, short_run.mallocs) << name << ", exact engine";
+    EXPECT_GT(short_run.news, 0) << name << ", exact engine";
+  }
   if (!BOOSTDESIGN_COUNT_MALLOC) GTEST_SKIP() << "skipped: malloc counting under a sanitizer (it owns malloc)";
   // The malloc counter counts too: a direct call is seen.
   const long before = g_malloc.load();
