@@ -761,19 +761,28 @@ void check_exact_engine(const Design& design, const Scenario& sc, const SimOptio
   const bool noise_on = options.noise.value_or(true) && ss.noise.power > 0.0 && ss.noise.seen_by != NoiseSeenBy::None;
   if (sc.pv_battery)
     refuse("scenario " + sc.name + " (PV array and battery)", "the exact engine runs profile scenarios (S1, S2, custom)");
-  if (noise_on)
+  if (noise_on && !ss.sampled_controller)
     refuse("measurement noise on",
            "the continuous controller has no sample instants to take noise at: run without noise (--no-noise, "
-           "simulation.noise.power = 0)");
+           "simulation.noise.power = 0), or give a control rate (firmware.f_ctrl)");
   if (design.config.measurement.given)
     refuse("a measurement section", "ADCs, sample phase and delays belong to the sampled loop (use engine \"event-located\")");
-  if (ss.sampled_controller)
-    refuse("a control rate (firmware.f_ctrl or simulation.controller_period)",
-           "the exact engine runs the continuous controller; a sampled one runs on \"event-located\"");
   if (design.config.firmware.slow_divider > 1)
     refuse("firmware.slow_divider > 1", "the multi-rate controller samples its comparator");
   (void)step_profile(sc.vin, "vin");
   (void)step_profile(sc.iload, "iload");
+  if (ss.sampled_controller) {  // one step a control period: every change on a sample instant
+    auto on_grid = [&](double t_s, const std::string& what) {
+      const double n = t_s / ss.controller_period_s;
+      if (std::fabs(n - std::round(n)) > 1e-9 * std::max(1.0, n))
+        refuse(what + " at t = " + format_number(t_s) + " s",
+               "the exact engine's sampled controller steps one control period (" +
+                   format_number(ss.controller_period_s) + " s) at a time: put it on a sample instant");
+    };
+    for (double e : sc.events_s) on_grid(e, "scenario " + sc.name + "'s event");
+    for (const ProfilePoint& pt : sc.vin.points) on_grid(pt.t_s, "a vin profile point");
+    for (const ProfilePoint& pt : sc.iload.points) on_grid(pt.t_s, "an iload profile point");
+  }
 }
 
 bool exact_engine_covers(const Design& design, const Scenario& scenario, const SimOptions& options) {

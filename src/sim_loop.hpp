@@ -20,6 +20,7 @@
 #include <algorithm>
 #include <array>
 #include <climits>
+#include <optional>
 #include <cmath>
 #include <string>
 #include <type_traits>
@@ -271,6 +272,21 @@ struct BlockSums {
     const double iL_abs = std::fabs(iL_A);
     iL_abs_max = iL_abs > iL_abs_max ? iL_abs : iL_abs_max;
   }
+  // One step of the exact sampled loop: the means of vo and iL over the step (exact integrals)
+  // and their extremes inside it, where add() takes the step-start samples for both.
+  void add_exact(double vo_mean_V, double iL_mean_A, double p1_hat_V, double p2_hat_A, double p1_V, double p2_A,
+                 double vo_lo_V, double vo_hi_V, double iL_abs_hi_A) {
+    ++n;
+    vo += vo_mean_V;
+    iL += iL_mean_A;
+    p1_hat += p1_hat_V;
+    p2_hat += p2_hat_A;
+    p1 += p1_V;
+    p2 += p2_A;
+    vo_min = std::min(vo_min, vo_lo_V);
+    vo_max = std::max(vo_max, vo_hi_V);
+    iL_abs_max = std::max(iL_abs_max, iL_abs_hi_A);
+  }
 };
 
 // Per step the loop adds the plant state at the step start, the estimate and the true p to a
@@ -435,6 +451,12 @@ struct LoopSettings {
   int ctrl_every = 1;            // controller period / Ts
   long decimation = 1;
   bool event_located = false;
+  // The exact engine's sampled controller (docs/simulator.md "Sampled controller"): one step a
+  // control period, the metrics integrated exactly over each step (ExactStepMetrics), and
+  // noise_draws_per_step deviates drawn a step of which the controller sees the first (the
+  // fixed-step engine's sequence at the config's Ts, taken at the sample instants).
+  bool exact_integrals = false;
+  int noise_draws_per_step = 1;
   bool noise_to_controller = false, noise_to_estimator = false;
   long guard_window_steps = 0;   // chattering guard window
   long guard_max_switches = 0;   // switch events allowed in a window
@@ -502,13 +524,19 @@ double locate_crossing(const typename Modes::Series& series, double rem, double 
 // dead time left beyond it, on the time in σ = 1 during the step, rose set on a 0→1 event. Returns
 // the number of comparator events, or -1 past max_crossings events of any kind (chattering).
 // nu_iL, nu_vo: the comparator's noise on each channel over the step (the same value unless the
-// measurement chain gives per-channel densities).
-template <class Controller, class Modes>
+// measurement chain gives per-channel densities). piece(mode, x0, τ) is told every piece of the
+// step in time order (the plant's mode, its start state, its length): the exact sampled loop
+// integrates the metrics over them; the other loops pass NoPieces.
+struct NoPieces {
+  template <class VecN>
+  void operator()(int, const VecN&, double) const {}
+};
+template <class Controller, class Modes, class PieceFn = NoPieces>
 [[gnu::noinline]] int locate_events(Controller& ctrl, const Modes& modes, const PlantOutput& po, bool comparator,
                                     const typename Modes::VecN& x, const Eigen::Vector2d& u, double nu_iL,
                                     double nu_vo, double Ts, int max_crossings, int& sigma, int& mode,
                                     double& dead_left, typename Modes::VecN& x_end, double& on, bool& rose,
-                                    typename Modes::Series& series) {
+                                    typename Modes::Series& series, const PieceFn& piece = PieceFn{}) {
   using VecN = typename Modes::VecN;
   auto switch_value = [&](const VecN& xv, int sg, int md) {
     if constexpr (has_event_interface<Controller>::value)
@@ -534,6 +562,7 @@ template <class Controller, class Modes>
     const bool sw = switch_due(xh), di = diode_due(xh);
     if (!sw && !di) {
       if (!dead_ends) break;
+      piece(mode, xs, seg);
       xs = xh;  // the dead time ends: the synchronous switch σ conducts
       if (sigma) on += seg;
       rem -= seg;
@@ -561,6 +590,7 @@ template <class Controller, class Modes>
         take_switch = false;
       }
     }
+    piece(mode, xs, tau);
     xs = Modes::eval(series, tau);
     if (sigma) on += tau;
     rem -= tau;
@@ -583,6 +613,7 @@ template <class Controller, class Modes>
     modes.series(mode, xs, u, series);
     x_end = Modes::eval(series, rem);
   }
+  piece(mode, xs, rem);
   if (sigma) on += rem;
   if (dead_left > 0.0) dead_left -= rem;  // > 0 here: the dead time runs on into the next step
   return switches;
@@ -699,6 +730,106 @@ template <class Controller, class Modes>
   return switches;
 }
 
+// The exact sampled loop's metrics over one step (LoopSettings::exact_integrals): ∫vo dt and
+// ∫iL dt over the step and the extremes of vo and |iL| inside it. A step without events takes its
+// integrals from the augmented exponential exp([[A, 0, B, f], [I, 0, 0, 0], 0] Ts) (Van Loan,
+// precomputed per mode); a step with events is integrated piece by piece on the exact series.
+// Extremes: the values at the ends of each piece, and where the rate of vo or iL changes sign
+// between them, the turning point located on the series (illinois on the derivative, to 1e-12 of
+// the piece). A piece is at most one control period, short against the converter's natural
+// period, so it holds at most one turning point of each (a second one would be missed).
+template <int N>
+class ExactStepMetrics {
+ public:
+  using Modes = ExactModes<N>;
+  using VecN = typename Modes::VecN;
+  ExactStepMetrics(const Modes& modes, const PlantOutput& po) : modes_(&modes), po_(&po) {
+    for (int m = 0; m < modes.count(); ++m) {
+      Eigen::MatrixXd A = Eigen::MatrixXd::Zero(2 * N, 2 * N), B = Eigen::MatrixXd::Zero(2 * N, 3), Phi, Gam;
+      A.topLeftCorner(N, N) = modes.A(m);
+      A.bottomLeftCorner(N, N) = Eigen::MatrixXd::Identity(N, N);
+      B.topLeftCorner(N, 2) = modes.B(m);
+      B.topRightCorner(N, 1) = modes.f(m);
+      affine_exponential(A, B, modes.Ts(), Phi, Gam);
+      Psi_[m] = Phi.bottomLeftCorner(N, N);
+      Lam_[m] = Gam.bottomLeftCorner(N, 2);
+      lam_f_[m] = Gam.bottomRightCorner(N, 1);
+    }
+  }
+  void begin() {
+    vo_int_ = iL_int_ = 0.0;
+    vo_lo_ = HUGE_VAL;
+    vo_hi_ = -HUGE_VAL;
+    iL_abs_hi_ = 0.0;
+  }
+  // A whole step in mode m from x to x_end without events.
+  void whole_step(int m, const VecN& x, const VecN& x_end, const Eigen::Vector2d& u) {
+    const VecN X = Psi_[m] * x + Lam_[m] * u + lam_f_[m];
+    const double Ts = modes_->Ts();
+    vo_int_ += Ts * po_->vo(VecN(X / Ts), m, u);
+    iL_int_ += X(0);
+    const VecN r0 = rate(m, x, u), r1 = rate(m, x_end, u);
+    const bool vo_turns = vo_rate(r0, m, u) * vo_rate(r1, m, u) < 0.0, iL_turns = r0(0) * r1(0) < 0.0;
+    if (vo_turns || iL_turns) modes_->series(m, x, u, series_);
+    fold(m, x, u, 0.0, Ts, vo_turns, iL_turns);
+    fold_point(m, x_end, u);
+  }
+  // A piece of a step with events: mode m from x0 for len seconds.
+  void piece(int m, const VecN& x0, double len, const Eigen::Vector2d& u) {
+    if (!(len > 0.0)) return;
+    modes_->series(m, x0, u, series_);
+    VecN X = series_.d[series_.terms] / (series_.terms + 1);
+    for (int j = series_.terms - 1; j >= 0; --j) X = series_.d[j] / (j + 1) + len * X;
+    X *= len;
+    vo_int_ += len * po_->vo(VecN(X / len), m, u);
+    iL_int_ += X(0);
+    const VecN r0 = Modes::derivative(series_, 0.0), r1 = Modes::derivative(series_, len);
+    fold(m, x0, u, 0.0, len, vo_rate(r0, m, u) * vo_rate(r1, m, u) < 0.0, r0(0) * r1(0) < 0.0);
+    fold_point(m, Modes::eval(series_, len), u);
+  }
+  double vo_integral() const { return vo_int_; }  // V·s over the step
+  double iL_integral() const { return iL_int_; }  // A·s over the step
+  double vo_lo() const { return vo_lo_; }
+  double vo_hi() const { return vo_hi_; }
+  double iL_abs_hi() const { return iL_abs_hi_; }
+
+ private:
+  VecN rate(int m, const VecN& x, const Eigen::Vector2d& u) const {
+    return modes_->A(m) * x + modes_->B(m) * u + modes_->f(m);
+  }
+  // vo is affine in the state for a given mode: its rate is the linear part applied to x'.
+  double vo_rate(const VecN& dx, int m, const Eigen::Vector2d& u) const {
+    return po_->vo(dx, m, u) - po_->vo(VecN(VecN::Zero()), m, u);
+  }
+  void fold_point(int m, const VecN& x, const Eigen::Vector2d& u) {
+    const double v = po_->vo(x, m, u);
+    vo_lo_ = std::min(vo_lo_, v);
+    vo_hi_ = std::max(vo_hi_, v);
+    iL_abs_hi_ = std::max(iL_abs_hi_, std::fabs(x(0)));
+  }
+  // The start point, and the turning points of vo and iL inside [0, len] on series_ (valid when
+  // either turns).
+  void fold(int m, const VecN& x0, const Eigen::Vector2d& u, double lo, double len, bool vo_turns, bool iL_turns) {
+    fold_point(m, x0, u);
+    auto turning = [&](auto&& channel_rate) {
+      const double f0 = channel_rate(Modes::derivative(series_, lo)), f1 = channel_rate(Modes::derivative(series_, len));
+      const double sgn = f0 < 0.0 ? 1.0 : -1.0;  // illinois wants f(lo) < 0 ≤ f(hi)
+      const double t = illinois([&](double tau) { return sgn * channel_rate(Modes::derivative(series_, tau)); }, lo,
+                                len, sgn * f0, sgn * f1, 1e-12 * len);
+      fold_point(m, Modes::eval(series_, t), u);
+    };
+    if (vo_turns) turning([&](const VecN& dx) { return vo_rate(dx, m, u); });
+    if (iL_turns) turning([](const VecN& dx) { return dx(0); });
+  }
+  const Modes* modes_;
+  const PlantOutput* po_;
+  typename Modes::MatN Psi_[Modes::kMaxModes];
+  typename Modes::MatNU Lam_[Modes::kMaxModes];
+  VecN lam_f_[Modes::kMaxModes];
+  typename Modes::Series series_;
+  double vo_int_ = 0, iL_int_ = 0, vo_lo_ = HUGE_VAL, vo_hi_ = -HUGE_VAL, iL_abs_hi_ = 0;
+};
+
 // One decimated output sample at time t (out of line: once every `decimation` steps).
 template <class Controller, class Drive, class Sink>
 [[gnu::noinline]] void emit_sample(const Controller& ctrl, const Drive& drive, const typename Drive::VecN& x,
@@ -781,6 +912,9 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
   int decided = sigma;
   BlockSums blk;  // metrics of the open block
   long metrics_event = metrics.next_event();
+  std::optional<ExactStepMetrics<Drive::N>> exact_metrics;
+  if (ls.exact_integrals) exact_metrics.emplace(modes, ls.plant);
+  auto exact_piece = [&](int m, const VecN& x0, double len) { exact_metrics->piece(m, x0, len, drive.u()); };
 
   for (long k = 0; k < ls.n_steps; ++k) {
     // A signal asked the process to stop (interrupt.hpp): one load every 2^16 steps (~1 ms).
@@ -795,6 +929,8 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
     drive.update(k, x);
     double nu_iL = 0.0, nu_vo_raw = 0.0;
     mc.draw_noise(noise, nu_iL, nu_vo_raw);
+    if (noise)
+      for (int j = 1; j < ls.noise_draws_per_step; ++j) (void)noise->next();
     const double nu_c = ls.noise_to_controller ? nu_iL : 0.0;
     const double nu_c_vo = ls.noise_to_controller ? nu_vo_raw : 0.0;
     int switches = 0;
@@ -882,9 +1018,15 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
                     ctrl.switch_condition(x_end(0) + nu_c, ls.plant.vo(x_end, mode, u) + nu_c_vo,
                                           comparator_delayed ? decided : sigma) >= 0.0);
     due = due || (comparator_delayed && pending.due(k));
+    const int mode_start = mode;
+    if (exact_metrics) exact_metrics->begin();
     if (due) {
       double on = 0.0;
-      const int n = comparator_delayed
+      const int n = exact_metrics
+                        ? locate_events(ctrl, modes, ls.plant, false, x, u, nu_c, nu_c_vo, ls.Ts_s,
+                                        ls.max_crossings_per_step, sigma, mode, dead_left, x_end, on, rose, series,
+                                        exact_piece)
+                    : comparator_delayed
                         ? locate_events_delayed(ctrl, modes, ls.plant, k, mc.comparator_delay_s, x, u, nu_c, nu_c_vo,
                                                 ls.Ts_s, ls.max_crossings_per_step, decided, sigma, mode, dead_left,
                                                 pending, x_end, on, rose, series)
@@ -909,7 +1051,15 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
       metrics.on_event(k, blk, out.switches);
       metrics_event = metrics.next_event();
     }
-    blk.add(vo_step, x(0), ctrl.estimate()(0), ctrl.estimate()(1), drive.p()(0), drive.p()(1));
+    if (exact_metrics) {
+      if (!due) exact_metrics->whole_step(mode_start, x, x_end, u);
+      const double inv_Ts = 1.0 / ls.Ts_s;
+      blk.add_exact(exact_metrics->vo_integral() * inv_Ts, exact_metrics->iL_integral() * inv_Ts, ctrl.estimate()(0),
+                    ctrl.estimate()(1), drive.p()(0), drive.p()(1), exact_metrics->vo_lo(), exact_metrics->vo_hi(),
+                    exact_metrics->iL_abs_hi());
+    } else {
+      blk.add(vo_step, x(0), ctrl.estimate()(0), ctrl.estimate()(1), drive.p()(0), drive.p()(1));
+    }
     if (metrics.block_full(blk, rose)) metrics.close_block(k + 1, blk);
     x = x_end;
     out.switches += switches;
@@ -946,6 +1096,7 @@ struct RunSetup {
   bool noise_on_requested = true;  // SimOptions::noise (default on)
   std::uint64_t seed = 0;
   double noise_power = 0, noise_highpass_Hz = 0;
+  double noise_Ts_s = 0;  // the noise sequence's step: simulation.Ts (also for the exact sampled loop)
   std::vector<long> boundaries;  // segment start steps
   Eigen::Vector3d x0 = Eigen::Vector3d::Zero();  // [iL, vo, vin]
   double plant_Ro_ohm = 0;  // the plant's load resistance, Ω (SimOptions::plant_Ro_ohm or Ro.nominal)
@@ -964,7 +1115,7 @@ SimResult simulate_with(Controller& ctrl, const Design& design, const Scenario& 
   MetricsAccumulator metrics(setup.boundaries, setup.loop.n_steps, setup.loop.Ts_s,
                              design.config.circuit.vo_ref_V, design.fs_target_Hz, options.steady_fraction,
                              options.settling_floor_rel);
-  NoiseGenerator noise(setup.noise_power, setup.noise_highpass_Hz, setup.loop.Ts_s, setup.seed);
+  NoiseGenerator noise(setup.noise_power, setup.noise_highpass_Hz, setup.noise_Ts_s, setup.seed);
   NoiseGenerator* np = setup.noise_on ? &noise : nullptr;
   SimResult result;
   auto emit = [&](const Sample& s) {

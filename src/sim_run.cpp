@@ -107,6 +107,18 @@ RunSetup make_run_setup(const Design& design, const Scenario& sc, const SimOptio
     throw ConfigError("plant_Ro", format_number(options.plant_Ro_ohm), "must be a finite number > 0 (0: Ro.nominal)");
   st.plant_Ro_ohm = options.plant_Ro_ohm > 0.0 ? options.plant_Ro_ohm : cfg.circuit.Ro_ohm.nominal;
   ls.event_located = effective_engine(design, options) != SimEngine::FixedStep;
+  // The exact engine's sampled controller (docs/simulator.md "Sampled controller"): one exact step a
+  // control period, the sampled comparator, the noise sequence of the config's Ts at the samples,
+  // the CSV decimation in whole control periods.
+  if (effective_engine(design, options) == SimEngine::Exact && ss.sampled_controller) {
+    ls.event_located = false;
+    ls.exact_integrals = true;
+    ls.noise_draws_per_step = ls.ctrl_every;
+    ls.Ts_s = ss.controller_period_s;
+    ls.ctrl_every = 1;
+    ls.n_steps = std::max(1L, steps_for(st.t_end_s, ls.Ts_s));
+    ls.decimation = std::max(1L, std::lround(static_cast<double>(ls.decimation) * ss.Ts_s / ls.Ts_s));
+  }
   st.plant = options.plant_parasitics ? with_parasitics(cfg.circuit, *options.plant_parasitics) : cfg.circuit;
   const Parasitics& q = st.plant.parasitics;
   if (sc.pv_battery && !q.ideal())
@@ -116,7 +128,13 @@ RunSetup make_run_setup(const Design& design, const Scenario& sc, const SimOptio
   ls.plant = plant_output(st.plant, st.plant_Ro_ohm);
   // The diodes' conduction changes and the dead time's end are located inside steps in every mode
   // of the simulator.
-  if (ls.event_located || ls.plant.events) {
+  if (ls.exact_integrals) {
+    const ExactModes<2> m = converter_modes(st.plant, ls.Ts_s, st.plant_Ro_ohm);
+    if (!m.supports_series())
+      throw ConfigError("simulation.controller_period", format_number(ls.Ts_s),
+                        "too long for the exact engine's sampled controller, which locates events and extremes "
+                        "inside a control period (needs period·‖A_σ‖∞ ≤ 4; use engine \"fixed-step\")");
+  } else if (ls.event_located || ls.plant.events) {
     const ExactModes<2> m = converter_modes(st.plant, ls.Ts_s, st.plant_Ro_ohm);
     if (!m.supports_series())
       throw ConfigError("simulation.Ts", format_number(ss.Ts_s),
@@ -132,6 +150,7 @@ RunSetup make_run_setup(const Design& design, const Scenario& sc, const SimOptio
   }
   st.seed = options.seed.value_or(nz.seed);
   st.noise_power = nz.power;
+  st.noise_Ts_s = ss.Ts_s;
   st.noise_highpass_Hz = nz.highpass_Hz;
   if (cfg.measurement.given) set_measurement_chain(cfg, st);
   // Chattering guard (issue 3): events in a window of guard_window_periods target periods.
@@ -167,7 +186,9 @@ void finish_result(const Design&, const Scenario& sc, const RunSetup& st, const 
   r.t_stop_s = static_cast<double>(out.steps) * st.loop.Ts_s;
   r.switch_count = out.switches;
   r.event_located = st.loop.event_located;
-  r.engine = st.loop.event_located ? SimEngine::EventLocated : SimEngine::FixedStep;
+  r.engine = st.loop.exact_integrals ? SimEngine::Exact
+             : st.loop.event_located  ? SimEngine::EventLocated
+                                      : SimEngine::FixedStep;
   r.segments = metrics.segments();
 }
 
@@ -184,7 +205,9 @@ SimEngine effective_engine(const Design& design, const SimOptions& options) {
 SimResult simulate(const Design& design, const Scenario& scenario, const SimOptions& options,
                    const SampleSink& sink) {
   const SimEngine engine = effective_engine(design, options);
-  if (engine == SimEngine::Exact) return simulate_exact(design, scenario, options, sink);
+  // A sampled controller on the exact engine runs the step loop, one exact step a control period.
+  if (engine == SimEngine::Exact && !design.config.simulation.sampled_controller)
+    return simulate_exact(design, scenario, options, sink);
   SwitchingController ctrl(design, scenario.estimator ? SwitchingController::configured_form(design)
                                                       : EstimatorForm::None);
   if (engine == SimEngine::EventLocated) {

@@ -190,7 +190,8 @@ TEST(SimExact, ContinuousEstimatorIsUnbiasedInDiscontinuousConduction) {
 }
 
 // What the exact engine does not run is refused before the first step, naming simulation.engine
-// and the reason: noise, S3, a measurement chain, a sampled control rate, a ramp.
+// and the reason: noise, S3, a measurement chain, a ramp (a sampled control rate runs:
+// tests/test_sim_exact_sampled.cpp).
 TEST(SimExact, RefusesWhatItDoesNotRun) {
   const bd::Design& d = paper_continuous();
   auto refused = [&](const bd::Design& dd, const bd::Scenario& sc, bd::SimOptions o, const std::string& needle) {
@@ -210,9 +211,6 @@ TEST(SimExact, RefusesWhatItDoesNotRun) {
   bd::SimOptions quiet;
   quiet.noise = false;
   refused(d, bd::scenario_s3(d.config.circuit), quiet, "S3");
-  bd::Design sampled = d;
-  sampled.config.simulation.sampled_controller = true;
-  refused(sampled, bd::scenario_s2(d.config.circuit), quiet, "control rate");
   bd::Scenario ramp = bd::scenario_s2(d.config.circuit);
   ramp.vin.points.push_back({0.35, 320.0, true});
   refused(d, ramp, quiet, "ramp");
