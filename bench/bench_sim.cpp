@@ -134,3 +134,49 @@ BENCHMARK(BM_SimulateExact)
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace
+
+namespace {
+
+// The exact engine's sampled controller (docs/simulator.md "Sampled controller"): the paper at
+// firmware.f_ctrl = 10 MHz (50 fs), S2 over 0.4 s, against the fixed-step engine at the same
+// control period and Ts = period/ratio. Reports the control periods per second of wall time (both
+// engines run 4 M of them) and the switch events, so the two runs can be compared side by side.
+const bd::Design& paper_sampled() {
+  static const bd::Design d = [] {
+    bd::Config cfg = bd::load_config(std::string(BOOSTDESIGN_SOURCE_DIR) + "/configs/paper.json");
+    cfg.simulation.controller_period_s = 1e-7;
+    cfg.simulation.Ts_s = 1e-7;
+    cfg.simulation.sampled_controller = true;
+    return bd::synthesize(cfg).design;
+  }();
+  return d;
+}
+
+// Args: {Ts ratio (period / Ts), exact 0/1, noise 0/1}.
+void BM_SimulateSampledS2(benchmark::State& state) {
+  bd::Design d = paper_sampled();
+  const int ratio = static_cast<int>(state.range(0));
+  const bool exact = state.range(1) != 0, noise = state.range(2) != 0;
+  d.config.simulation.Ts_s = d.config.simulation.controller_period_s / ratio;
+  const bd::Scenario s2 = bd::scenario_s2(d.config.circuit);
+  bd::SimOptions o;
+  o.noise = noise;
+  o.engine = exact ? bd::SimEngine::Exact : bd::SimEngine::FixedStep;
+  long switches = 0;
+  for (auto _ : state) {
+    const bd::SimResult r = bd::simulate(d, s2, o);
+    benchmark::DoNotOptimize(r.switch_count);
+    switches += r.switch_count;
+  }
+  const double periods = s2.t_end_s / d.config.simulation.controller_period_s * static_cast<double>(state.iterations());
+  state.counters["periods_per_s"] = benchmark::Counter(periods, benchmark::Counter::kIsRate);
+  state.counters["switches"] = static_cast<double>(switches) / static_cast<double>(state.iterations());
+  state.SetLabel(std::string(exact ? "exact" : "fixed-step") + ", Ts = period/" + std::to_string(ratio) +
+                 (noise ? ", noise" : ", no noise"));
+}
+BENCHMARK(BM_SimulateSampledS2)
+    ->ArgsProduct({{2, 10}, {0, 1}, {0, 1}})
+    ->ArgNames({"ratio", "exact", "noise"})
+    ->Unit(benchmark::kMillisecond);
+
+}  // namespace

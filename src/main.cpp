@@ -441,7 +441,8 @@ int main(int argc, char** argv) {
       "Noise seed (default: simulation.noise.seed)");
   sim_cmd->add_option_function<std::string>(
       "--decimation", [&](const std::string& v) { sim.decimation = bd::cli_input::decimation(v); },
-      "Write every N-th step to the CSV (default: automatic)");
+      "Write every N-th step to the CSV (default: automatic; exact engine with a control rate: rows at the "
+      "sample instants, every round(N·Ts/period) periods)");
   sim_cmd->add_flag("--event-located", sim.event_located, "Locate switching instants inside the step (--engine event-located)");
   sim_cmd->add_option_function<std::string>(
       "--engine", [&](const std::string& v) { sim.engine = bd::cli_input::engine(v); },

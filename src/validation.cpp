@@ -197,10 +197,12 @@ ValidationResult validate_design(const Design& d, const ValidationOptions& opt) 
     SimOptions run_options = so;
     run_options.plant_Ro_ohm = plant.Ro_ohm;
     run_options.plant_parasitics = plant.parasitics;
-    // A continuous comparator's noise-free runs on the exact engine (issue 12): no time grid, and
-    // the same loop the event-located engine approximates.
-    if (!noisy && d.config.simulation.event_located && !run_options.engine &&
-        exact_engine_covers(d, sc, run_options))
+    // On the exact engine (issue 12): a continuous comparator's noise-free runs (no time grid, the
+    // loop the event-located engine approximates), and a sampled controller's fixed-step runs with
+    // or without noise (one exact step a control period, the same samples and noise sequence).
+    const SimulationSettings& ss = d.config.simulation;
+    const bool exact_fits = ss.sampled_controller ? !ss.event_located : (!noisy && ss.event_located);
+    if (exact_fits && !run_options.engine && exact_engine_covers(d, sc, run_options))
       run_options.engine = SimEngine::Exact;
     const SimResult r = simulate(d, sc, run_options);
     throw_if_interrupted();
