@@ -20,8 +20,8 @@
 #include <algorithm>
 #include <array>
 #include <climits>
-#include <optional>
 #include <cmath>
+#include <optional>
 #include <string>
 #include <type_traits>
 #include <utility>
