@@ -17,6 +17,7 @@
 #include "controller.hpp"
 #include "hysteresis.hpp"
 #include "noise.hpp"
+#include "sim_exact.hpp"
 #include "sim_loop.hpp"
 #include "sliding.hpp"
 #include "units.hpp"
@@ -29,7 +30,15 @@ Vector2 reference_equilibrium(const Circuit& c, const Vector2& p, double v_r) {
 }
 
 const char* to_string(SteadyStateMethod m) {
-  return m == SteadyStateMethod::PeriodicOrbit ? "periodic-orbit" : "simulation";
+  switch (m) {
+    case SteadyStateMethod::PeriodicOrbit:
+      return "periodic-orbit";
+    case SteadyStateMethod::ExactSimulation:
+      return "exact-simulation";
+    case SteadyStateMethod::Simulation:
+      break;
+  }
+  return "simulation";
 }
 
 LoopModel loop_model(const Design& d) {
@@ -196,19 +205,18 @@ SteadyState periodic_orbit(const Design& d, const Vector2& p, double h, double v
 
 // ---------------------------------------------------------------- simulation
 
-// Where a simulation stopped, to start the next one there (the calibration's warm start).
-struct WarmStart {
-  bool valid = false;
-  Vector2 x = Vector2::Zero();
-  int sigma = 1;
-  int mode = kModeOn;  // the plant's (docs/plant.md)
-  double dead_left_s = 0.0;  // a dead time running on at the stop
-};
+using WarmStart = SteadyWarmStart;
+using SimulationBudget = SteadyBudget;
 
-struct SimulationBudget {
-  double settle_periods = 0;  // target periods before the window
-  double window_periods = 0;  // target periods measured
-};
+// On the band edge where σ = 1 starts, in the linear-ramp picture (DESIGN.md §4): the cold start.
+Vector2 band_edge_start(const Design& d, const Vector2& p, double h, double vo_offset_V) {
+  const Circuit& c = d.config.circuit;
+  const Vector2 xs = reference_equilibrium(c, p, c.vo_ref_V + vo_offset_V);
+  const Matrix2 M = d.P * switch_difference(c);
+  const Vector2 b1 = mode_drift(c, 1, xs, p);
+  const double r1 = (M * xs).dot(b1);
+  return xs - b1 * (r1 > 0.0 ? h / r1 : 0.0);
+}
 
 // The loop over whole control periods: the SwitchingController as implemented (p̂ = p, fixed h and
 // correction), exact plant flows, the simulator's noise process advanced every Ts and seen at the
@@ -250,12 +258,7 @@ SteadyState simulate_steady(const Design& d, const LoopModel& L, SwitchingContro
     x = warm.x;
     sigma = warm.sigma;
   } else {
-    // On the band edge where σ = 1 starts, in the linear-ramp picture (DESIGN.md §4).
-    const Vector2 xs = reference_equilibrium(c, p, c.vo_ref_V + vo_offset_V);
-    const Matrix2 M = d.P * switch_difference(c);
-    const Vector2 b1 = mode_drift(c, 1, xs, p);
-    const double r1 = (M * xs).dot(b1);
-    x = xs - b1 * (r1 > 0.0 ? h / r1 : 0.0);
+    x = band_edge_start(d, p, h, vo_offset_V);
   }
   ctrl.resume_in_mode(sigma);
   if (warm.valid) {
@@ -410,8 +413,21 @@ struct Tolerance {
 };
 Tolerance tolerance_for(const LoopModel& L) {
   if (L.method() == SteadyStateMethod::PeriodicOrbit) return {1e-9, 1e-9};
+  if (L.method() == SteadyStateMethod::ExactSimulation) return {1e-6, 1e-7};
   if (L.noise) return {6e-3, 5e-5};
   return {4e-3, 2e-5};
+}
+
+// The continuous loop on the exact engine (sim_exact.cpp) with simulate_steady's budget and warm
+// start; a cold start on the band edge.
+SteadyState exact_steady(const Design& d, const LoopModel& L, SwitchingController& ctrl, const Vector2& p, double h,
+                         double vo_offset_V, WarmStart& warm) {
+  const SimulationBudget budget = budget_for(d, L, p, warm.valid);
+  if (!warm.valid) {
+    warm = WarmStart{};
+    warm.x = band_edge_start(d, p, h, vo_offset_V);
+  }
+  return exact_steady_state(d, ctrl, p, h, vo_offset_V, budget, warm);
 }
 
 // The controller as the loop runs it, p̂ = p known; a continuous comparator has no dither, no
@@ -432,6 +448,7 @@ SteadyState steady_state(const Design& d, const LoopModel& L, const Vector2& p, 
   if (L.method() == SteadyStateMethod::PeriodicOrbit) return periodic_orbit(d, p, h, vo_offset_V);
   SwitchingController ctrl = loop_controller(d, L);
   WarmStart warm;
+  if (L.method() == SteadyStateMethod::ExactSimulation) return exact_steady(d, L, ctrl, p, h, vo_offset_V, warm);
   return simulate_steady(d, L, ctrl, p, h, vo_offset_V, budget_for(d, L, p, false), warm);
 }
 
@@ -475,6 +492,7 @@ CalibrationResult calibrate_hysteresis(const Design& d) {
       auto evaluate = [&](double h, double off) {
         ++node.evaluations;
         if (L.method() == SteadyStateMethod::PeriodicOrbit) return periodic_orbit(d, p, h, off);
+        if (L.method() == SteadyStateMethod::ExactSimulation) return exact_steady(d, L, ctrl, p, h, off, warm);
         return simulate_steady(d, L, ctrl, p, h, off, budget_for(d, L, p, warm.valid), warm);
       };
       // Residuals in period (s) and mean vo (V); unknowns h and the correction. Newton with the
@@ -537,7 +555,7 @@ CalibrationResult calibrate_hysteresis(const Design& d) {
         if (it == 0 && !res.nodes.empty())
           dz = Vector2(h_ratio_prev * node.h_formula - h, offset_prev - off);
         double h_new = h_frozen ? h : h + dz(0);
-        const bool safeguard = L.method() == SteadyStateMethod::Simulation;  // the orbit is smooth: plain Newton
+        const bool safeguard = L.method() == SteadyStateMethod::Simulation;  // smooth in h: plain Newton
         if (safeguard && !h_frozen && (h_new <= h_lo || h_new >= h_hi)) {
           if (h_lo > 0.0 && h_hi < HUGE_VAL) {
             h_new = 0.5 * (h_lo + h_hi);
@@ -567,7 +585,7 @@ CalibrationResult calibrate_hysteresis(const Design& d) {
         }
         const Vector2 dzz(h_new - h, off_new - off);
         const Vector2 dr = Vector2(1.0 / st_new.fs_Hz - 1.0 / fs_target, st_new.vo_mean_V - vo_ref) - r;
-        if (L.method() == SteadyStateMethod::PeriodicOrbit) {
+        if (L.method() != SteadyStateMethod::Simulation) {  // smooth in (h, correction): no window statistics
           J += (dr - J * dzz) * dzz.transpose() / dzz.squaredNorm();  // Broyden
         } else {
           if (std::fabs(dzz(0)) > 1e-3 * h) J(0, 0) = std::clamp(dr(0) / dzz(0), 0.2 * J0(0, 0), 5.0 * J0(0, 0));

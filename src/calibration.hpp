@@ -38,8 +38,8 @@ struct LoopModel {
   bool chain = false;
   MeasurementChain meas;
   SteadyStateMethod method() const {
-    return continuous_comparator && !noise && two_phase_plant && !chain ? SteadyStateMethod::PeriodicOrbit
-                                                                         : SteadyStateMethod::Simulation;
+    if (!continuous_comparator || noise || chain) return SteadyStateMethod::Simulation;
+    return two_phase_plant ? SteadyStateMethod::PeriodicOrbit : SteadyStateMethod::ExactSimulation;
   }
   // Steps of Ts rather than whole control periods: noise is generated every Ts, a continuous
   // comparator is located inside them, a decision delay off the period grid lands inside a period.

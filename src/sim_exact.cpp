@@ -796,4 +796,179 @@ SimResult simulate_exact(const Design& design, const Scenario& scenario, const S
   return run_exact<Eigen::Dynamic>(ctrl, design, scenario, options, setup, sink);
 }
 
+// ---------------------------------------------------------------- the calibration's steady state
+
+SteadyState exact_steady_state(const Design& design, SwitchingController& ctrl, const Vector2& p, double h,
+                               double vo_offset_V, const SteadyBudget& budget, SteadyWarmStart& start) {
+  using Engine = ExactEngine<2>;
+  using Key = Engine::Key;
+  const Circuit& c = design.config.circuit;
+  const double fs = design.fs_target_Hz;
+  // The engine reads the modes' A, B, f only: the step passed here sets nothing it uses.
+  const ExactModes<2> modes = converter_modes(c, 0.01 / fs);
+  const PlantOutput po = plant_output(c, c.Ro_ohm.nominal);
+  ctrl.set_known_parameters(p(0), p(1));
+  ctrl.set_fixed_width(h, vo_offset_V);
+  ctrl.init(p(0), p(1));
+  Engine eng(ctrl, modes, po, 0);
+  const SwitchingController::Equilibrium q = ctrl.equilibrium_at(p(0), p(1));
+
+  const double t_settle = budget.settle_periods / fs;
+  const double t_window_end = (budget.settle_periods + budget.window_periods) / fs;
+  const double t_cap = (budget.settle_periods + 2.0 * budget.window_periods + 100.0) / fs;
+  const double stall_time = (static_cast<double>(ctrl.stall_samples()) + 0.5) * ctrl.period_s();  // as run_exact
+  const double min_probe = 1e-3 / fs;
+
+  Eigen::Vector2d x = start.x;
+  int sigma = start.sigma, mode = start.mode;
+  double t = 0.0;
+  double dead_end = start.dead_left_s > 0.0 ? start.dead_left_s : -1.0;
+  bool band = true;  // resumed as if σ had just been taken (SwitchingController::resume_in_mode)
+  double stall_at = stall_time;
+  double last_duration[2] = {0.25 / fs, 0.25 / fs};
+  double mode_started = 0.0;
+  int zero_pieces = 0;
+
+  long rises = 0;
+  double t_first = 0.0, t_last = 0.0;
+  Eigen::Vector2d integral = Eigen::Vector2d::Zero(), integral_last = Eigen::Vector2d::Zero();  // ∫ (iL, vo) dt
+  double iL_lo = HUGE_VAL, iL_hi = -HUGE_VAL, vo_lo = HUGE_VAL, vo_hi = -HUGE_VAL;
+  double ripple_last[4] = {0.0, 0.0, 0.0, 0.0};  // the extremes at the last rise: iL lo, hi, vo lo, hi
+  SteadyState out;
+  auto condition = [&](const Key& k, const Eigen::Vector2d& xv, double vo_u) {
+    return ctrl.switch_condition_with(q, p(1), xv(0), k.dvo.dot(xv) + vo_u, sigma, band);
+  };
+  bool done = false;
+  while (!done && t < t_cap) {
+    const Key& k = eng.key(mode, sigma);
+    // The piece's end and the probes as in run_exact: the dead time's end, the band's drop, the
+    // series' reach, 1.25 times the time this phase is expected to last.
+    double t_next = t_cap;
+    if (dead_end > t) t_next = std::min(t_next, dead_end);
+    if (band) t_next = std::min(t_next, stall_at);
+    const double elapsed = t - mode_started;
+    const double expect = std::max({last_duration[sigma] - elapsed, 0.5 * elapsed, 0.25 * last_duration[sigma], min_probe});
+    t_next = std::min(t_next, t + std::min(eng.max_series_span(k), 1.25 * expect));
+    const double span = std::max(t_next - t, 0.0);
+    eng.series(k, x, p, span);
+    const double vo_u = po.vo(Eigen::Vector2d::Zero(), mode, p);
+    auto g = [&](double tau) { return condition(k, eng.eval_proj(tau), vo_u); };
+    const bool diode_events = po.events && mode != kModeOn;
+    auto e_diode = [&](double tau) { return po.diode_event(eng.eval_proj(tau), mode, p); };
+    double lo = 0.0, g_lo = condition(k, eng.start(), vo_u);
+    double d_lo = diode_events ? po.diode_event(eng.start(), mode, p) : -1.0;
+    double tau_event = span;
+    int kind = 0;  // 0: none, 1: comparator, 2: diode
+    if (g_lo >= 0.0 || d_lo > 0.0) {
+      tau_event = 0.0;
+      kind = g_lo >= 0.0 ? 1 : 2;
+    } else {
+      for (int probe = 0; lo < span; ++probe) {
+        const double hi = std::min(span, lo + (probe <= 1 ? 0.5 : 0.25) * expect);
+        const double g_hi = g(hi);
+        const double d_hi = diode_events ? e_diode(hi) : -1.0;
+        if (g_hi >= 0.0 || d_hi > 0.0) {
+          const double tol = 1e-10 * hi;
+          const double t_c = g_hi >= 0.0 ? illinois(g, lo, hi, g_lo, g_hi, tol) : HUGE_VAL;
+          const double t_d = d_hi > 0.0 ? illinois(e_diode, lo, hi, d_lo, d_hi, tol) : HUGE_VAL;
+          kind = t_c <= t_d ? 1 : 2;
+          tau_event = std::min(t_c, t_d);
+          break;
+        }
+        lo = hi;
+        g_lo = g_hi;
+        d_lo = d_hi;
+      }
+    }
+    if (tau_event > 0.0) {
+      const Eigen::Vector2d x1 = eng.eval_proj(tau_event);
+      if (rises > 0) {  // exact integrals; the extremes at the ends or where the slope changes sign
+        const Eigen::Vector2d m = eng.mean_proj(tau_event);
+        integral += Eigen::Vector2d(m(0), k.dvo.dot(m) + vo_u) * tau_event;
+        const Eigen::Vector2d dx0 = eng.start_slope(), dx1 = eng.eval_dx(tau_event);
+        auto fold = [&](double iL, double vo) {
+          iL_lo = std::min(iL_lo, iL);
+          iL_hi = std::max(iL_hi, iL);
+          vo_lo = std::min(vo_lo, vo);
+          vo_hi = std::max(vo_hi, vo);
+        };
+        fold(x(0), k.dvo.dot(x) + vo_u);
+        fold(x1(0), k.dvo.dot(x1) + vo_u);
+        // An interior extremum of the component c·x (c = (1, 0): iL; c = dvo: vo), folded into both.
+        auto interior = [&](const Eigen::Vector2d& cv) {
+          const double a = cv.dot(dx0), b = cv.dot(dx1);
+          if (!((a > 0.0 && b < 0.0) || (a < 0.0 && b > 0.0))) return;
+          const double sgn = a < 0.0 ? 1.0 : -1.0;
+          const double t_x = illinois([&](double tt) { return sgn * cv.dot(eng.eval_dx(tt)); }, 0.0, tau_event,
+                                      sgn * a, sgn * b, 1e-9 * tau_event);
+          const Eigen::Vector2d xe = eng.eval_proj(t_x);
+          fold(xe(0), k.dvo.dot(xe) + vo_u);
+        };
+        interior(Eigen::Vector2d(1.0, 0.0));
+        interior(k.dvo);
+      }
+      x = x1;
+      zero_pieces = 0;
+    } else if (++zero_pieces > 16) {
+      out.why = "chattering: more than 16 events at one instant t = " + format_number(t) + " s";
+      return out;
+    }
+    t = kind == 0 ? t_next : t + tau_event;
+    if (kind == 1) {
+      last_duration[sigma] = std::max(t - mode_started, min_probe);
+      mode_started = t;
+      sigma = 1 - sigma;
+      mode = po.mode_at_switch(sigma, x(0));
+      if (mode == kModeDcm) x(0) = 0.0;
+      if (po.t_dead_s > 0.0) dead_end = t + po.t_dead_s;
+      band = true;
+      stall_at = t + stall_time;
+      if (sigma == 1 && t >= t_settle) {
+        if (rises == 0) t_first = t;
+        ++rises;
+        t_last = t;
+        integral_last = integral;
+        ripple_last[0] = iL_lo;
+        ripple_last[1] = iL_hi;
+        ripple_last[2] = vo_lo;
+        ripple_last[3] = vo_hi;
+        done = t >= t_window_end && rises >= 3;  // the window ends on a switch-on
+      }
+    } else if (kind == 2) {
+      mode = po.mode_after_diode_event(mode);
+      if (mode == kModeDcm) x(0) = 0.0;
+    } else {
+      if (dead_end > 0.0 && t >= dead_end) {  // the synchronous switch σ takes over
+        dead_end = -1.0;
+        mode = sigma;
+      }
+      if (band && t >= stall_at) {
+        band = false;
+        stall_at = HUGE_VAL;
+      }
+    }
+    if (!x.allFinite()) {
+      out.why = "the state became non-finite";
+      return out;
+    }
+  }
+  start.valid = true;
+  start.x = x;
+  start.sigma = sigma;
+  start.mode = mode;
+  start.dead_left_s = dead_end > t ? dead_end - t : 0.0;
+  if (rises < 3 || !(t_last > t_first)) {
+    out.why = "the loop does not switch (" + std::to_string(rises) + " switch-ons in the window)";
+    return out;
+  }
+  const double T = t_last - t_first;
+  out.fs_Hz = static_cast<double>(rises - 1) / T;
+  out.iL_mean_A = integral_last(0) / T;
+  out.vo_mean_V = integral_last(1) / T;
+  out.iL_ripple_pp_A = ripple_last[1] - ripple_last[0];
+  out.vo_ripple_pp_V = ripple_last[3] - ripple_last[2];
+  out.ok = true;
+  return out;
+}
+
 }  // namespace boostdesign

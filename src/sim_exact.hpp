@@ -20,4 +20,28 @@ bool exact_engine_covers(const Design& design, const Scenario& scenario, const S
 SimResult simulate_exact(const Design& design, const Scenario& scenario, const SimOptions& options,
                          const SampleSink& sink);
 
+// Where a steady-state run stopped, to start the next one there (the calibration's warm start).
+struct SteadyWarmStart {
+  bool valid = false;
+  Vector2 x = Vector2::Zero();
+  int sigma = 1;
+  int mode = kModeOn;        // the plant's (docs/plant.md)
+  double dead_left_s = 0.0;  // a dead time running on at the stop
+};
+
+// A steady-state run's length, in target periods.
+struct SteadyBudget {
+  double settle_periods = 0;  // before the window
+  double window_periods = 0;  // measured
+};
+
+// The calibration's steady state of the continuous loop on this engine (docs/calibration.md
+// "Exact simulation"): the plant at circuit.Ro.nominal and p, ctrl (form None, continuous
+// comparator) with p̂ = p known, fixed h (1/s) and reference correction vo_offset (V); no noise, no
+// measurement chain. Settles for budget.settle_periods, then measures over whole cycles between
+// the first and the last 0→1 switch of the window: fs, exact integrals of iL and vo, located
+// extremes. Starts from `start` (its valid flag is not read) and leaves the stop in it.
+SteadyState exact_steady_state(const Design& design, SwitchingController& ctrl, const Vector2& p, double h,
+                               double vo_offset_V, const SteadyBudget& budget, SteadyWarmStart& start);
+
 }  // namespace boostdesign

@@ -162,8 +162,9 @@ struct SteadyState {
 
 // How the implementation's steady state is computed.
 enum class SteadyStateMethod {
-  PeriodicOrbit,  // continuous comparator, no noise: Newton on the exact closed-form orbit
-  Simulation,     // sampled comparator and/or noise: a seeded exact simulation of the loop
+  PeriodicOrbit,    // continuous comparator, no noise, two-phase plant: Newton on the exact closed-form orbit
+  Simulation,       // sampled comparator, noise or a measurement chain: a seeded simulation on the step grid
+  ExactSimulation,  // continuous comparator, no noise, other plants (diode, ESR, dead time): the exact engine
 };
 const char* to_string(SteadyStateMethod m);
 
