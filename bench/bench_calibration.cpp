@@ -5,6 +5,8 @@
 //   SampledNoisy     the paper's default: sampled, with its measurement noise
 //   SampledNoisyAdc12  the same through tests/codegen/configs/paper_adc12.json's chain (12-bit
 //                      ADCs, one-period decision delay: docs/plant.md "Measurement chain")
+//   ExactAsbuilt     configs/asbuilt_12to24.json (diode, ESR), continuous comparator, no noise:
+//                    the exact event-driven engine (docs/calibration.md "Exact simulation")
 // Run: boostdesign_bench --benchmark_filter=Calibration
 #include <benchmark/benchmark.h>
 
@@ -52,5 +54,10 @@ void BM_CalibrationSampledNoisyAdc12(benchmark::State& state) {
   run(state, formula_design(false, 1e-10, BOOSTDESIGN_SOURCE_DIR "/tests/codegen/configs/paper_adc12.json"));
 }
 BENCHMARK(BM_CalibrationSampledNoisyAdc12)->Unit(benchmark::kMillisecond);
+
+void BM_CalibrationExactAsbuilt(benchmark::State& state) {
+  run(state, formula_design(true, 0.0, BOOSTDESIGN_SOURCE_DIR "/configs/asbuilt_12to24.json"));
+}
+BENCHMARK(BM_CalibrationExactAsbuilt)->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -1,7 +1,9 @@
-// Hysteresis calibration (docs/calibration.md). Two ways to the exact steady state of the loop:
-// - continuous comparator without noise: the periodic orbit of the two affine flows between the
-//   band edges s = -h and s = +h, solved by Newton on closed-form flows (smooth in h, so the
-//   calibration converges to rounding);
+// Hysteresis calibration (docs/calibration.md). Three ways to the exact steady state of the loop:
+// - continuous comparator without noise, two-phase plant: the periodic orbit of the two affine
+//   flows between the band edges s = -h and s = +h, solved by Newton on closed-form flows (smooth
+//   in h, so the calibration converges to rounding);
+// - continuous comparator without noise, a diode, ESR or a dead time: the exact event-driven
+//   engine (exact_steady_state, sim_exact.cpp) settles and measures the loop with no time grid;
 // - sampled comparator or noise: the orbit lives on the sample grid (on- and off-times are whole
 //   samples and dither between neighbours to realise the exact duty), so it is a long-run
 //   average; a seeded exact simulation of the loop (exact per-mode propagation, the controller

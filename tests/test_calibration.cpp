@@ -134,8 +134,9 @@ bool at(double grid_value, double box_value) { return std::fabs(grid_value - box
 
 // The continuous loop has one steady state: with a diode rectifier and ESR (asbuilt_12to24) and
 // with a dead time (deadtime_12to24) the calibration on the exact engine finds the same h and
-// correction at the default step and at a quarter of it (the step simulation moved h by 27 % at
-// such a node between the default Ts and 5 ns). Every node equal to 1e-9 relative.
+// correction at the default step and at a quarter of it (the step simulation moved h by up to 1e-4
+// at a node between 100 ns and 25 ns, 8e-4 on asbuilt_light). Every node equal to 1e-9 relative
+// (measured: identical).
 TEST(Calibration, ExactSimulationIsIndependentOfTheStep) {
   for (const std::string name : {"asbuilt_12to24.json", "deadtime_12to24.json"}) {
     const bd::Design coarse = name == "asbuilt_12to24.json" ? asbuilt_exact() : exact_design(name);
