@@ -499,8 +499,8 @@ CalibrationResult calibrate_hysteresis(const Design& d) {
       };
       // Residuals in period (s) and mean vo (V); unknowns h and the correction. Newton with the
       // Jacobian of the formula's picture (period 2h/factor, vo moving with the reference) as the
-      // start, refined by Broyden updates where the steady state is smooth (the orbit) and by
-      // clipped secants of the diagonal where it is a finite-window measurement.
+      // start, refined by Broyden updates where the steady state is smooth (the orbit, the exact
+      // engine) and by clipped secants of the diagonal where it is a finite-window measurement.
       const double factor = switching_rate_factor(c, d.P, p);
       Matrix2 J;
       J << 2.0 / factor, 0.0, 0.0, 1.0;
@@ -557,7 +557,7 @@ CalibrationResult calibrate_hysteresis(const Design& d) {
         if (it == 0 && !res.nodes.empty())
           dz = Vector2(h_ratio_prev * node.h_formula - h, offset_prev - off);
         double h_new = h_frozen ? h : h + dz(0);
-        const bool safeguard = L.method() == SteadyStateMethod::Simulation;  // smooth in h: plain Newton
+        const bool safeguard = L.method() == SteadyStateMethod::Simulation;  // the orbit is smooth: plain Newton
         if (safeguard && !h_frozen && (h_new <= h_lo || h_new >= h_hi)) {
           if (h_lo > 0.0 && h_hi < HUGE_VAL) {
             h_new = 0.5 * (h_lo + h_hi);
