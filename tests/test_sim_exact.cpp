@@ -132,13 +132,15 @@ TEST(SimExact, PaperSteadyStateIsThePeriodicOrbit) {
   EXPECT_LE(s.vo_ripple_pp, orbit.vo_ripple_pp_V * (1.0 + 1e-3));
 }
 
-// Every plant mode against the event-located engine at Ts = 10 ns on the same design, S1's first
+// Every plant mode against the event-located engine at Ts ≈ 10 ns on the same design, S1's first
 // 0.05 s from power-up (p known: the plant and the comparator alone): the diode in discontinuous
 // conduction (the light-load design at iLoad = 0, without ESR), the dead time's body-diode modes,
 // and ESR (the measured vo jumps by ρ r_C iL at every switch; the reference's step-start sums see
 // each jump up to a step late, a bias of at most ρ r_C iL Ts fs = 2e-6 of vo* that averages out
-// over many cycles). Measured: switch counts within 1, means within 1.5e-7 (DCM), 9e-9 (dead
-// time), 4e-8 (ESR).
+// over many cycles only while the switching instants drift across the grid: the calibrated loop
+// switches at exactly 100 kHz, 1000 steps of 10 ns, so the reference steps by 9.7 ns, off the
+// period's grid). Measured: switch counts equal, means within 2e-7 (DCM), 9e-9 (dead time),
+// 1.4e-8 (ESR; 1.8e-6 with the reference at 10 ns).
 TEST(SimExact, PlantModesAgreeWithEventLocated) {
   struct Case {
     const char* config;
@@ -150,7 +152,7 @@ TEST(SimExact, PlantModesAgreeWithEventLocated) {
       if (k.drop_esr) cfg.circuit.parasitics.r_C_ohm = 0.0;
       cfg.circuit.iload_A.nominal = cfg.circuit.iload_A.min;  // S1's first segment at the known p
     });
-    const bd::Design ref = at_step(d, 1e-8);
+    const bd::Design ref = at_step(d, 9.7e-9);
     const bd::Scenario sc = bd::scenario_s1(d.config.circuit);
     const bd::SimResult e = run(d, sc, bd::SimEngine::Exact, 0.05);
     const bd::SimResult r = run(ref, sc, bd::SimEngine::EventLocated, 0.05);
