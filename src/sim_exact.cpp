@@ -61,34 +61,40 @@ double balanced_norm(const Eigen::MatrixXd& A) {
   return norm;
 }
 
-// The zero of f in (lo, hi] bracketed by f(lo) < 0 <= f(hi), to hi - lo <= tol: Illinois (modified
-// regula falsi, as sim_loop.hpp's illinois) with a closing step: an estimate within tol/2 of an end
-// is moved tol/2 inside, so a secant converging from one side closes the bracket with one more
-// evaluation instead of shrinking the stale end by halvings. Returns hi (f(hi) >= 0).
+// sim_loop.hpp's illinois with the closing step: the exact engine's root finder.
 template <class F>
 double locate_root(F&& f, double lo, double hi, double flo, double fhi, double tol) {
-  const double close = 0.5 * tol;
-  int side = 0;
-  for (int it = 0; it < 100 && hi - lo > tol; ++it) {
-    double t = (fhi - flo > 0.0) ? lo + (hi - lo) * (-flo) / (fhi - flo) : 0.5 * (lo + hi);
-    if (!(t > lo && t < hi)) t = 0.5 * (lo + hi);
-    if (t - lo < close) t = lo + close;
-    else if (hi - t < close) t = hi - close;
-    const double v = f(t);
-    if (v >= 0.0) {
-      hi = t;
-      fhi = v;
-      if (side == 1) flo *= 0.5;
-      side = 1;
-      if (v == 0.0) break;
-    } else {
-      lo = t;
-      flo = v;
-      if (side == -1) fhi *= 0.5;
-      side = -1;
+  return illinois(f, lo, hi, flo, fhi, tol, 0.5 * tol);
+}
+
+// The first state event of a piece of length span (docs/simulator.md "Exact engine", Events): g
+// the comparator's condition and e the diode's event function at τ into the piece (due at g ≥ 0,
+// e > 0), g0 and e0 their values at τ = 0 (diode false: no diode event in this mode). Probed at
+// half the expected phase, at the expected phase, then in quarters of it; the first bracket with
+// a sign change is located by locate_root to 1e-10 of its probe point.
+struct PieceEvent {
+  double tau;  // into the piece (span when none)
+  int kind;    // 0: none, 1: comparator, 2: diode
+};
+template <class G, class E>
+PieceEvent first_event(G&& g, E&& e, double g0, double e0, bool diode, double span, double expect) {
+  if (g0 >= 0.0 || e0 > 0.0) return {0.0, g0 >= 0.0 ? 1 : 2};
+  double lo = 0.0, g_lo = g0, e_lo = e0;
+  for (int probe = 0; lo < span; ++probe) {
+    const double hi = std::min(span, lo + (probe <= 1 ? 0.5 : 0.25) * expect);
+    const double g_hi = g(hi);
+    const double e_hi = diode ? e(hi) : -1.0;
+    if (g_hi >= 0.0 || e_hi > 0.0) {
+      const double tol = 1e-10 * hi;
+      const double t_c = g_hi >= 0.0 ? locate_root(g, lo, hi, g_lo, g_hi, tol) : HUGE_VAL;
+      const double t_d = e_hi > 0.0 ? locate_root(e, lo, hi, e_lo, e_hi, tol) : HUGE_VAL;
+      return {std::min(t_c, t_d), t_c <= t_d ? 1 : 2};
     }
+    lo = hi;
+    g_lo = g_hi;
+    e_lo = e_hi;
   }
-  return hi;
+  return {span, 0};
 }
 
 // Σ c_j τ^j and its derivative (Horner), j ≤ J.
@@ -643,42 +649,18 @@ SimResult run_exact(SwitchingController& ctrl, const Design& design, const Scena
     const double span = std::max(t_next - rs.t, 0.0);
     eng.series(k, w, u, span);
     const double vo_u = po.vo(Eigen::Vector2d::Zero(), rs.mode, u);
-    // State events inside the piece: the comparator leaving σ, a diode changing state. Probed at
-    // half the last time spent in this σ, at that time itself, then in quarters of it (a crossing
-    // that enters and leaves the band within one probe interval is not seen), then located inside
-    // the bracket (locate_root).
+    // State events inside the piece: the comparator leaving σ, a diode changing state
+    // (first_event; a crossing that enters and leaves the band within one probe interval is not seen).
     auto g = [&](double tau) { return condition(k, eng.eval_proj(tau), rs.sigma, vo_u); };
     const bool diode_events = po.events && rs.mode != kModeOn;
     auto e_diode = [&](double tau) {
       const Proj v = eng.eval_proj(tau);
       return po.diode_event(Eigen::Vector2d(v.template head<2>()), rs.mode, u);
     };
-    double lo = 0.0, g_lo = condition(k, eng.start(), rs.sigma, vo_u);
-    double d_lo = diode_events ? po.diode_event(Eigen::Vector2d(eng.start().template head<2>()), rs.mode, u) : -1.0;
-    double tau_event = span;
-    int kind = 0;  // 0: none, 1: comparator, 2: diode
-    if (g_lo >= 0.0 || d_lo > 0.0) {
-      tau_event = 0.0;
-      kind = g_lo >= 0.0 ? 1 : 2;
-    } else {
-      for (int probe = 0; lo < span; ++probe) {
-        const double step = probe <= 1 ? 0.5 * expect : 0.25 * expect;
-        const double hi = std::min(span, lo + step);
-        const double g_hi = g(hi);
-        const double d_hi = diode_events ? e_diode(hi) : -1.0;
-        if (g_hi >= 0.0 || d_hi > 0.0) {
-          const double tol = 1e-10 * hi;
-          const double t_c = g_hi >= 0.0 ? locate_root(g, lo, hi, g_lo, g_hi, tol) : HUGE_VAL;
-          const double t_d = d_hi > 0.0 ? locate_root(e_diode, lo, hi, d_lo, d_hi, tol) : HUGE_VAL;
-          kind = t_c <= t_d ? 1 : 2;
-          tau_event = std::min(t_c, t_d);
-          break;
-        }
-        lo = hi;
-        g_lo = g_hi;
-        d_lo = d_hi;
-      }
-    }
+    const double d0 = diode_events ? po.diode_event(Eigen::Vector2d(eng.start().template head<2>()), rs.mode, u) : -1.0;
+    const PieceEvent ev = first_event(g, e_diode, condition(k, eng.start(), rs.sigma, vo_u), d0, diode_events, span, expect);
+    const double tau_event = ev.tau;
+    const int kind = ev.kind;
     const double t_piece_end = kind == 0 ? t_next : rs.t + tau_event;
     // Output rows inside the piece.
     if (sink)
@@ -898,31 +880,10 @@ SteadyState exact_steady_state(const Design& design, SwitchingController& ctrl, 
     auto g = [&](double tau) { return condition(k, eng.eval_proj(tau), vo_u); };
     const bool diode_events = po.events && mode != kModeOn;
     auto e_diode = [&](double tau) { return po.diode_event(eng.eval_proj(tau), mode, p); };
-    double lo = 0.0, g_lo = condition(k, eng.start(), vo_u);
-    double d_lo = diode_events ? po.diode_event(eng.start(), mode, p) : -1.0;
-    double tau_event = span;
-    int kind = 0;  // 0: none, 1: comparator, 2: diode
-    if (g_lo >= 0.0 || d_lo > 0.0) {
-      tau_event = 0.0;
-      kind = g_lo >= 0.0 ? 1 : 2;
-    } else {
-      for (int probe = 0; lo < span; ++probe) {
-        const double hi = std::min(span, lo + (probe <= 1 ? 0.5 : 0.25) * expect);
-        const double g_hi = g(hi);
-        const double d_hi = diode_events ? e_diode(hi) : -1.0;
-        if (g_hi >= 0.0 || d_hi > 0.0) {
-          const double tol = 1e-10 * hi;
-          const double t_c = g_hi >= 0.0 ? illinois(g, lo, hi, g_lo, g_hi, tol) : HUGE_VAL;
-          const double t_d = d_hi > 0.0 ? illinois(e_diode, lo, hi, d_lo, d_hi, tol) : HUGE_VAL;
-          kind = t_c <= t_d ? 1 : 2;
-          tau_event = std::min(t_c, t_d);
-          break;
-        }
-        lo = hi;
-        g_lo = g_hi;
-        d_lo = d_hi;
-      }
-    }
+    const double d0 = diode_events ? po.diode_event(eng.start(), mode, p) : -1.0;
+    const PieceEvent ev = first_event(g, e_diode, condition(k, eng.start(), vo_u), d0, diode_events, span, expect);
+    const double tau_event = ev.tau;
+    const int kind = ev.kind;
     if (tau_event > 0.0) {
       const Eigen::Vector2d x1 = eng.eval_proj(tau_event);
       if (rises > 0) {  // exact integrals; the extremes at the ends or where the slope changes sign

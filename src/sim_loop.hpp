@@ -547,13 +547,18 @@ struct has_event_interface<C, std::void_t<decltype(std::declval<const C&>().swit
 
 // Illinois (modified regula falsi) for the first τ in (lo, hi] with f(τ) ≥ 0, given f(lo) < 0 ≤
 // f(hi): it converges superlinearly on a nearly linear f and never leaves the bracket. Returns the
-// right end of the final bracket (f ≥ 0 there), bracket width ≤ tol.
+// right end of the final bracket (f ≥ 0 there), bracket width ≤ tol. With close > 0 (the exact
+// engine: close = tol/2) an estimate within close of an end is moved close inside, so a secant
+// converging from one side closes the bracket with one more evaluation instead of shrinking the
+// stale end by halvings; close = 0 leaves every estimate where it is.
 template <class F>
-double illinois(F&& f, double lo, double hi, double flo, double fhi, double tol) {
+double illinois(F&& f, double lo, double hi, double flo, double fhi, double tol, double close = 0.0) {
   int side = 0;
   for (int it = 0; it < 100 && hi - lo > tol; ++it) {
     const double tau = (fhi - flo > 0.0) ? lo + (hi - lo) * (-flo) / (fhi - flo) : 0.5 * (lo + hi);
-    const double t = (tau > lo && tau < hi) ? tau : 0.5 * (lo + hi);
+    double t = (tau > lo && tau < hi) ? tau : 0.5 * (lo + hi);
+    if (t - lo < close) t = lo + close;
+    else if (hi - t < close) t = hi - close;
     const double v = f(t);
     if (v >= 0.0) {
       hi = t;
