@@ -259,21 +259,12 @@ struct BlockSums {
   double vo = 0, iL = 0, p1_hat = 0, p2_hat = 0, p1 = 0, p2 = 0;
   double vo_min = HUGE_VAL, vo_max = -HUGE_VAL;
   double iL_abs_max = 0;  // max |iL|, A (component stress)
+  // One step's step-start samples: they stand for the step's means and extremes alike.
   void add(double vo_V, double iL_A, double p1_hat_V, double p2_hat_A, double p1_V, double p2_A) {
-    ++n;
-    vo += vo_V;
-    iL += iL_A;
-    p1_hat += p1_hat_V;
-    p2_hat += p2_hat_A;
-    p1 += p1_V;
-    p2 += p2_A;
-    vo_min = vo_V < vo_min ? vo_V : vo_min;
-    vo_max = vo_V > vo_max ? vo_V : vo_max;
-    const double iL_abs = std::fabs(iL_A);
-    iL_abs_max = iL_abs > iL_abs_max ? iL_abs : iL_abs_max;
+    add_exact(vo_V, iL_A, p1_hat_V, p2_hat_A, p1_V, p2_A, vo_V, vo_V, std::fabs(iL_A));
   }
   // One step of the exact sampled loop: the means of vo and iL over the step (exact integrals)
-  // and their extremes inside it, where add() takes the step-start samples for both.
+  // and their extremes inside it.
   void add_exact(double vo_mean_V, double iL_mean_A, double p1_hat_V, double p2_hat_A, double p1_V, double p2_A,
                  double vo_lo_V, double vo_hi_V, double iL_abs_hi_A) {
     ++n;
