@@ -85,7 +85,9 @@ if(BOOSTDESIGN_SOLVER_MODULE)
   add_library(boostdesign_solvers MODULE ${BOOSTDESIGN_SOLVER_SOURCES})
   target_include_directories(boostdesign_solvers PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(boostdesign_solvers PRIVATE boostdesign_core PkgConfig::IPOPT NLopt::nlopt boostdesign_warnings)
-  target_link_options(boostdesign_solvers PRIVATE -Wl,--version-script=${PROJECT_SOURCE_DIR}/src/solver_module.map)
+  # -z now: the module's own symbols are bound when it is loaded (a missing one fails the dlopen, not a
+  # solve), while the loader binds the solver stack's internal calls lazily (solver_loader.cpp).
+  target_link_options(boostdesign_solvers PRIVATE -Wl,--version-script=${PROJECT_SOURCE_DIR}/src/solver_module.map -Wl,-z,now)
   set_target_properties(boostdesign_solvers PROPERTIES
     LINK_DEPENDS ${PROJECT_SOURCE_DIR}/src/solver_module.map
     LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

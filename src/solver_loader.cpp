@@ -66,8 +66,11 @@ LoadedModule load() {
       tried += path + ": no such file";
       continue;
     }
-    // RTLD_NOW: a missing dependency (libipopt.so.1 ...) is reported here, not in mid-solve.
-    void* handle = ::dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+    // A missing dependency (libipopt.so.1 ...) fails here in either mode, and the module itself is
+    // linked with -z now, so a symbol it lacks fails here too. RTLD_LAZY leaves the solver stack's
+    // own internal calls (Ipopt, MUMPS, gfortran, BLAS: thousands) to be bound on first use: a
+    // third of synth's start-up instructions (docs, README "Process start").
+    void* handle = ::dlopen(path.c_str(), RTLD_LAZY | RTLD_LOCAL);
     if (handle == nullptr) {
       const char* why = ::dlerror();
       tried += why != nullptr ? std::string(why) : path + ": dlopen failed";
