@@ -51,6 +51,13 @@ double t_end_s(const std::string& text) {
   return v;
 }
 
+double output_period_s(const std::string& text) {
+  const std::string rule = "must be a finite number of seconds > 0";
+  const double v = real_or_fail("--output-period", text, rule);
+  if (!(v > 0.0)) throw ConfigError("--output-period", quoted(text), rule);
+  return v;
+}
+
 unsigned seed(const std::string& text) {
   return static_cast<unsigned>(
       integer_or_fail("--seed", text, 0, std::numeric_limits<std::uint32_t>::max()));

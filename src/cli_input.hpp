@@ -15,6 +15,7 @@ inline constexpr unsigned kMaxJobs = 1024;
 double t_end_s(const std::string& text);                // --t-end: finite, > 0 (s)
 unsigned seed(const std::string& text);                 // --seed: integer 0 … 2^32 - 1
 int decimation(const std::string& text);                // --decimation: integer 1 … 2^31 - 1
+double output_period_s(const std::string& text);        // --output-period: finite, > 0 (s)
 unsigned jobs(const std::string& text);                 // -j: integer 1 … kMaxJobs
 double irradiance_time_scale(const std::string& text);  // --irradiance-time-scale: finite, > 0
 SimEngine engine(const std::string& text);              // --engine: fixed-step, event-located or exact

@@ -121,6 +121,7 @@ struct SimulateArgs {
   double t_end = 0;
   std::optional<unsigned> seed;
   int decimation = 0;
+  double output_period = 0;
   bool event_located = false;
   std::optional<bd::SimEngine> engine;
   bool no_noise = false;
@@ -201,6 +202,7 @@ int run_simulate(const SimulateArgs& a) {
   options.t_end_s = a.t_end;
   options.seed = a.seed;
   options.decimation = a.decimation;
+  options.output_period_s = a.output_period;
   if (a.event_located) options.event_located = true;
   options.engine = a.engine;
   if (a.no_noise) options.noise = false;
@@ -443,6 +445,10 @@ int main(int argc, char** argv) {
       "--decimation", [&](const std::string& v) { sim.decimation = bd::cli_input::decimation(v); },
       "Write every N-th step to the CSV (default: automatic; exact engine with a control rate: rows at the "
       "sample instants, every round(N·Ts/period) periods)");
+  sim_cmd->add_option_function<std::string>(
+      "--output-period", [&](const std::string& v) { sim.output_period = bd::cli_input::output_period_s(v); },
+      "A CSV row every this many seconds from t = 0, instead of --decimation (exact engine, continuous "
+      "comparator: any period; otherwise a whole number of steps)");
   sim_cmd->add_flag("--event-located", sim.event_located, "Locate switching instants inside the step (--engine event-located)");
   sim_cmd->add_option_function<std::string>(
       "--engine", [&](const std::string& v) { sim.engine = bd::cli_input::engine(v); },

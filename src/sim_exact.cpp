@@ -537,10 +537,13 @@ SimResult run_exact(SwitchingController& ctrl, const Design& design, const Scena
   // The stall rule drops the band at the (stall_samples + 1)-th sample after a switch, which lies
   // (stall_samples + 1/2) periods after it on average over the switch's place in its period.
   const double stall_time = (static_cast<double>(ctrl.stall_samples()) + 0.5) * ctrl.period_s();
-  // Output rows at the step engines' instants k·decimation·Ts, evaluated inside the pieces.
+  // Output rows at k·output_period (--output-period), else at the step engines' instants
+  // k·decimation·Ts; evaluated inside the pieces.
   const long dec = std::max(1L, st.loop.decimation);
-  const double out_period = static_cast<double>(dec) * st.loop.Ts_s;
-  const long n_out = (st.loop.n_steps + dec - 1) / dec;
+  const bool by_period = options.output_period_s > 0.0;
+  const double out_period = by_period ? options.output_period_s : static_cast<double>(dec) * st.loop.Ts_s;
+  const long n_out = by_period ? static_cast<long>(std::ceil(t_end / out_period - 1e-9))
+                               : (st.loop.n_steps + dec - 1) / dec;
   long out_k = 0;
   const double guard_window = options.guard_window_periods / design.fs_target_Hz;
   const long guard_max = st.loop.guard_max_switches;

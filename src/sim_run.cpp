@@ -61,12 +61,53 @@ MeasurementChain measurement_chain(const Config& cfg, int ctrl_every, double Ts_
   return mc;
 }
 
+double output_grid_s(const Design& design, const SimOptions& options) {
+  const SimulationSettings& ss = design.config.simulation;
+  if (effective_engine(design, options) != SimEngine::Exact) return ss.Ts_s;
+  return ss.sampled_controller ? ss.controller_period_s : 0.0;
+}
+
 long effective_decimation(const Design& design, const Scenario& scenario, const SimOptions& options) {
   if (options.decimation > 0) return options.decimation;
+  // --output-period on a grid: that many steps of Ts (whole, check_output_period); the exact
+  // continuous loop takes the period itself and ignores the decimation.
+  if (options.output_period_s > 0.0)
+    return std::max(1L, std::lround(options.output_period_s / design.config.simulation.Ts_s));
   if (design.config.simulation.decimation > 0) return design.config.simulation.decimation;
   const double t_end = options.t_end_s > 0 ? options.t_end_s : scenario.t_end_s;
   return std::max(1L, steps_for(t_end, design.config.simulation.Ts_s) / 20000);
 }
+
+namespace {
+
+// --output-period: alone, at most the horizon, and on the engine's grid (output_grid_s) when it
+// has one.
+void check_output_period(const Design& design, const Scenario& sc, const SimOptions& options) {
+  const double period = options.output_period_s;
+  const std::string value = format_number(period);
+  if (!(period > 0.0) || !std::isfinite(period))
+    throw ConfigError("--output-period", value, "must be a finite number of seconds > 0");
+  if (options.decimation > 0)
+    throw ConfigError("--output-period", value, "give --output-period or --decimation, not both");
+  const double t_end = options.t_end_s > 0 ? options.t_end_s : sc.t_end_s;
+  if (period > t_end)
+    throw ConfigError("--output-period", value, "must be at most the horizon, " + format_number(t_end) + " s");
+  const double grid = output_grid_s(design, options);
+  if (grid > 0.0) {
+    const double n = period / grid;
+    const bool exact = effective_engine(design, options) == SimEngine::Exact;
+    if (!(n >= 1.0 - 1e-9) || std::fabs(n - std::round(n)) > 1e-9 * n)
+      throw ConfigError("--output-period", value,
+                        exact ? "the exact engine's sampled controller writes rows at its control period of " +
+                                    format_number(grid) + " s: give a whole multiple of it"
+                              : "the " + std::string(to_string(effective_engine(design, options))) +
+                                    " engine writes rows at its steps of simulation.Ts = " + format_number(grid) +
+                                    " s: give a whole multiple of it, or --engine exact (rows at any period; the "
+                                    "continuous comparator)");
+  }
+}
+
+}  // namespace
 
 void check_simulation_bounds(const Design& design, const Scenario& sc, const SimOptions& options, bool csv) {
   if (effective_engine(design, options) == SimEngine::Exact) check_exact_engine(design, sc, options);
@@ -79,11 +120,17 @@ void check_simulation_bounds(const Design& design, const Scenario& sc, const Sim
                           " steps: the bound is " + format_number(sim_limits::kMaxStepsPerRun) +
                           " steps per run (raise Ts or shorten the run)");
   if (!csv) return;
-  const double rows = steps / static_cast<double>(effective_decimation(design, sc, options));
-  if (!(rows <= sim_limits::kMaxCsvRows))
-    throw ConfigError("--decimation", std::to_string(effective_decimation(design, sc, options)),
+  if (options.output_period_s != 0.0) check_output_period(design, sc, options);
+  const double rows = options.output_period_s > 0.0 ? t_end / options.output_period_s
+                                                    : steps / static_cast<double>(effective_decimation(design, sc, options));
+  if (!(rows <= sim_limits::kMaxCsvRows)) {
+    const bool by_period = options.output_period_s > 0.0;
+    throw ConfigError(by_period ? "--output-period" : "--decimation",
+                      by_period ? format_number(options.output_period_s)
+                                : std::to_string(effective_decimation(design, sc, options)),
                       "the CSV would have " + format_number(std::ceil(rows)) + " rows: the bound is " +
-                          format_number(sim_limits::kMaxCsvRows) + " rows (raise the decimation)");
+                          format_number(sim_limits::kMaxCsvRows) + (by_period ? " rows (raise the period)" : " rows (raise the decimation)"));
+  }
 }
 
 RunSetup make_run_setup(const Design& design, const Scenario& sc, const SimOptions& options) {

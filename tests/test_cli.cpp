@@ -223,6 +223,18 @@ TEST(Cli, SimulateEngineOption) {
   EXPECT_NE(refused.err.find("noise"), std::string::npos) << refused.err;
   EXPECT_EQ(std::count(refused.err.begin(), refused.err.end(), '\n'), 1) << "one message: " << refused.err;
   EXPECT_FALSE(fs::exists(dir + "/noisy_out"));
+  // --output-period: rows at any period on the exact engine; off the fixed-step grid, one message,
+  // exit 2, nothing written.
+  const CliRun rows = run_cli("simulate '" + config + "' -s S1 --t-end 0.001 --engine exact --output-period 1.234e-5 -q -o rows_out", dir);
+  ASSERT_EQ(rows.exit_code, 0) << rows.err;
+  const std::string csv = slurp(dir + "/rows_out/S1.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 82);  // header, t = k·1.234e-5 < 1 ms
+  EXPECT_NE(csv.find("\n1.234e-05,"), std::string::npos);
+  const CliRun off_grid = run_cli("simulate '" + config + "' -s S1 --t-end 0.001 --engine fixed-step --output-period 1.234e-5 -q -o grid_out", dir);
+  EXPECT_EQ(off_grid.exit_code, 2);
+  EXPECT_NE(off_grid.err.find("--output-period = 1.234e-05: the fixed-step engine writes rows at its steps"), std::string::npos) << off_grid.err;
+  EXPECT_EQ(std::count(off_grid.err.begin(), off_grid.err.end(), '\n'), 1) << "one message: " << off_grid.err;
+  EXPECT_FALSE(fs::exists(dir + "/grid_out"));
 }
 
 // simulate --plot draws the paper's figure set (scripts/plot.py, matplotlib): one PNG per run whose
@@ -500,6 +512,8 @@ TEST(CliInput, NumericOptionsAreCheckedBeforeAnyWork) {
            {"--t-end nan", "--t-end = \"nan\": must be a finite number of seconds > 0"},
            {"--t-end inf", "--t-end = \"inf\": must be a finite number of seconds > 0"},
            {"--decimation -5", "--decimation = \"-5\": must be an integer from 1 to 2147483647"},
+           {"--output-period 0", "--output-period = \"0\": must be a finite number of seconds > 0"},
+           {"--output-period 1e-6x", "--output-period = \"1e-6x\": must be a finite number of seconds > 0"},
            {"--seed 4294967296", "--seed = \"4294967296\": must be an integer from 0 to 4294967295"},
            {"--irradiance-time-scale 0", "--irradiance-time-scale = \"0\": must be a finite number > 0"}})
     expect_refused(run_cli(sim + c.args, dir), dir, {"boostdesign: invalid option " + c.message});

@@ -92,6 +92,11 @@ struct SimOptions {
   std::optional<bool> event_located;  // overrides simulation.event_located (true: engine event-located)
   std::optional<SimEngine> engine;    // overrides simulation.engine and event_located
   int decimation = 0;               // > 0 overrides simulation.decimation
+  // > 0: a CSV row every output_period_s seconds, from t = 0 (--output-period). The exact engine's
+  // continuous loop writes rows at any instants; the step engines, and the exact engine's sampled
+  // controller, at their steps, so there it must be a whole number of them (Ts, the control period).
+  // Not with decimation.
+  double output_period_s = 0;
   // > 0: the plant's load resistance, Ω (validation's Ro corners); the controller keeps its
   // design value, circuit.Ro.nominal. 0: the nominal Ro.
   double plant_Ro_ohm = 0;
@@ -132,6 +137,9 @@ SimResult simulate(const Design& design, const Scenario& scenario, const SimOpti
 
 // Decimation actually used: simulation.decimation, or automatic (about 20000 rows per run).
 long effective_decimation(const Design& design, const Scenario& scenario, const SimOptions& options);
+// The grid a run's CSV rows lie on, s: simulation.Ts for the step engines, the control period for
+// the exact engine's sampled controller, 0 for the exact engine's continuous loop (rows anywhere).
+double output_grid_s(const Design& design, const SimOptions& options);
 
 // CSV output: a header row, then one row per sample, numbers in shortest round-trip form.
 // Columns: t,iL,vo,vin,iload,sigma,p1_hat,p2_hat,s,h and, for S3 (pv_battery),
