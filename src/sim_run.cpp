@@ -1,6 +1,8 @@
 // simulate(): run setup, the C++ reference controller in the loop, CSV output.
 #include <algorithm>
+#include <charconv>
 #include <cmath>
+#include <cstring>
 #include <ostream>
 #include <set>
 
@@ -276,25 +278,39 @@ CsvWriter::CsvWriter(std::ostream& out, bool pv_battery) : out_(&out), pv_batter
   *out_ << '\n';
 }
 
-void CsvWriter::operator()(const Sample& s) {
-  std::string line;
-  line.reserve(256);
-  for (double v : {s.t_s, s.iL_A, s.vo_V, s.vin_V, s.iload_A}) {
-    line += format_number(v);
-    line += ',';
+void CsvWriter::put(int column, double value, char*& at) {
+  Column& c = columns_[column];
+  std::uint64_t bits = 0;
+  std::memcpy(&bits, &value, sizeof bits);
+  if (!c.valid || bits != c.bits) {  // format_number's text: std::to_chars, shortest round trip
+    c.length = static_cast<unsigned char>(std::to_chars(c.text, c.text + sizeof c.text, value).ptr - c.text);
+    c.bits = bits;
+    c.valid = true;
   }
-  line += s.sigma ? '1' : '0';
+  std::memcpy(at, c.text, c.length);
+  at += c.length;
+}
+
+void CsvWriter::operator()(const Sample& s) {
+  char line[16 * 34];  // 15 numbers of at most 32 characters, their separators, σ and the newline
+  char* at = line;
+  int column = 0;
+  for (double v : {s.t_s, s.iL_A, s.vo_V, s.vin_V, s.iload_A}) {
+    put(column++, v, at);
+    *at++ = ',';
+  }
+  *at++ = s.sigma ? '1' : '0';
   for (double v : {s.p1_hat_V, s.p2_hat_A, s.s, s.h}) {
-    line += ',';
-    line += format_number(v);
+    *at++ = ',';
+    put(column++, v, at);
   }
   if (pv_battery_)
     for (double v : {s.irradiance_W_m2, s.v_pv_V, s.i_pv_A, s.i_bat_A, s.v_bat_V, s.soc}) {
-      line += ',';
-      line += format_number(v);
+      *at++ = ',';
+      put(column++, v, at);
     }
-  line += '\n';
-  *out_ << line;
+  *at++ = '\n';
+  out_->write(line, at - line);
 }
 
 SimResult simulate_to_csv(const Design& design, const Scenario& scenario, std::ostream& out,

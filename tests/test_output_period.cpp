@@ -2,7 +2,8 @@
 // SimOptions::output_period_s, `simulate --output-period`): the exact engine's continuous loop
 // writes rows at any instants k·period, checked against the closed form of the first on-phase and
 // against the same run at twice the period; the step engines and the exact engine's sampled
-// controller write them on their grid, as --decimation does; and the refusals.
+// controller write them on their grid, as --decimation does; and the refusals. And the CSV
+// writer's rows: format_number's text for every value, whatever repeats from row to row.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -16,6 +17,7 @@
 #include "boostdesign/scenario.hpp"
 #include "boostdesign/simulate.hpp"
 #include "io.hpp"
+#include "units.hpp"
 
 namespace bd = boostdesign;
 
@@ -169,4 +171,35 @@ TEST(OutputPeriod, RefusalsNameTheOptionAndTheRule) {
   const bd::Design sampled = design_of("paper.json", 50.0);
   const std::string msg = refusal(sampled, s1, exact_options(1.5 * sampled.config.simulation.controller_period_s, 1e-3));
   EXPECT_NE(msg.find("sampled controller"), std::string::npos) << msg;
+}
+
+// CsvWriter keeps each column's last text and formats a value again only when its bits change:
+// every row must still read as format_number of each value, through repeats, a value coming back,
+// -0 after 0, NaN and infinities.
+TEST(CsvWriter, RowsAreFormatNumberWhateverRepeats) {
+  const std::vector<double> values = {0.0, 0.0, -0.0, 1.5, 1.5, 0.1 + 0.2, 0.3, NAN, NAN, HUGE_VAL, -HUGE_VAL,
+                                      5e-324, 1.7976931348623157e308, 1.5, -2.25e-17};
+  std::ostringstream out;
+  std::string expected = "t,iL,vo,vin,iload,sigma,p1_hat,p2_hat,s,h,irradiance,v_pv,i_pv,i_bat,v_bat,soc\n";
+  {
+    bd::CsvWriter writer(out, true);
+    for (size_t k = 0; k < values.size(); ++k) {
+      bd::Sample s;
+      // Column c holds values[(k + c) % n] or, in the odd columns, values[k]: repeats and changes mix.
+      auto v = [&](size_t c) { return values[(c % 2 == 0 ? k + c : k) % values.size()]; };
+      s.t_s = v(0), s.iL_A = v(1), s.vo_V = v(2), s.vin_V = v(3), s.iload_A = v(4);
+      s.sigma = static_cast<int>(k % 2);
+      s.p1_hat_V = v(5), s.p2_hat_A = v(6), s.s = v(7), s.h = v(8);
+      s.irradiance_W_m2 = v(9), s.v_pv_V = v(10), s.i_pv_A = v(11), s.i_bat_A = v(12), s.v_bat_V = v(13), s.soc = v(14);
+      writer(s);
+      std::string line;
+      for (size_t c = 0; c < 5; ++c) line += bd::format_number(v(c)) + ",";
+      line += s.sigma ? "1" : "0";
+      for (size_t c = 5; c < 15; ++c) line += "," + bd::format_number(v(c));
+      expected += line + "\n";
+    }
+  }
+  EXPECT_EQ(out.str(), expected);
+  EXPECT_NE(expected.find(",-0,"), std::string::npos);  // the cases are really in it
+  EXPECT_NE(expected.find("nan"), std::string::npos);
 }

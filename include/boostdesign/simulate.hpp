@@ -3,6 +3,7 @@
 // and per-segment metrics. Method and numerics: docs/simulator.md.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <iosfwd>
 #include <nlohmann/json.hpp>
@@ -150,8 +151,18 @@ class CsvWriter {
   void operator()(const Sample& s);
 
  private:
+  // A column's last value and its text: a value that repeats (vin, iload, h, and p̂ without an
+  // estimator, row after row) is not formatted again.
+  struct Column {
+    std::uint64_t bits = 0;
+    bool valid = false;
+    unsigned char length = 0;
+    char text[32] = {};
+  };
+  void put(int column, double value, char*& at);
   std::ostream* out_;
   bool pv_battery_;
+  Column columns_[15];
 };
 // simulate() with every row written to out.
 SimResult simulate_to_csv(const Design& design, const Scenario& scenario, std::ostream& out,
