@@ -784,10 +784,28 @@ void check_exact_engine(const Design& design, const Scenario& sc, const SimOptio
     refuse("measurement noise on",
            "the continuous controller has no sample instants to take noise at: run without noise (--no-noise, "
            "simulation.noise.power = 0), or give a control rate (firmware.f_ctrl)");
-  if (design.config.measurement.given)
-    refuse("a measurement section", "ADCs, sample phase and delays belong to the sampled loop (use engine \"event-located\")");
-  if (design.config.firmware.slow_divider > 1)
-    refuse("firmware.slow_divider > 1", "the multi-rate controller samples its comparator");
+  if (design.config.measurement.given && !ss.sampled_controller)
+    refuse("a measurement section with the continuous comparator",
+           "ADCs, sample phase and delays belong to the sampled loop: give a control rate (firmware.f_ctrl), or use "
+           "engine \"event-located\"");
+  if (design.config.measurement.given) {
+    // The sampled controller steps from period start to period start: the chain must sample there
+    // and apply decisions there, as the fixed-step engine's chain at the config's Ts does.
+    const int every = static_cast<int>(std::lround(ss.controller_period_s / ss.Ts_s));
+    const MeasurementChain mc = measurement_chain(design.config, every, ss.Ts_s);
+    const MeasurementSettings& m = design.config.measurement;
+    if (mc.sample_offset != 0)
+      refuse("measurement.sample_phase = " + format_number(m.sample_phase) + " (the sample " +
+                 std::to_string(mc.sample_offset) + " steps of simulation.Ts into the control period)",
+             "the exact engine's sampled controller samples at the period start: sample_phase 0, or use engine "
+             "\"fixed-step\"");
+    if (mc.delay_steps % every != 0)
+      refuse("measurement.delay = " + format_number(m.delay_s) + " s",
+             "the exact engine's sampled controller applies decisions at period starts: a whole number of control "
+             "periods (" + format_number(ss.controller_period_s) + " s), or use engine \"fixed-step\"");
+  }
+  if (design.config.firmware.slow_divider > 1 && !ss.sampled_controller)
+    refuse("firmware.slow_divider > 1", "the multi-rate controller samples its comparator: give a control rate");
   (void)step_profile(sc.vin, "vin");
   (void)step_profile(sc.iload, "iload");
   if (ss.sampled_controller) {  // one step a control period: every change on a sample instant

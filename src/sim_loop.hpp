@@ -510,8 +510,9 @@ struct LoopSettings {
   bool event_located = false;
   // The exact engine's sampled controller (docs/simulator.md "Sampled controller"): one step a
   // control period, the metrics integrated exactly over each step (ExactStepMetrics), and
-  // noise_draws_per_step deviates drawn a step of which the controller sees the first (the
-  // fixed-step engine's sequence at the config's Ts, taken at the sample instants).
+  // noise_draws_per_step draws of the chain's noise (MeasurementChain::draw_noise: one deviate, two
+  // with per-channel densities) a step, of which the controller sees the first (the fixed-step
+  // engine's sequence at the config's Ts, taken at the sample instants).
   bool exact_integrals = false;
   int noise_draws_per_step = 1;
   bool noise_to_controller = false, noise_to_estimator = false;
@@ -991,8 +992,11 @@ LoopOutcome run_loop(Controller& ctrl, Drive& drive, typename Drive::VecN x, con
     drive.update(k, x);
     double nu_iL = 0.0, nu_vo_raw = 0.0;
     mc.draw_noise(noise, nu_iL, nu_vo_raw);
-    if (noise)
-      for (int j = 1; j < ls.noise_draws_per_step; ++j) (void)noise->next();
+    if (noise)  // the exact sampled loop: the rest of the period's steps of the sequence, each as drawn above
+      for (int j = 1; j < ls.noise_draws_per_step; ++j) {
+        double skip_iL = 0.0, skip_vo = 0.0;
+        mc.draw_noise(noise, skip_iL, skip_vo);
+      }
     const double nu_c = ls.noise_to_controller ? nu_iL : 0.0;
     const double nu_c_vo = ls.noise_to_controller ? nu_vo_raw : 0.0;
     int switches = 0;

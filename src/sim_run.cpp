@@ -23,7 +23,7 @@ void set_measurement_chain(const Config& cfg, RunSetup& st) {
   ls.meas = measurement_chain(cfg, ls.ctrl_every, ls.Ts_s);
   const NoiseSettings& nz = cfg.simulation.noise;
   if (ls.meas.noise_per_channel) {
-    st.noise_power = ls.Ts_s;  // unit deviates: σ² = power / Ts = 1
+    st.noise_power = st.noise_Ts_s;  // unit deviates: σ² = power / Ts = 1 at the noise sequence's step
     st.noise_highpass_Hz = 0.0;
     st.noise_on = st.noise_on_requested && nz.seen_by != NoiseSeenBy::None;
     ls.noise_to_controller = st.noise_on && (nz.seen_by == NoiseSeenBy::Both || nz.seen_by == NoiseSeenBy::Controller);

@@ -235,8 +235,9 @@ TEST(SimExactSampled, CsvRowsAtTheSampleInstants) {
 }
 
 // What the sampled exact engine still does not run is refused before the first step, naming
-// simulation.engine: S3, a measurement chain, the multi-rate split, a ramp, a scenario change off
-// the sample grid; and the continuous controller with noise (no samples to take it at).
+// simulation.engine: S3, a ramp, a scenario change off the sample grid; and the continuous
+// controller with noise (no samples to take it at). (The measurement chain and the multi-rate
+// split run: tests/test_sim_exact_chain.cpp.)
 TEST(SimExactSampled, RefusesWhatItDoesNotRun) {
   const bd::Design& d = paper_sampled();
   auto refused = [&](const bd::Design& dd, const bd::Scenario& sc, bool noise, const std::string& needle) {
@@ -253,12 +254,6 @@ TEST(SimExactSampled, RefusesWhatItDoesNotRun) {
   };
   const bd::Scenario s2 = bd::scenario_s2(d.config.circuit);
   refused(d, bd::scenario_s3(d.config.circuit), false, "S3");
-  bd::Design measured = d;
-  measured.config.measurement.given = true;
-  refused(measured, s2, false, "measurement");
-  bd::Design multirate = d;
-  multirate.config.firmware.slow_divider = 4;
-  refused(multirate, s2, false, "slow_divider");
   bd::Scenario ramp = s2;
   ramp.vin.points.push_back({0.35, 320.0, true});
   refused(d, ramp, false, "ramp");
