@@ -292,6 +292,11 @@ struct TermTable {
       if (rho <= rho_max[J]) return J;
     return kMaxTerms;
   }
+  // Built once a process (1800 evaluations of series_terms): every engine shares it.
+  static const TermTable& shared() {
+    static const TermTable table;
+    return table;
+  }
 };
 
 // The engine for a joint state of NW components: 2 (the plant alone, p̂ fixed), 6 (the plant and
@@ -480,7 +485,7 @@ class ExactEngine {
   const PlantOutput& po_;
   int n_;
   int dim_;
-  TermTable terms_;
+  const TermTable& terms_ = TermTable::shared();
   Key keys_[2 * ExactModes<2>::kMaxModes];
   std::array<VecW, kMaxTerms + 1> d_;
   std::array<Proj, kMaxTerms + 1> proj_;
