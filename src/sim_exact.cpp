@@ -325,12 +325,17 @@ class ExactEngine {
     Eigen::Vector2d jp = Eigen::Vector2d::Zero();
     Eigen::Vector2d dvo = Eigen::Vector2d::Zero();  // vo = dvo·x + (terms in u): the output equation's slope
     double norm = 0;  // balanced ∞-norm of A, 1/s
+    // A's blocks as the recursion reads them: the plant's rows see the plant alone, A_m.
+    Eigen::Matrix2d Ax = Eigen::Matrix2d::Zero();
+    Eigen::Matrix<double, 4, 6> Ae = Eigen::Matrix<double, 4, 6>::Zero();  // rows 2-5 (NW = 6)
   };
 
   ExactEngine(const SwitchingController& ctrl, const ExactModes<2>& modes, const PlantOutput& po, int n)
       : ctrl_(ctrl), modes_(modes), po_(po), n_(n), dim_(NW == Eigen::Dynamic ? 2 + n : NW) {
     for (int j = 1; j <= kMaxTerms + 1; ++j) inv_[j] = 1.0 / j;
   }
+  ExactEngine(const ExactEngine&) = delete;  // term() points into d_
+  ExactEngine& operator=(const ExactEngine&) = delete;
 
   int dim() const { return dim_; }
   bool estimator() const { return n_ > 0; }
@@ -345,26 +350,34 @@ class ExactEngine {
   // d_j = A d_{j-1} / j, exact to rounding for τ ≤ span; and its projection on (iL, vC, p̂).
   void series(const Key& k, const VecW& w, const Eigen::Vector2d& u, double span) {
     J_ = terms_.terms(k.norm * span);
+    drive_x_ = k.B.template topRows<2>() * u + k.f.template head<2>();
     d_[0] = w;
-    d_[1].noalias() = k.A * w;
-    d_[1].noalias() += k.B * u;
-    d_[1] += k.f;
     if constexpr (NW == 6) {
       // A = [[A_m, 0], [B_σ C_y, F]]: the plant's rows need only its own 2×2 block.
-      const Eigen::Matrix2d Ax = k.A.template topLeftCorner<2, 2>();
-      const Eigen::Matrix<double, 4, 6> Ae = k.A.template bottomRows<4>();
+      d_[1].template head<2>().noalias() = k.Ax * w.template head<2>();
+      d_[1].template head<2>() += drive_x_;
+      d_[1].template tail<4>().noalias() = k.Ae * w;
+      d_[1].template tail<4>().noalias() += k.B.template bottomRows<4>() * u;
+      d_[1].template tail<4>() += k.f.template tail<4>();
       for (int j = 2; j <= J_; ++j) {
-        d_[j].template head<2>().noalias() = (Ax * d_[j - 1].template head<2>()) * inv_[j];
-        d_[j].template tail<4>().noalias() = (Ae * d_[j - 1]) * inv_[j];
+        d_[j].template head<2>().noalias() = (k.Ax * d_[j - 1].template head<2>()) * inv_[j];
+        d_[j].template tail<4>().noalias() = (k.Ae * d_[j - 1]) * inv_[j];
       }
     } else {
+      d_[1].noalias() = k.A * w;
+      d_[1].noalias() += k.B * u;
+      d_[1] += k.f;
       for (int j = 2; j <= J_; ++j) {
         d_[j].noalias() = k.A * d_[j - 1];
         d_[j] *= inv_[j];
       }
     }
+    // The projection's terms are read in place where they are w's first components: the plant
+    // alone, or the constant model with p̂ = (ξ_0, ξ_1) = (w_2, w_3).
     if constexpr (NW == 2) {
-      for (int j = 0; j <= J_; ++j) proj_[j] = d_[j];
+      proj_at(d_[0].data(), NW);
+    } else if (NW == 6 && k.p_index[0] == 2 && k.p_index[1] == 3) {
+      proj_at(d_[0].data(), NW);
     } else {
       if (k.p_index[0] >= 0) {
         const int i0 = k.p_index[0], i1 = k.p_index[1];
@@ -383,8 +396,16 @@ class ExactEngine {
         }
         proj_[0].template tail<2>() += k.Jp * u + k.jp;
       }
+      proj_at(proj_[0].data(), kProj);
     }
   }
+  // The projection's term j (iL, vC and, with an estimator, p̂), its terms S doubles apart.
+  template <int S = 0>
+  Eigen::Map<const Proj, Eigen::Aligned16> term(int j) const {
+    return Eigen::Map<const Proj, Eigen::Aligned16>(proj_base_ + j * (S > 0 ? S : proj_stride_));
+  }
+  // d(iL, vC)/dt at the plant state x: A_m x + B_m u + f_m of the last series.
+  Eigen::Vector2d plant_slope(const Key& k, const Eigen::Vector2d& x) const { return k.Ax * x + drive_x_; }
   VecW eval(double tau) const {
     VecW v = d_[J_];
     for (int j = J_ - 1; j >= 0; --j) v = d_[j] + tau * v;
@@ -392,20 +413,24 @@ class ExactEngine {
   }
   // (iL, vC) and, with an estimator, (p̂1, p̂2) at τ.
   Proj eval_proj(double tau) const {
-    Proj v = proj_[J_];
-    for (int j = J_ - 1; j >= 0; --j) v = proj_[j] + tau * v;
+    return proj_stride_ == kInPlace ? eval_proj_strided<kInPlace>(tau) : eval_proj_strided<kProj>(tau);
+  }
+  template <int S>
+  Proj eval_proj_strided(double tau) const {
+    Proj v = term<S>(J_);
+    for (int j = J_ - 1; j >= 0; --j) v = term<S>(j) + tau * v;
     return v;
   }
   // d(iL, vC)/dτ at τ.
   Eigen::Vector2d eval_dx(double tau) const {
-    Eigen::Vector2d v = J_ * proj_[J_].template head<2>();
-    for (int j = J_ - 1; j >= 1; --j) v = j * proj_[j].template head<2>() + tau * v;
+    Eigen::Vector2d v = J_ * term(J_).template head<2>();
+    for (int j = J_ - 1; j >= 1; --j) v = j * term(j).template head<2>() + tau * v;
     return v;
   }
   // ∫_0^τ (iL, vC, p̂) dt / τ = Σ proj_j τ^j / (j + 1).
   Proj mean_proj(double tau) const {
-    Proj v = proj_[J_] * inv_[J_ + 1];
-    for (int j = J_ - 1; j >= 0; --j) v = proj_[j] * inv_[j + 1] + tau * v;
+    Proj v = term(J_) * inv_[J_ + 1];
+    for (int j = J_ - 1; j >= 0; --j) v = term(j) * inv_[j + 1] + tau * v;
     return v;
   }
   double max_series_span(const Key& k) const {
@@ -477,6 +502,8 @@ class ExactEngine {
       if (k.p_index[0] < 0 || k.p_index[1] < 0) k.p_index[0] = k.p_index[1] = -1;
     }
     k.norm = balanced_norm(Eigen::MatrixXd(k.A));
+    k.Ax = k.A.template topLeftCorner<2, 2>();
+    if constexpr (NW == 6) k.Ae = k.A.template bottomRows<4>();
     k.built = true;
   }
 
@@ -489,13 +516,22 @@ class ExactEngine {
   Key keys_[2 * ExactModes<2>::kMaxModes];
   std::array<VecW, kMaxTerms + 1> d_;
   std::array<Proj, kMaxTerms + 1> proj_;
+  static constexpr int kProj = NW == 2 ? 2 : 4;
+  static constexpr int kInPlace = NW == Eigen::Dynamic ? kProj : NW;  // the stride of terms read in d_
+  static_assert(NW == Eigen::Dynamic || sizeof(VecW) == NW * sizeof(double), "the terms d_j lie NW doubles apart");
+  const double* proj_base_ = nullptr;  // term j at proj_base_ + j proj_stride_
+  int proj_stride_ = kProj;
+  void proj_at(const double* base, int stride) {
+    proj_base_ = base;
+    proj_stride_ = stride;
+  }
 
  public:
-  const Proj* proj_data() const { return proj_.data(); }                    // the projection's terms
-  const Proj& start() const { return proj_[0]; }                                // (iL, vC, p̂) at τ = 0
-  Eigen::Vector2d start_slope() const { return proj_[1].template head<2>(); }  // d(iL, vC)/dτ at 0
+  Proj start() const { return term(0); }                                     // (iL, vC, p̂) at τ = 0
+  Eigen::Vector2d start_slope() const { return term(1).template head<2>(); }  // d(iL, vC)/dτ at 0
   int J_ = 1;
   double inv_[kMaxTerms + 2] = {};
+  Eigen::Vector2d drive_x_ = Eigen::Vector2d::Zero();  // B_m u + f_m of the last series
 };
 
 struct RunState {
@@ -605,7 +641,7 @@ SimResult run_exact(SwitchingController& ctrl, const Design& design, const Scena
   double last_duration[2] = {0.25 / design.fs_target_Hz, 0.25 / design.fs_target_Hz};
   double mode_started = 0.0;
   int zero_pieces = 0;
-  double vo_c[kMaxTerms + 1], iL_c[kMaxTerms + 1];
+  double scalar_c[kMaxTerms + 1];  // vo or iL as a scalar series of the piece (its interior extreme)
   metrics.at_boundary(0.0, 0);
 
   auto emit = [&](const Key& k, const Proj& v, double t) {
@@ -680,33 +716,32 @@ SimResult run_exact(SwitchingController& ctrl, const Design& design, const Scena
       const Proj m = eng.mean_proj(tau_event);
       if constexpr (NW == 2) w = eng.eval_proj(tau_event);
       else w = eng.eval(tau_event);
-      // vo and iL as scalar series (vo = dvo·x + vo_u), for the values and derivatives below.
       const int J = eng.J_;
-      const Proj* pj = eng.proj_data();
-      const double dvo_iL = k.dvo(0), dvo_vC = k.dvo(1);
-      for (int j = 0; j <= J; ++j) {
-        vo_c[j] = dvo_iL * pj[j](0) + dvo_vC * pj[j](1);
-        iL_c[j] = pj[j](0);
-      }
-      vo_c[0] += vo_u;
-      const double vo0 = vo_c[0], vo1 = k.dvo.dot(w.template head<2>()) + vo_u;
+      const Eigen::Vector2d x1 = w.template head<2>();
+      const Eigen::Vector2d x0 = eng.term(0).template head<2>();
+      const double vo0 = k.dvo.dot(x0) + vo_u, vo1 = k.dvo.dot(x1) + vo_u;
       double vo_lo = std::min(vo0, vo1), vo_hi = std::max(vo0, vo1);
-      double iL_hi = std::max(std::fabs(iL_c[0]), std::fabs(w(0)));
-      // An interior extreme where the derivative series changes sign (located to 1e-9 of τ).
-      auto interior = [&](const double* c) {
-        const double a = c[1], b = series_slope(c, J, tau_event);
+      double iL_hi = std::max(std::fabs(x0(0)), std::fabs(x1(0)));
+      // The slopes of (iL, vC) at the ends: d_1, and the plant's own rows x' = A_m x + c_m at τ
+      // (the plant does not see the estimator).
+      const Eigen::Vector2d dx0 = eng.start_slope(), dx1 = eng.plant_slope(k, x1);
+      // An interior extreme of the component cv·x + offset where its slope changes sign from a
+      // to b: the scalar series, its derivative located to 1e-9 of τ (NaN where none).
+      auto interior = [&](const Eigen::Vector2d& cv, double offset, double a, double b) {
         if (!((a > 0.0 && b < 0.0) || (a < 0.0 && b > 0.0))) return std::numeric_limits<double>::quiet_NaN();
+        for (int j = 0; j <= J; ++j) scalar_c[j] = cv.dot(eng.term(j).template head<2>());
+        scalar_c[0] += offset;
         const double sgn = a < 0.0 ? 1.0 : -1.0;
-        const double t_x = locate_root([&](double tt) { return sgn * series_slope(c, J, tt); }, 0.0, tau_event,
-                                       sgn * a, sgn * b, 1e-9 * tau_event);
-        return series_value(c, J, t_x);
+        const double t_x = locate_root([&](double tt) { return sgn * series_slope(scalar_c, J, tt); }, 0.0,
+                                       tau_event, sgn * a, sgn * b, 1e-9 * tau_event);
+        return series_value(scalar_c, J, t_x);
       };
-      const double vo_x = interior(vo_c);
+      const double vo_x = interior(k.dvo, vo_u, k.dvo.dot(dx0), k.dvo.dot(dx1));
       if (vo_x == vo_x) {
         vo_lo = std::min(vo_lo, vo_x);
         vo_hi = std::max(vo_hi, vo_x);
       }
-      const double iL_x = interior(iL_c);
+      const double iL_x = interior(Eigen::Vector2d(1.0, 0.0), 0.0, dx0(0), dx1(0));
       if (iL_x == iL_x) iL_hi = std::max(iL_hi, std::fabs(iL_x));
       const double vo_mean = k.dvo.dot(m.template head<2>()) + vo_u;
       Eigen::Vector2d pm = p_known;
