@@ -328,6 +328,11 @@ class ExactEngine {
     // A's blocks as the recursion reads them: the plant's rows see the plant alone, A_m.
     Eigen::Matrix2d Ax = Eigen::Matrix2d::Zero();
     Eigen::Matrix<double, 4, 6> Ae = Eigen::Matrix<double, 4, 6>::Zero();  // rows 2-5 (NW = 6)
+    // NW = 6 with the constant model's sparsity (nonzeros of rows 2-5 at most at columns
+    // {0, 4}, {1, 5}, {0, 1, 2, 4}, {0, 1, 3, 5}): A as coefficient pairs, (rows 0-1) × w_0,
+    // × w_1; (rows 2-3) × (w_0, w_1), × (w_4, w_5); (rows 4-5) × w_0, × w_1, × (w_2, w_3), × (w_4, w_5).
+    bool paired = false;
+    Eigen::Array2d pc[8];
   };
 
   ExactEngine(const SwitchingController& ctrl, const ExactModes<2>& modes, const PlantOutput& po, int n)
@@ -353,6 +358,11 @@ class ExactEngine {
     drive_x_ = k.B.template topRows<2>() * u + k.f.template head<2>();
     d_[0] = w;
     if constexpr (NW == 6) {
+      if (k.paired) {
+        series_paired(k, w, u);
+        project(k, u);
+        return;
+      }
       // A = [[A_m, 0], [B_σ C_y, F]]: the plant's rows need only its own 2×2 block.
       d_[1].template head<2>().noalias() = k.Ax * w.template head<2>();
       d_[1].template head<2>() += drive_x_;
@@ -372,8 +382,11 @@ class ExactEngine {
         d_[j] *= inv_[j];
       }
     }
-    // The projection's terms are read in place where they are w's first components: the plant
-    // alone, or the constant model with p̂ = (ξ_0, ξ_1) = (w_2, w_3).
+    project(k, u);
+  }
+  // The projection's terms are read in place where they are w's first components: the plant
+  // alone, or the constant model with p̂ = (ξ_0, ξ_1) = (w_2, w_3).
+  void project(const Key& k, const Eigen::Vector2d& u) {
     if constexpr (NW == 2) {
       proj_at(d_[0].data(), NW);
     } else if (NW == 6 && k.p_index[0] == 2 && k.p_index[1] == 3) {
@@ -398,6 +411,34 @@ class ExactEngine {
       }
       proj_at(proj_[0].data(), kProj);
     }
+  }
+  // The constant model's recursion on its sparsity (Key::paired): w's components in pairs
+  // (iL, vC), (ξ_0, ξ_1), (ξ_2, ξ_3), each pair a product of coefficient pairs with a pair of d_{j-1}
+  // (7 products of pairs a term instead of the dense 28 products).
+  void series_paired(const Key& k, const VecW& w, const Eigen::Vector2d& u) {
+    using P2 = Eigen::Array2d;
+    const VecW c = k.B * u + k.f;
+    auto next = [&](const double* p, double* q, double scale, const double* add) {
+      const P2 x = Eigen::Map<const P2>(p), e01 = Eigen::Map<const P2>(p + 2), e23 = Eigen::Map<const P2>(p + 4);
+      P2 q01 = k.pc[0] * x(0) + k.pc[1] * x(1);
+      P2 q23 = k.pc[2] * x + k.pc[3] * e23;
+      P2 q45 = k.pc[4] * x(0) + k.pc[5] * x(1) + k.pc[6] * e01 + k.pc[7] * e23;
+      if (add) {
+        q01 += Eigen::Map<const P2>(add);
+        q23 += Eigen::Map<const P2>(add + 2);
+        q45 += Eigen::Map<const P2>(add + 4);
+      } else {
+        q01 *= scale;
+        q23 *= scale;
+        q45 *= scale;
+      }
+      Eigen::Map<P2> out01(q), out23(q + 2), out45(q + 4);
+      out01 = q01;
+      out23 = q23;
+      out45 = q45;
+    };
+    next(w.data(), d_[1].data(), 1.0, c.data());
+    for (int j = 2; j <= J_; ++j) next(d_[j - 1].data(), d_[j].data(), inv_[j], nullptr);
   }
   // The projection's term j (iL, vC and, with an estimator, p̂), its terms S doubles apart.
   template <int S = 0>
@@ -503,7 +544,30 @@ class ExactEngine {
     }
     k.norm = balanced_norm(Eigen::MatrixXd(k.A));
     k.Ax = k.A.template topLeftCorner<2, 2>();
-    if constexpr (NW == 6) k.Ae = k.A.template bottomRows<4>();
+    if constexpr (NW == 6) {
+      k.Ae = k.A.template bottomRows<4>();
+      static const bool kAllowed[4][6] = {
+          {true, false, false, false, true, false},
+          {false, true, false, false, false, true},
+          {true, true, true, false, true, false},
+          {true, true, false, true, false, true},
+      };
+      bool fits = true;
+      for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 6; ++c)
+          if (!kAllowed[r][c] && k.Ae(r, c) != 0.0) fits = false;
+      k.paired = fits;
+      const MatW& A = k.A;
+      auto pair = [](double a, double b) { return Eigen::Array2d(a, b); };
+      k.pc[0] = pair(A(0, 0), A(1, 0));
+      k.pc[1] = pair(A(0, 1), A(1, 1));
+      k.pc[2] = pair(A(2, 0), A(3, 1));
+      k.pc[3] = pair(A(2, 4), A(3, 5));
+      k.pc[4] = pair(A(4, 0), A(5, 0));
+      k.pc[5] = pair(A(4, 1), A(5, 1));
+      k.pc[6] = pair(A(4, 2), A(5, 3));
+      k.pc[7] = pair(A(4, 4), A(5, 5));
+    }
     k.built = true;
   }
 
