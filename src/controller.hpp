@@ -195,7 +195,8 @@ class SwitchingController {
   struct Equilibrium {
     double h = 0, vo_r = 0, p1c = 1, iL_num = 0;
   };
-  Equilibrium equilibrium_at(double p1_V, double p2_A) const {
+  // Inlined: the exact engine evaluates it at every probe of its comparator.
+  [[gnu::always_inline]] Equilibrium equilibrium_at(double p1_V, double p2_A) const {
     Equilibrium q;
     double offset = vo_offset_nominal_;
     q.h = h_scheduled_ ? lookup_h(p1_V, p2_A, offset) : h_nominal_;

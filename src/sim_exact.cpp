@@ -287,10 +287,16 @@ struct TermTable {
       rho_max[J] = lo;
     }
   }
-  int terms(double rho) const {
-    for (int J = 1; J < kMaxTerms; ++J)
-      if (rho <= rho_max[J]) return J;
-    return kMaxTerms;
+  int terms(double rho) const { return terms_from(rho, 1); }
+  // The same scan started at J = hint (the last piece's count: the next one is mostly the same).
+  int terms_from(double rho, int hint) const {
+    int J = std::min(std::max(hint, 1), kMaxTerms);
+    if (J < kMaxTerms && rho <= rho_max[J]) {
+      while (J > 1 && rho <= rho_max[J - 1]) --J;
+      return J;
+    }
+    while (J < kMaxTerms && !(rho <= rho_max[J])) ++J;
+    return J;
   }
   // Built once a process (1800 evaluations of series_terms): every engine shares it.
   static const TermTable& shared() {
@@ -325,6 +331,7 @@ class ExactEngine {
     Eigen::Vector2d jp = Eigen::Vector2d::Zero();
     Eigen::Vector2d dvo = Eigen::Vector2d::Zero();  // vo = dvo·x + (terms in u): the output equation's slope
     double norm = 0;  // balanced ∞-norm of A, 1/s
+    double max_span = HUGE_VAL;  // the longest piece of kMaxTerms - 10 terms, s
     // A's blocks as the recursion reads them: the plant's rows see the plant alone, A_m.
     Eigen::Matrix2d Ax = Eigen::Matrix2d::Zero();
     Eigen::Matrix<double, 4, 6> Ae = Eigen::Matrix<double, 4, 6>::Zero();  // rows 2-5 (NW = 6)
@@ -354,12 +361,18 @@ class ExactEngine {
   // Series of w(τ) from w with the constant drive c = B u + f: d_0 = w, d_1 = A w + c,
   // d_j = A d_{j-1} / j, exact to rounding for τ ≤ span; and its projection on (iL, vC, p̂).
   void series(const Key& k, const VecW& w, const Eigen::Vector2d& u, double span) {
-    J_ = terms_.terms(k.norm * span);
-    drive_x_ = k.B.template topRows<2>() * u + k.f.template head<2>();
+    int& hint = J_hint_[&k - keys_];  // per mode and σ: the two phases need different counts
+    J_ = hint = terms_.terms_from(k.norm * span, hint);
+    if (&k != drive_key_ || u != drive_u_) {  // the drive changes with the mode and the profile only
+      drive_ = k.B * u + k.f;
+      drive_x_ = k.B.template topRows<2>() * u + k.f.template head<2>();
+      drive_key_ = &k;
+      drive_u_ = u;
+    }
     d_[0] = w;
     if constexpr (NW == 6) {
       if (k.paired) {
-        series_paired(k, w, u);
+        series_paired(k, w);
         project(k, u);
         return;
       }
@@ -415,9 +428,9 @@ class ExactEngine {
   // The constant model's recursion on its sparsity (Key::paired): w's components in pairs
   // (iL, vC), (ξ_0, ξ_1), (ξ_2, ξ_3), each pair a product of coefficient pairs with a pair of d_{j-1}
   // (7 products of pairs a term instead of the dense 28 products).
-  void series_paired(const Key& k, const VecW& w, const Eigen::Vector2d& u) {
+  void series_paired(const Key& k, const VecW& w) {
     using P2 = Eigen::Array2d;
-    const VecW c = k.B * u + k.f;
+    const VecW& c = drive_;
     auto next = [&](const double* p, double* q, double scale, const double* add) {
       const P2 x = Eigen::Map<const P2>(p), e01 = Eigen::Map<const P2>(p + 2), e23 = Eigen::Map<const P2>(p + 4);
       P2 q01 = k.pc[0] * x(0) + k.pc[1] * x(1);
@@ -474,9 +487,7 @@ class ExactEngine {
     for (int j = J_ - 1; j >= 0; --j) v = term(j) * inv_[j + 1] + tau * v;
     return v;
   }
-  double max_series_span(const Key& k) const {
-    return k.norm > 0.0 ? terms_.rho_max[kMaxTerms - 10] / k.norm : HUGE_VAL;
-  }
+  double max_series_span(const Key& k) const { return k.max_span; }
 
  private:
   // Estimator input y = (iL, z) as an affine map of the plant state and u in (mode, σ): the
@@ -543,6 +554,7 @@ class ExactEngine {
       if (k.p_index[0] < 0 || k.p_index[1] < 0) k.p_index[0] = k.p_index[1] = -1;
     }
     k.norm = balanced_norm(Eigen::MatrixXd(k.A));
+    k.max_span = k.norm > 0.0 ? terms_.rho_max[kMaxTerms - 10] / k.norm : HUGE_VAL;
     k.Ax = k.A.template topLeftCorner<2, 2>();
     if constexpr (NW == 6) {
       k.Ae = k.A.template bottomRows<4>();
@@ -578,6 +590,7 @@ class ExactEngine {
   int dim_;
   const TermTable& terms_ = TermTable::shared();
   Key keys_[2 * ExactModes<2>::kMaxModes];
+  int J_hint_[2 * ExactModes<2>::kMaxModes] = {};  // the last term count of each key
   std::array<VecW, kMaxTerms + 1> d_;
   std::array<Proj, kMaxTerms + 1> proj_;
   static constexpr int kProj = NW == 2 ? 2 : 4;
@@ -595,7 +608,11 @@ class ExactEngine {
   Eigen::Vector2d start_slope() const { return term(1).template head<2>(); }  // d(iL, vC)/dτ at 0
   int J_ = 1;
   double inv_[kMaxTerms + 2] = {};
-  Eigen::Vector2d drive_x_ = Eigen::Vector2d::Zero();  // B_m u + f_m of the last series
+  // The drive c = B u + f of the last series, and its plant rows B_m u + f_m, for that key and u.
+  VecW drive_;
+  Eigen::Vector2d drive_x_ = Eigen::Vector2d::Zero();
+  const Key* drive_key_ = nullptr;
+  Eigen::Vector2d drive_u_ = Eigen::Vector2d::Constant(NAN);
 };
 
 struct RunState {
@@ -674,12 +691,26 @@ SimResult run_exact(SwitchingController& ctrl, const Design& design, const Scena
     if (!estimator) return p_known;
     return k.Hp * wv + k.Jp * u + k.jp;
   };
-  // The comparator's event function at (iL, vC, p̂) of a projection.
+  // The comparator's event function at (iL, vC, p̂) of a projection. The last evaluation that
+  // found it due is the located event, where the next piece starts at the same p̂ (bit for bit):
+  // its first evaluation takes x*(p̂), h(p̂) from there.
+  Eigen::Vector2d due_p = Eigen::Vector2d::Constant(NAN);
+  SwitchingController::Equilibrium due_q;
   auto condition = [&](const Key& k, const Proj& v, int sigma, double vo_u) {
     const Eigen::Vector2d x = v.template head<2>();
     const double vo = k.dvo.dot(x) + vo_u;
-    if constexpr (NW == 2) return ctrl.switch_condition_with(q_known, p_known(1), x(0), vo, sigma, rs.band);
-    else return ctrl.switch_condition_at(v(2), v(3), x(0), vo, sigma, rs.band);
+    if constexpr (NW == 2) {
+      return ctrl.switch_condition_with(q_known, p_known(1), x(0), vo, sigma, rs.band);
+    } else {  // switch_condition_at, with x*(p̂), h(p̂) kept from the last evaluation that found it due
+      const bool kept = v(2) == due_p(0) && v(3) == due_p(1);
+      const SwitchingController::Equilibrium q = kept ? due_q : ctrl.equilibrium_at(v(2), v(3));
+      const double g = ctrl.switch_condition_with(q, v(3), x(0), vo, sigma, rs.band);
+      if (g >= 0.0) {
+        due_p = v.template tail<2>();
+        due_q = q;
+      }
+      return g;
+    }
   };
   auto project = [&](const Key& k, const VecW& wv) {
     Proj v;
