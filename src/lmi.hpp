@@ -42,6 +42,9 @@ struct FeasibilityResult {
   bool feasible = false;
   bool conclusive = false; // false: numerical trouble, neither feasibility nor infeasibility shown
   double max_eig = 0.0;    // max_v λ_max(Â_v'P̃ + P̃Â_v) at P_scaled (< 0 when feasible)
+  // When phase 1 proves infeasibility: its lower bound on min over P̃ (trace 1) of that
+  // maximum (> 0); 0 otherwise.
+  double min_max_eig_lower = 0.0;
   MatrixXd P_scaled;       // a strictly feasible point when feasible (trace 1)
   int iterations = 0;      // Newton steps
   std::string message;

@@ -13,8 +13,11 @@ namespace {
 
 // Newton centering stops when λ²/2 ≤ this (λ: Newton decrement; per-unit problem).
 constexpr double kCenteringTol = 1e-11;
-// Barrier parameter growth t ← kBarrierGrowth t between centerings.
-constexpr double kBarrierGrowth = 20.0;
+// Barrier parameter growth t ← growth · t between centerings: the deep point keeps the
+// gentle 20 (its central path is the solvers' start); a feasibility test only needs the sign
+// of s* and reaches a proof in fewer Newton steps with 100.
+constexpr double kBarrierGrowthDeep = 20.0;
+constexpr double kBarrierGrowthAny = 100.0;
 // Backtracking line search: Armijo fraction and step reduction.
 constexpr double kArmijo = 0.25;
 constexpr double kBacktrack = 0.5;
@@ -31,15 +34,53 @@ double min_eigenvalue(const MatrixXd& S) {
   return es.eigenvalues().minCoeff();
 }
 
+// In-place Cholesky factorization of the symmetric d×d matrix whose lower triangle A holds
+// (column-major): A ← L, L L' = A. False unless positive definite with a finite factor.
+inline bool cholesky_lower(double* A, int d) {
+  for (int c = 0; c < d; ++c) {
+    double diag = A[c + d * c];
+    for (int p = 0; p < c; ++p) diag -= A[c + d * p] * A[c + d * p];
+    if (!(diag > 0.0) || !std::isfinite(diag)) return false;
+    const double l = std::sqrt(diag);
+    A[c + d * c] = l;
+    for (int r = c + 1; r < d; ++r) {
+      double v = A[r + d * c];
+      for (int p = 0; p < c; ++p) v -= A[r + d * p] * A[c + d * p];
+      A[r + d * c] = v / l;
+    }
+  }
+  return true;
+}
+
+// x ← (L L')^-1 x for the factor of cholesky_lower.
+void cholesky_solve(const double* L, int d, double* x) {
+  for (int r = 0; r < d; ++r) {
+    double v = x[r];
+    for (int p = 0; p < r; ++p) v -= L[r + d * p] * x[p];
+    x[r] = v / L[r + d * r];
+  }
+  for (int r = d - 1; r >= 0; --r) {
+    double v = x[r];
+    for (int p = r + 1; p < d; ++p) v -= L[p + d * r] * x[p];
+    x[r] = v / L[r + d * r];
+  }
+}
+
 // Equality-constrained Newton direction for min f(y) s.t. a'y = const (y already on the
 // plane): d = -H^-1 (r + a w), a'd = 0. Returns false if H is not positive definite.
-bool newton_direction(const MatrixXd& H, const VectorXd& r, const VectorXd& a, VectorXd& d) {
-  Eigen::LLT<MatrixXd> llt(H);
-  if (llt.info() != Eigen::Success) return false;
-  const VectorXd Hr = llt.solve(r);
-  const VectorXd Ha = llt.solve(a);
-  const double w = -a.dot(Hr) / a.dot(Ha);
-  d = -(Hr + w * Ha);
+bool newton_direction(const MatrixXd& H, const VectorXd& r, const VectorXd& a, Phase1Workspace& ws,
+                      VectorXd& d) {
+  const int K = static_cast<int>(H.rows());
+  ws.H.resize(static_cast<size_t>(K) * static_cast<size_t>(K));
+  for (int c = 0; c < K; ++c)
+    for (int i = c; i < K; ++i) ws.H[static_cast<size_t>(i + K * c)] = H(i, c);
+  if (!cholesky_lower(ws.H.data(), K)) return false;
+  ws.Hr = r;
+  ws.Ha = a;
+  cholesky_solve(ws.H.data(), K, ws.Hr.data());
+  cholesky_solve(ws.H.data(), K, ws.Ha.data());
+  const double w = -a.dot(ws.Hr) / a.dot(ws.Ha);
+  d = -(ws.Hr + w * ws.Ha);
   return d.allFinite();
 }
 
@@ -51,6 +92,83 @@ int AffineBlocks::barrier_degree() const {
   return nu;
 }
 
+namespace {
+
+// Block j's share of evaluate_barrier. D > 0: the block dimension fixed at compile time (the
+// loops unroll); D = 0: d given at run time.
+template <int D>
+bool add_block(const AffineBlocks& blocks, size_t j, int d_runtime, const VectorXd& y, int order,
+               BarrierEval& out, BarrierWorkspace& ws) {
+  const int d = D > 0 ? D : d_runtime;
+  const int K = blocks.num_vars;
+  const std::vector<MatrixXd>& Fk = blocks.coefficient[j];
+  const double* F0 = blocks.constant[j].data();
+  const size_t dd = static_cast<size_t>(d) * static_cast<size_t>(d);
+  if (ws.F.size() < dd) ws.F.resize(dd);
+  double* F = ws.F.data();
+  // Lower triangle of F_j(y) (every F_jk is symmetric).
+  for (int c = 0; c < d; ++c)
+    for (int r = c; r < d; ++r) F[r + d * c] = F0[r + d * c];
+  for (int k = 0; k < K; ++k) {
+    const double yk = y(k);
+    const double* G = Fk[static_cast<size_t>(k)].data();
+    for (int c = 0; c < d; ++c)
+      for (int r = c; r < d; ++r) F[r + d * c] += yk * G[r + d * c];
+  }
+  if (!cholesky_lower(F, d)) return false;
+  double log_det = 0.0;
+  for (int i = 0; i < d; ++i) log_det += 2.0 * std::log(F[i + d * i]);  // log det F = 2 Σ log L_ii
+  out.value -= log_det;
+  if (order < 1) return true;
+  // W_k = L^-1 F_jk L^-T: tr(F^-1 F_jk) = tr(W_k), tr(F^-1 F_jk F^-1 F_jl) = <W_k, W_l>.
+  // X = L^-1 F_jk by forward substitution, then W_k = L^-1 X' (F_jk symmetric), lower
+  // triangle only.
+  if (ws.X.size() < dd) ws.X.resize(dd);
+  if (ws.W.size() < dd * static_cast<size_t>(K)) ws.W.resize(dd * static_cast<size_t>(K));
+  double* X = ws.X.data();
+  for (int k = 0; k < K; ++k) {
+    const double* G = Fk[static_cast<size_t>(k)].data();
+    double* W = ws.W.data() + dd * static_cast<size_t>(k);
+    for (int c = 0; c < d; ++c)
+      for (int r = 0; r < d; ++r) {
+        double v = G[r + d * c];
+        for (int p = 0; p < r; ++p) v -= F[r + d * p] * X[p + d * c];
+        X[r + d * c] = v / F[r + d * r];
+      }
+    // Column c of W is L^-1 times row c of X; its entries above the diagonal are those
+    // of the earlier columns (W symmetric).
+    for (int c = 0; c < d; ++c)
+      for (int r = c; r < d; ++r) {
+        double v = X[c + d * r];
+        for (int p = 0; p < c; ++p) v -= F[r + d * p] * W[c + d * p];
+        for (int p = c; p < r; ++p) v -= F[r + d * p] * W[p + d * c];
+        W[r + d * c] = v / F[r + d * r];
+      }
+    double trace = 0.0;
+    for (int i = 0; i < d; ++i) trace += W[i + d * i];
+    out.gradient(k) -= trace;
+  }
+  if (order < 2) return true;
+  double* H = out.hessian.data();
+  for (int k = 0; k < K; ++k) {
+    const double* Wk = ws.W.data() + dd * static_cast<size_t>(k);
+    for (int l = 0; l <= k; ++l) {
+      const double* Wl = ws.W.data() + dd * static_cast<size_t>(l);
+      double diag = 0.0, off = 0.0;
+      for (int c = 0; c < d; ++c) {
+        diag += Wk[c + d * c] * Wl[c + d * c];
+        for (int r = c + 1; r < d; ++r) off += Wk[r + d * c] * Wl[r + d * c];
+      }
+      const double h = diag + 2.0 * off;
+      H[k + K * l] += h;
+      if (l != k) H[l + K * k] += h;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
 bool evaluate_barrier(const AffineBlocks& blocks, const VectorXd& y, int order, BarrierEval& out,
                       BarrierWorkspace& ws) {
   const int K = blocks.num_vars;
@@ -59,39 +177,12 @@ bool evaluate_barrier(const AffineBlocks& blocks, const VectorXd& y, int order, 
   if (order >= 1) out.gradient.setZero(K);
   if (order >= 2) out.hessian.setZero(K, K);
   if (!y.allFinite()) return false;
-  if (ws.W.size() != static_cast<size_t>(K)) ws.W.resize(static_cast<size_t>(K));
   for (size_t j = 0; j < blocks.constant.size(); ++j) {
-    const std::vector<MatrixXd>& Fk = blocks.coefficient[j];
-    ws.F = blocks.constant[j];
-    for (int k = 0; k < K; ++k) ws.F.noalias() += y(k) * Fk[static_cast<size_t>(k)];
-    ws.llt.compute(ws.F);
-    if (ws.llt.info() != Eigen::Success) return false;
-    ws.L = ws.llt.matrixL();
-    double log_det = 0.0;
-    for (Eigen::Index i = 0; i < ws.L.rows(); ++i) {
-      const double d = ws.L(i, i);
-      if (!(d > 0.0) || !std::isfinite(d)) return false;
-      log_det += 2.0 * std::log(d);  // log det F = 2 Σ log L_ii
-    }
-    out.value -= log_det;
-    if (order < 1) continue;
-    // L^-1 once (the blocks are tiny; lazy products avoid the blocked kernels' set-up).
-    ws.Linv.setIdentity(ws.L.rows(), ws.L.cols());
-    ws.L.triangularView<Eigen::Lower>().solveInPlace(ws.Linv);
-    for (int k = 0; k < K; ++k) {
-      // W_k = L^-1 F_jk L^-T: tr(F^-1 F_jk) = tr(W_k), tr(F^-1 F_jk F^-1 F_jl) = <W_k, W_l>.
-      MatrixXd& W = ws.W[static_cast<size_t>(k)];
-      ws.X.noalias() = ws.Linv.lazyProduct(Fk[static_cast<size_t>(k)]);
-      W.noalias() = ws.X.lazyProduct(ws.Linv.transpose());
-      out.gradient(k) -= W.trace();
-    }
-    if (order < 2) continue;
-    for (int k = 0; k < K; ++k)
-      for (int l = 0; l <= k; ++l) {
-        const double h = ws.W[static_cast<size_t>(k)].cwiseProduct(ws.W[static_cast<size_t>(l)]).sum();
-        out.hessian(k, l) += h;
-        if (l != k) out.hessian(l, k) += h;
-      }
+    const int d = static_cast<int>(blocks.constant[j].rows());
+    const bool ok = d == 2   ? add_block<2>(blocks, j, d, y, order, out, ws)
+                    : d == 3 ? add_block<3>(blocks, j, d, y, order, out, ws)
+                             : add_block<0>(blocks, j, d, y, order, out, ws);
+    if (!ok) return false;
   }
   out.in_domain = std::isfinite(out.value);
   return out.in_domain;
@@ -252,7 +343,11 @@ double centering_decrement2(const ScaledLmi& s, const VectorXd& x) {
   return gz.dot(llt.solve(gz));
 }
 
-FeasibilityResult phase1(const ScaledLmi& s, Phase1Goal goal, const MatrixXd* warm_start) {
+namespace {
+
+// phase1 with the blocks given, or built here when needed (given == nullptr).
+FeasibilityResult phase1_impl(const ScaledLmi& s, const AffineBlocks* given, Phase1Goal goal,
+                              const MatrixXd* warm_start, Phase1Workspace& ws) {
   FeasibilityResult result;
   const int m = s.m;
   // Start: the warm start if it is a valid normalised P̃ ≻ 0, else P̃ = I/n.
@@ -282,20 +377,25 @@ FeasibilityResult phase1(const ScaledLmi& s, Phase1Goal goal, const MatrixXd* wa
     return result;
   }
 
-  const AffineBlocks blocks = phase1_blocks(s);
+  AffineBlocks built;
+  if (given == nullptr) built = phase1_blocks(s);
+  const AffineBlocks& blocks = given != nullptr ? *given : built;
   const double nu = static_cast<double>(blocks.barrier_degree());
   const double delta = worst < 0.0 ? 0.5 * std::fabs(worst) : 0.5 * (1.0 + std::fabs(worst));
-  VectorXd y(m + 1);
+  VectorXd& y = ws.y;
+  y.resize(m + 1);
   y.head(m) = x;
   y(m) = worst + delta;
   // Start with the s-gradient of the barrier balanced against t.
   double t = static_cast<double>(s.n * static_cast<int>(s.shifted.size())) / delta;
-  VectorXd a = VectorXd::Zero(m + 1);
+  VectorXd& a = ws.a;
+  a.setZero(m + 1);
   a.head(m) = s.trace_row;
 
-  BarrierWorkspace ws;
-  BarrierEval e, et;
-  VectorXd d, trial;
+  BarrierEval& e = ws.e;
+  BarrierEval& et = ws.et;
+  VectorXd& d = ws.d;
+  VectorXd& trial = ws.trial;
   // DeepPoint: the first strictly feasible point met (eigenvalue-checked). Near ᾱ the feasible
   // set is so thin that centering deeper breaks down numerically (singular Newton system, step
   // limit); a point already proven strictly feasible is then still a valid start.
@@ -329,7 +429,7 @@ FeasibilityResult phase1(const ScaledLmi& s, Phase1Goal goal, const MatrixXd* wa
   while (result.iterations < kNewtonMaxSteps) {
     // Centering for the current t: equality-constrained damped Newton on t·s + φ(x, s).
     while (result.iterations < kNewtonMaxSteps) {
-      if (!evaluate_barrier(blocks, y, 2, e, ws)) {
+      if (!evaluate_barrier(blocks, y, 2, e, ws.barrier)) {
         result.conclusive = false;
         result.message = "phase 1 left the barrier's domain";
         use_fallback();
@@ -337,7 +437,7 @@ FeasibilityResult phase1(const ScaledLmi& s, Phase1Goal goal, const MatrixXd* wa
       }
       e.value += t * y(m);
       e.gradient(m) += t;
-      if (!newton_direction(e.hessian, e.gradient, a, d)) {
+      if (!newton_direction(e.hessian, e.gradient, a, ws, d)) {
         result.conclusive = false;
         result.message = "phase 1 Newton system is singular";
         use_fallback();
@@ -349,7 +449,7 @@ FeasibilityResult phase1(const ScaledLmi& s, Phase1Goal goal, const MatrixXd* wa
       bool accepted = false;
       for (int b = 0; b < kMaxBacktracks; ++b, step *= kBacktrack) {
         trial = y + step * d;
-        if (evaluate_barrier(blocks, trial, 0, et, ws) &&
+        if (evaluate_barrier(blocks, trial, 0, et, ws.barrier) &&
             et.value + t * trial(m) <= e.value - kArmijo * step * decrement2) {
           y = trial;
           accepted = true;
@@ -368,6 +468,7 @@ FeasibilityResult phase1(const ScaledLmi& s, Phase1Goal goal, const MatrixXd* wa
         finish_feasible(y))
       return result;
     if (y(m) - kGapSafety * gap > 0.0) {
+      result.min_max_eig_lower = y(m) - kGapSafety * gap;
       result.message = "no P exists: phase 1 proves min_P max_v lambda_max(scaled LMI) > 0";
       return result;
     }
@@ -377,12 +478,24 @@ FeasibilityResult phase1(const ScaledLmi& s, Phase1Goal goal, const MatrixXd* wa
       use_fallback();
       return result;
     }
-    t *= kBarrierGrowth;
+    t *= goal == Phase1Goal::DeepPoint ? kBarrierGrowthDeep : kBarrierGrowthAny;
   }
   result.conclusive = false;
   result.message = "phase 1 reached its Newton step limit";
   use_fallback();
   return result;
+}
+
+}  // namespace
+
+FeasibilityResult phase1(const ScaledLmi& s, Phase1Goal goal, const MatrixXd* warm_start) {
+  Phase1Workspace ws;
+  return phase1_impl(s, nullptr, goal, warm_start, ws);
+}
+
+FeasibilityResult phase1(const ScaledLmi& s, const AffineBlocks& blocks, Phase1Goal goal,
+                         const MatrixXd* warm_start, Phase1Workspace& ws) {
+  return phase1_impl(s, &blocks, goal, warm_start, ws);
 }
 
 CenterStart start_center_solve(const LmiProblem& problem, const std::string& solver_name) {

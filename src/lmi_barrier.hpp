@@ -32,11 +32,13 @@ struct BarrierEval {
   MatrixXd hessian;        // ∂²φ/∂y_k∂y_l = Σ_j tr(F_j^-1 F_jk F_j^-1 F_jl)
 };
 
-// Scratch matrices reused between evaluations (no allocation once sized).
+// Scratch storage reused between evaluations (no allocation once sized). The blocks are
+// tiny (n×n, n = 2 for the boost converter): plain loops on column-major arrays, where
+// Eigen's dynamic kernels would spend more on set-up than on arithmetic.
 struct BarrierWorkspace {
-  MatrixXd F, L, Linv, X;
-  std::vector<MatrixXd> W;
-  Eigen::LLT<MatrixXd> llt;
+  std::vector<double> F;  // F_j(y), then its Cholesky factor L (lower triangle)
+  std::vector<double> X;  // L^-1 F_jk
+  std::vector<double> W;  // W_k = L^-1 F_jk L^-T for every k (K blocks of n×n)
 };
 
 // order 0: value; 1: value and gradient; 2: value, gradient and Hessian. Returns in_domain.
@@ -93,6 +95,18 @@ enum class Phase1Goal { AnyPoint, DeepPoint };
 // warm_start: an optional normalised P̃ ≻ 0 to start from (else P̃ = I/n).
 FeasibilityResult phase1(const ScaledLmi& s, Phase1Goal goal = Phase1Goal::AnyPoint,
                          const MatrixXd* warm_start = nullptr);
+
+// Everything phase 1 allocates, kept between calls on problems of one size.
+struct Phase1Workspace {
+  BarrierWorkspace barrier;
+  BarrierEval e, et;
+  VectorXd y, a, d, trial, Hr, Ha;
+  std::vector<double> H;  // Cholesky factor of the Newton system
+};
+// The same with the blocks given (blocks == phase1_blocks(s), possibly updated in place by
+// the caller for a new α) and the scratch storage of the caller.
+FeasibilityResult phase1(const ScaledLmi& s, const AffineBlocks& blocks, Phase1Goal goal,
+                         const MatrixXd* warm_start, Phase1Workspace& ws);
 
 inline constexpr double kDeepGapRel = 0.1;
 

@@ -160,7 +160,7 @@ class AnalyticCenterTnlp : public Ipopt::TNLP {
   bool update(Index n, const Number* x, int order) {
     const Eigen::Map<const VectorXd> xv(x, n);
     if (cached_order_ < order || cached_x_.size() != n || cached_x_ != xv) {
-      eval_ = detail::evaluate_barrier(blocks_, xv, order);
+      detail::evaluate_barrier(blocks_, xv, order, eval_, ws_);
       cached_x_ = xv;
       cached_order_ = order;
     }
@@ -172,6 +172,7 @@ class AnalyticCenterTnlp : public Ipopt::TNLP {
   VectorXd start_;
   VectorXd solution_;
   detail::BarrierEval eval_;
+  detail::BarrierWorkspace ws_;
   VectorXd cached_x_;
   int cached_order_ = -1;
 };
@@ -217,6 +218,10 @@ struct IpoptRunner {
     // A direct solve of that tiny system needs no routine iterative refinement (Ipopt still
     // refines when the residual test asks for it): each MUMPS call has a fixed overhead.
     opt->SetIntegerValue("min_refinement_steps", 0);
+    // Start the multiplier of trace P̃ = 1 at zero instead of from an extra least-squares
+    // factorization: the constraint is linear, so the Hessian of the Lagrangian does not
+    // depend on it and the first Newton step already yields the Newton multiplier.
+    opt->SetNumericValue("constr_mult_init_max", 0.0);
     // "" skips any ipopt.opt in the working directory: results never depend on it.
     const Ipopt::ApplicationReturnStatus rs = app->Initialize("");
     if (rs != Ipopt::Solve_Succeeded) app = nullptr;

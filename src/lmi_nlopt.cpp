@@ -29,6 +29,8 @@ struct EliminatedBarrier {
   VectorXd z0;  // start
   MatrixXd R;   // z = z0 + R u with R = L^-T, L L' = N' ∇²φ(x0) N: unit Hessian at the start
   int evaluations = 0;
+  detail::BarrierEval eval;     // of the last objective call
+  detail::BarrierWorkspace ws;  // its scratch storage
 
   VectorXd full(const double* u) const {
     const int dim = static_cast<int>(z0.size());
@@ -43,7 +45,8 @@ double objective(unsigned dim, const double* u, double* grad, void* data) {
   auto* p = static_cast<EliminatedBarrier*>(data);
   ++p->evaluations;
   const VectorXd x = p->full(u);
-  const detail::BarrierEval e = detail::evaluate_barrier(p->blocks, x, grad != nullptr ? 1 : 0);
+  detail::BarrierEval& e = p->eval;
+  detail::evaluate_barrier(p->blocks, x, grad != nullptr ? 1 : 0, e, p->ws);
   if (!e.in_domain) {
     if (grad != nullptr)
       for (unsigned k = 0; k < dim; ++k) grad[k] = 0.0;
