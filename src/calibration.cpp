@@ -107,14 +107,15 @@ void orbit_statistics(const OrbitProblem& o, const Vector2& xa, double t1, doubl
   Vector2 x = xa;
   for (int sg : {1, 0}) {
     const double t = sg ? t1 : t0;
-    // ∫ x dt over the phase from the augmented system [x; q], q' = x (Van Loan).
-    Eigen::Matrix4d AA = Eigen::Matrix4d::Zero(), D;
-    Eigen::Vector4d BB = Eigen::Vector4d::Zero(), Gam;
-    AA.topLeftCorner<2, 2>() = o.A[sg];
-    AA.bottomLeftCorner<2, 2>() = Matrix2::Identity();
-    BB.head<2>() = o.g[sg];
-    affine_expm1<4, 1>(AA, BB, t, D, Gam);
-    integral += D.bottomLeftCorner<2, 2>() * x + Gam.tail<2>();
+    // ∫ x dt over the phase: with the drift as a state, z = [x; 1], z' = [A g; 0 0] z, and
+    // ∫_0^t z = (∫_0^t e^{Ãs} ds) z(0), which is affine_expm1's Γ for the input z(0).
+    Eigen::Matrix3d Az = Eigen::Matrix3d::Zero(), D;
+    Eigen::Vector3d z0, Gam;
+    Az.topLeftCorner<2, 2>() = o.A[sg];
+    Az.topRightCorner<2, 1>() = o.g[sg];
+    z0 << x, 1.0;
+    affine_expm1<3, 1>(Az, z0, t, D, Gam);
+    integral += Gam.head<2>();
     const Flow step = flow(o.A[sg], o.g[sg], t / kPoints);
     for (int i = 0; i < kPoints; ++i) {
       iL_lo = std::min(iL_lo, x(0));
@@ -174,7 +175,7 @@ SteadyState periodic_orbit(const Design& d, const Vector2& p, double h, double v
     J.block<2, 2>(2, 0) = (f0.Phi * f1.Phi - Matrix2::Identity()) / x_scale;
     J.block<2, 1>(2, 2) = f0.Phi * o.f(1, xb) / x_scale;
     J.block<2, 1>(2, 3) = o.f(0, xa2) / x_scale;
-    const Vector4d dz = J.fullPivLu().solve(-r);
+    const Vector4d dz = J.partialPivLu().solve(-r);
     if (!dz.allFinite()) break;
     // Damped: keep both phase times positive and the residual decreasing.
     double step = 1.0;
