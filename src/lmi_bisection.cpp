@@ -1,11 +1,14 @@
 // ᾱ, the largest decay rate with a common P (DESIGN.md §3), by bisection on the phase-1
 // feasibility problem. The problem's own alpha_per_s is ignored: α is the bisection variable.
+// A test may move an end of the bracket beyond the tested α: a feasible P̃ raises the lower
+// end to (nearly) the α it certifies, an infeasibility proof lowers the upper end by what its
+// bound implies; both ends stay proven.
 #include <Eigen/Eigenvalues>
 #include <algorithm>
-#include <vector>
 #include <cmath>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include "lmi.hpp"
 #include "lmi_barrier.hpp"

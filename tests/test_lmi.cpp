@@ -454,6 +454,112 @@ TEST(Lmi, ThreeStatesGeneralDimension) {
   EXPECT_EQ(solve_analytic_center_ipopt(problem).status, LmiStatus::Infeasible);
 }
 
+// Vertices A_v = -c I + S + ε R_v with S skew: P = I gives A_v' + A_v = -2c I + ε (R_v + R_v'),
+// so a common P exists and ᾱ is near c. Deterministic entries, n states, two vertices.
+LmiProblem skew_problem(int n) {
+  LmiProblem problem;
+  MatrixXd S = MatrixXd::Zero(n, n);
+  for (int i = 0; i + 1 < n; ++i) {
+    S(i, i + 1) = 1.0 + 0.5 * i;
+    S(i + 1, i) = -S(i, i + 1);
+  }
+  for (int v = 0; v < 2; ++v) {
+    MatrixXd R(n, n);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) R(i, j) = std::sin(1.0 + 3.0 * i + 7.0 * j + 11.0 * v);
+    problem.vertices.push_back(-1.5 * MatrixXd::Identity(n, n) + S + 0.4 * R);
+  }
+  problem.state_scale = VectorXd::LinSpaced(n, 1.0, 2.0);
+  problem.time_scale_per_s = 1.0;
+  return problem;
+}
+
+// The barrier's gradient and Hessian by their trace formulas with Eigen inverses, for the
+// block sizes the evaluator unrolls (n = 2, 3) and the run-time one (n = 4, 5).
+TEST(Lmi, BarrierDerivativesMatchTraceFormulasInEveryDimension) {
+  for (int n = 2; n <= 5; ++n) {
+    LmiProblem problem = skew_problem(n);
+    problem.alpha_per_s = 0.3;
+    const int m = n * (n + 1) / 2;
+    // P̃ = I/n + a small symmetric perturbation: inside the domain, away from the center.
+    MatrixXd P_scaled = MatrixXd::Identity(n, n) / n;
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) P_scaled(i, j) += 0.01 * std::cos(1.0 + i + j);
+    const VectorXd x = symmetric_entries(P_scaled);
+    const BarrierDerivatives b = analytic_center_barrier(problem, x);
+    ASSERT_TRUE(b.in_domain) << "n = " << n;
+    // Independent: Â_v = T^-1 (A_v + α I) T / ω, blocks P̃ and -(Â_v'P̃ + P̃Â_v), E_k by entry.
+    const MatrixXd T = problem.state_scale.asDiagonal();
+    std::vector<MatrixXd> Ahat;
+    for (const MatrixXd& A : problem.vertices)
+      Ahat.push_back(T.inverse() * (A + problem.alpha_per_s * MatrixXd::Identity(n, n)) * T / problem.time_scale_per_s);
+    std::vector<MatrixXd> E;
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i <= j; ++i) {
+        MatrixXd e = MatrixXd::Zero(n, n);
+        e(i, j) = e(j, i) = 1.0;
+        E.push_back(e);
+      }
+    ASSERT_EQ(static_cast<int>(E.size()), m);
+    double value = -std::log(P_scaled.determinant());
+    VectorXd gradient = VectorXd::Zero(m);
+    MatrixXd hessian = MatrixXd::Zero(m, m);
+    auto add_block = [&](const MatrixXd& F, const std::vector<MatrixXd>& Fk) {
+      const MatrixXd Finv = F.inverse();
+      for (int k = 0; k < m; ++k) {
+        gradient(k) -= (Finv * Fk[static_cast<size_t>(k)]).trace();
+        for (int l = 0; l < m; ++l)
+          hessian(k, l) += (Finv * Fk[static_cast<size_t>(k)] * Finv * Fk[static_cast<size_t>(l)]).trace();
+      }
+    };
+    add_block(P_scaled, E);
+    for (const MatrixXd& Ah : Ahat) {
+      const MatrixXd F = -(Ah.transpose() * P_scaled + P_scaled * Ah);
+      value -= std::log(F.determinant());
+      std::vector<MatrixXd> Fk;
+      for (const MatrixXd& e : E) Fk.push_back(-(Ah.transpose() * e + e * Ah));
+      add_block(F, Fk);
+    }
+    EXPECT_NEAR(b.value, value, tol::kAlgebraRel * std::fabs(value)) << "n = " << n;
+    EXPECT_LT((b.gradient - gradient).norm(), tol::kAlgebraRel * gradient.norm()) << "n = " << n;
+    EXPECT_LT((b.hessian - hessian).norm(), tol::kAlgebraRel * hessian.norm()) << "n = " << n;
+  }
+}
+
+// The bracket's ends are proven whatever moved them (a feasible test's certified α_P, an
+// infeasibility proof's bound): phase 1 from scratch finds a strictly feasible P at the lower
+// end (certified in physical units) and none at the upper one, in every dimension.
+TEST(Lmi, AlphaMaxBracketEndsAreProvenInEveryDimension) {
+  for (int n = 2; n <= 5; ++n) {
+    LmiProblem problem = skew_problem(n);
+    const DecayRateBound bound = max_decay_rate(problem);
+    ASSERT_TRUE(bound.feasible_at_zero) << "n = " << n << ": " << bound.message;
+    EXPECT_TRUE(bound.conclusive) << "n = " << n;
+    EXPECT_GT(bound.alpha_max_per_s, 0.0) << "n = " << n;
+    EXPECT_LE(bound.alpha_upper_per_s - bound.alpha_max_per_s, kDecayRateRelTolDefault * bound.alpha_upper_per_s)
+        << "n = " << n;
+    EXPECT_LE(bound.alpha_upper_per_s, bound.alpha_single_vertex_per_s) << "n = " << n;
+    problem.alpha_per_s = bound.alpha_max_per_s;
+    const FeasibilityResult at_lo = find_feasible_point(problem);
+    EXPECT_TRUE(at_lo.feasible) << "n = " << n << ": " << at_lo.message;
+    if (at_lo.feasible) {
+      const MatrixXd Tinv = problem.state_scale.cwiseInverse().asDiagonal();
+      const MatrixXd P = Tinv * at_lo.P_scaled * Tinv;
+      EXPECT_TRUE(certify(0.5 * (P + P.transpose()), problem.vertices, problem.alpha_per_s).valid) << "n = " << n;
+    }
+    // At the upper end itself min max λ is within rounding of 0 and phase 1 from scratch may
+    // stop inconclusive, but it must not find a P; 1e-4 above, it proves infeasibility.
+    problem.alpha_per_s = bound.alpha_upper_per_s;
+    EXPECT_FALSE(find_feasible_point(problem).feasible) << "n = " << n;
+    problem.alpha_per_s = bound.alpha_upper_per_s * (1.0 + 1e-4);
+    const FeasibilityResult above = find_feasible_point(problem);
+    EXPECT_FALSE(above.feasible) << "n = " << n;
+    EXPECT_TRUE(above.conclusive) << "n = " << n << ": " << above.message;
+    std::printf("[ figures  ] skew n = %d: alpha_max %.9g 1/s, upper %.9g 1/s, %d bisection steps, %d Newton steps\n",
+                n, bound.alpha_max_per_s, bound.alpha_upper_per_s, bound.bisection_steps, bound.newton_steps);
+  }
+}
+
 TEST(Lmi, OneStateHasTheClosedFormCenter) {
   LmiProblem problem;
   problem.vertices = {MatrixXd::Constant(1, 1, -3.0), MatrixXd::Constant(1, 1, -5.0)};
