@@ -13,11 +13,8 @@ namespace {
 
 // Newton centering stops when λ²/2 ≤ this (λ: Newton decrement; per-unit problem).
 constexpr double kCenteringTol = 1e-11;
-// Barrier parameter growth t ← growth · t between centerings: the deep point keeps the
-// gentle 20 (its central path is the solvers' start); a feasibility test only needs the sign
-// of s* and reaches a proof in fewer Newton steps with 100.
-constexpr double kBarrierGrowthDeep = 20.0;
-constexpr double kBarrierGrowthAny = 100.0;
+// Barrier parameter growth t ← kBarrierGrowth t between centerings.
+constexpr double kBarrierGrowth = 20.0;
 // Backtracking line search: Armijo fraction and step reduction.
 constexpr double kArmijo = 0.25;
 constexpr double kBacktrack = 0.5;
@@ -68,8 +65,21 @@ void cholesky_solve(const double* L, int d, double* x) {
 
 // Equality-constrained Newton direction for min f(y) s.t. a'y = const (y already on the
 // plane): d = -H^-1 (r + a w), a'd = 0. Returns false if H is not positive definite.
-bool newton_direction(const MatrixXd& H, const VectorXd& r, const VectorXd& a, Phase1Workspace& ws,
-                      VectorXd& d) {
+// By Eigen's LLT: the deep point, whose rounding the solvers' answers (and the golden
+// headers) inherit.
+bool newton_direction(const MatrixXd& H, const VectorXd& r, const VectorXd& a, VectorXd& d) {
+  Eigen::LLT<MatrixXd> llt(H);
+  if (llt.info() != Eigen::Success) return false;
+  const VectorXd Hr = llt.solve(r);
+  const VectorXd Ha = llt.solve(a);
+  const double w = -a.dot(Hr) / a.dot(Ha);
+  d = -(Hr + w * Ha);
+  return d.allFinite();
+}
+
+// The same by plain loops on reused storage: the feasibility tests of the bisection.
+bool newton_direction_unrolled(const MatrixXd& H, const VectorXd& r, const VectorXd& a, Phase1Workspace& ws,
+                               VectorXd& d) {
   const int K = static_cast<int>(H.rows());
   ws.H.resize(static_cast<size_t>(K) * static_cast<size_t>(K));
   for (int c = 0; c < K; ++c)
@@ -171,6 +181,52 @@ bool add_block(const AffineBlocks& blocks, size_t j, int d_runtime, const Vector
 
 bool evaluate_barrier(const AffineBlocks& blocks, const VectorXd& y, int order, BarrierEval& out,
                       BarrierWorkspace& ws) {
+  const int K = blocks.num_vars;
+  out.in_domain = false;
+  out.value = 0.0;
+  if (order >= 1) out.gradient.setZero(K);
+  if (order >= 2) out.hessian.setZero(K, K);
+  if (!y.allFinite()) return false;
+  if (ws.Wm.size() != static_cast<size_t>(K)) ws.Wm.resize(static_cast<size_t>(K));
+  for (size_t j = 0; j < blocks.constant.size(); ++j) {
+    const std::vector<MatrixXd>& Fk = blocks.coefficient[j];
+    ws.Fm = blocks.constant[j];
+    for (int k = 0; k < K; ++k) ws.Fm.noalias() += y(k) * Fk[static_cast<size_t>(k)];
+    ws.llt.compute(ws.Fm);
+    if (ws.llt.info() != Eigen::Success) return false;
+    ws.L = ws.llt.matrixL();
+    double log_det = 0.0;
+    for (Eigen::Index i = 0; i < ws.L.rows(); ++i) {
+      const double d = ws.L(i, i);
+      if (!(d > 0.0) || !std::isfinite(d)) return false;
+      log_det += 2.0 * std::log(d);  // log det F = 2 Σ log L_ii
+    }
+    out.value -= log_det;
+    if (order < 1) continue;
+    // L^-1 once (the blocks are tiny; lazy products avoid the blocked kernels' set-up).
+    ws.Linv.setIdentity(ws.L.rows(), ws.L.cols());
+    ws.L.triangularView<Eigen::Lower>().solveInPlace(ws.Linv);
+    for (int k = 0; k < K; ++k) {
+      // W_k = L^-1 F_jk L^-T: tr(F^-1 F_jk) = tr(W_k), tr(F^-1 F_jk F^-1 F_jl) = <W_k, W_l>.
+      MatrixXd& W = ws.Wm[static_cast<size_t>(k)];
+      ws.Xm.noalias() = ws.Linv.lazyProduct(Fk[static_cast<size_t>(k)]);
+      W.noalias() = ws.Xm.lazyProduct(ws.Linv.transpose());
+      out.gradient(k) -= W.trace();
+    }
+    if (order < 2) continue;
+    for (int k = 0; k < K; ++k)
+      for (int l = 0; l <= k; ++l) {
+        const double h = ws.Wm[static_cast<size_t>(k)].cwiseProduct(ws.Wm[static_cast<size_t>(l)]).sum();
+        out.hessian(k, l) += h;
+        if (l != k) out.hessian(l, k) += h;
+      }
+  }
+  out.in_domain = std::isfinite(out.value);
+  return out.in_domain;
+}
+
+bool evaluate_barrier_unrolled(const AffineBlocks& blocks, const VectorXd& y, int order, BarrierEval& out,
+                               BarrierWorkspace& ws) {
   const int K = blocks.num_vars;
   out.in_domain = false;
   out.value = 0.0;
@@ -394,6 +450,13 @@ FeasibilityResult phase1_impl(const ScaledLmi& s, const AffineBlocks* given, Pha
 
   BarrierEval& e = ws.e;
   BarrierEval& et = ws.et;
+  // The deep point by Eigen's kernels (its rounding reaches the solvers' answers and the
+  // golden headers), the feasibility tests by the unrolled ones.
+  const bool deep = goal == Phase1Goal::DeepPoint;
+  auto evaluate = [&](const VectorXd& yy, int order, BarrierEval& out) {
+    return deep ? evaluate_barrier(blocks, yy, order, out, ws.barrier)
+                : evaluate_barrier_unrolled(blocks, yy, order, out, ws.barrier);
+  };
   VectorXd& d = ws.d;
   VectorXd& trial = ws.trial;
   // DeepPoint: the first strictly feasible point met (eigenvalue-checked). Near ᾱ the feasible
@@ -429,7 +492,7 @@ FeasibilityResult phase1_impl(const ScaledLmi& s, const AffineBlocks* given, Pha
   while (result.iterations < kNewtonMaxSteps) {
     // Centering for the current t: equality-constrained damped Newton on t·s + φ(x, s).
     while (result.iterations < kNewtonMaxSteps) {
-      if (!evaluate_barrier(blocks, y, 2, e, ws.barrier)) {
+      if (!evaluate(y, 2, e)) {
         result.conclusive = false;
         result.message = "phase 1 left the barrier's domain";
         use_fallback();
@@ -437,7 +500,8 @@ FeasibilityResult phase1_impl(const ScaledLmi& s, const AffineBlocks* given, Pha
       }
       e.value += t * y(m);
       e.gradient(m) += t;
-      if (!newton_direction(e.hessian, e.gradient, a, ws, d)) {
+      if (!(deep ? newton_direction(e.hessian, e.gradient, a, d)
+                 : newton_direction_unrolled(e.hessian, e.gradient, a, ws, d))) {
         result.conclusive = false;
         result.message = "phase 1 Newton system is singular";
         use_fallback();
@@ -449,7 +513,7 @@ FeasibilityResult phase1_impl(const ScaledLmi& s, const AffineBlocks* given, Pha
       bool accepted = false;
       for (int b = 0; b < kMaxBacktracks; ++b, step *= kBacktrack) {
         trial = y + step * d;
-        if (evaluate_barrier(blocks, trial, 0, et, ws.barrier) &&
+        if (evaluate(trial, 0, et) &&
             et.value + t * trial(m) <= e.value - kArmijo * step * decrement2) {
           y = trial;
           accepted = true;
@@ -478,7 +542,7 @@ FeasibilityResult phase1_impl(const ScaledLmi& s, const AffineBlocks* given, Pha
       use_fallback();
       return result;
     }
-    t *= goal == Phase1Goal::DeepPoint ? kBarrierGrowthDeep : kBarrierGrowthAny;
+    t *= kBarrierGrowth;
   }
   result.conclusive = false;
   result.message = "phase 1 reached its Newton step limit";

@@ -32,10 +32,13 @@ struct BarrierEval {
   MatrixXd hessian;        // ∂²φ/∂y_k∂y_l = Σ_j tr(F_j^-1 F_jk F_j^-1 F_jl)
 };
 
-// Scratch storage reused between evaluations (no allocation once sized). The blocks are
-// tiny (n×n, n = 2 for the boost converter): plain loops on column-major arrays, where
-// Eigen's dynamic kernels would spend more on set-up than on arithmetic.
+// Scratch storage reused between evaluations (no allocation once sized).
 struct BarrierWorkspace {
+  // evaluate_barrier (Eigen kernels)
+  MatrixXd Fm, L, Linv, Xm;
+  std::vector<MatrixXd> Wm;
+  Eigen::LLT<MatrixXd> llt;
+  // evaluate_barrier_unrolled (column-major arrays)
   std::vector<double> F;  // F_j(y), then its Cholesky factor L (lower triangle)
   std::vector<double> X;  // L^-1 F_jk
   std::vector<double> W;  // W_k = L^-1 F_jk L^-T for every k (K blocks of n×n)
@@ -44,6 +47,11 @@ struct BarrierWorkspace {
 // order 0: value; 1: value and gradient; 2: value, gradient and Hessian. Returns in_domain.
 bool evaluate_barrier(const AffineBlocks& blocks, const VectorXd& y, int order, BarrierEval& out,
                       BarrierWorkspace& ws);
+// The same in plain loops, unrolled for n = 2 and 3, where Eigen's dynamic kernels spend more
+// on set-up than on arithmetic; equal up to rounding. The bisection's feasibility tests use it
+// (the solvers keep evaluate_barrier: their answers reach the golden headers bit for bit).
+bool evaluate_barrier_unrolled(const AffineBlocks& blocks, const VectorXd& y, int order, BarrierEval& out,
+                               BarrierWorkspace& ws);
 BarrierEval evaluate_barrier(const AffineBlocks& blocks, const VectorXd& y, int order);
 
 // The problem in per-unit coordinates.

@@ -218,10 +218,6 @@ struct IpoptRunner {
     // A direct solve of that tiny system needs no routine iterative refinement (Ipopt still
     // refines when the residual test asks for it): each MUMPS call has a fixed overhead.
     opt->SetIntegerValue("min_refinement_steps", 0);
-    // Start the multiplier of trace P̃ = 1 at zero instead of from an extra least-squares
-    // factorization: the constraint is linear, so the Hessian of the Lagrangian does not
-    // depend on it and the first Newton step already yields the Newton multiplier.
-    opt->SetNumericValue("constr_mult_init_max", 0.0);
     // "" skips any ipopt.opt in the working directory: results never depend on it.
     const Ipopt::ApplicationReturnStatus rs = app->Initialize("");
     if (rs != Ipopt::Solve_Succeeded) app = nullptr;

@@ -17,6 +17,7 @@
 
 #include "boost_lmi.hpp"
 #include "lmi.hpp"
+#include "lmi_barrier.hpp"
 #include "solver_module.hpp"
 #include "paper_circuit.hpp"
 #include "tolerances.hpp"
@@ -474,8 +475,8 @@ LmiProblem skew_problem(int n) {
   return problem;
 }
 
-// The barrier's gradient and Hessian by their trace formulas with Eigen inverses, for the
-// block sizes the evaluator unrolls (n = 2, 3) and the run-time one (n = 4, 5).
+// The barrier's gradient and Hessian by their trace formulas with Eigen inverses, from both
+// evaluators, for the block sizes the unrolled one fixes (n = 2, 3) and run-time ones (4, 5).
 TEST(Lmi, BarrierDerivativesMatchTraceFormulasInEveryDimension) {
   for (int n = 2; n <= 5; ++n) {
     LmiProblem problem = skew_problem(n);
@@ -523,6 +524,14 @@ TEST(Lmi, BarrierDerivativesMatchTraceFormulasInEveryDimension) {
     EXPECT_NEAR(b.value, value, tol::kAlgebraRel * std::fabs(value)) << "n = " << n;
     EXPECT_LT((b.gradient - gradient).norm(), tol::kAlgebraRel * gradient.norm()) << "n = " << n;
     EXPECT_LT((b.hessian - hessian).norm(), tol::kAlgebraRel * hessian.norm()) << "n = " << n;
+    // The unrolled kernel of the bisection's feasibility tests, on the same blocks.
+    detail::BarrierEval u;
+    detail::BarrierWorkspace ws;
+    ASSERT_TRUE(detail::evaluate_barrier_unrolled(detail::center_blocks(detail::make_scaled_lmi(problem)), x, 2, u, ws))
+        << "n = " << n;
+    EXPECT_NEAR(u.value, value, tol::kAlgebraRel * std::fabs(value)) << "n = " << n;
+    EXPECT_LT((u.gradient - gradient).norm(), tol::kAlgebraRel * gradient.norm()) << "n = " << n;
+    EXPECT_LT((u.hessian - hessian).norm(), tol::kAlgebraRel * hessian.norm()) << "n = " << n;
   }
 }
 
