@@ -562,6 +562,37 @@ FeasibilityResult phase1(const ScaledLmi& s, const AffineBlocks& blocks, Phase1G
   return phase1_impl(s, &blocks, goal, warm_start, ws);
 }
 
+namespace {
+
+bool same_problem(const LmiProblem& a, const LmiProblem& b) {
+  if (a.vertices.size() != b.vertices.size() || a.alpha_per_s != b.alpha_per_s ||
+      a.time_scale_per_s != b.time_scale_per_s || a.state_scale.size() != b.state_scale.size() ||
+      a.state_scale != b.state_scale)
+    return false;
+  for (size_t v = 0; v < a.vertices.size(); ++v)
+    if (a.vertices[v].rows() != b.vertices[v].rows() || a.vertices[v].cols() != b.vertices[v].cols() ||
+        a.vertices[v] != b.vertices[v])
+      return false;
+  return true;
+}
+
+// The phase-1 deep point of the last problem this thread started: Ipopt and the NLopt
+// cross-check solve the same problem from the same start, which is computed once.
+const FeasibilityResult& deep_start(const LmiProblem& problem, const ScaledLmi& s) {
+  thread_local LmiProblem cached_problem;
+  thread_local FeasibilityResult cached;
+  thread_local bool valid = false;
+  if (!valid || !same_problem(problem, cached_problem)) {
+    valid = false;
+    cached = phase1(s, Phase1Goal::DeepPoint);
+    cached_problem = problem;
+    valid = true;
+  }
+  return cached;
+}
+
+}  // namespace
+
 CenterStart start_center_solve(const LmiProblem& problem, const std::string& solver_name) {
   CenterStart c;
   c.t0_ns = now_ns();
@@ -575,7 +606,7 @@ CenterStart start_center_solve(const LmiProblem& problem, const std::string& sol
   }
   c.s = make_scaled_lmi(problem);
   c.sol.normalization = normalization_text(c.s);
-  const FeasibilityResult start = phase1(c.s, Phase1Goal::DeepPoint);
+  const FeasibilityResult& start = deep_start(problem, c.s);
   c.sol.solver.phase1_iterations = start.iterations;
   if (!start.feasible) {
     c.sol.status = start.conclusive ? LmiStatus::Infeasible : LmiStatus::SolverFailure;
