@@ -160,7 +160,7 @@ class AnalyticCenterTnlp : public Ipopt::TNLP {
   bool update(Index n, const Number* x, int order) {
     const Eigen::Map<const VectorXd> xv(x, n);
     if (cached_order_ < order || cached_x_.size() != n || cached_x_ != xv) {
-      eval_ = detail::evaluate_barrier(blocks_, xv, order);
+      detail::evaluate_barrier(blocks_, xv, order, eval_, ws_);
       cached_x_ = xv;
       cached_order_ = order;
     }
@@ -172,6 +172,7 @@ class AnalyticCenterTnlp : public Ipopt::TNLP {
   VectorXd start_;
   VectorXd solution_;
   detail::BarrierEval eval_;
+  detail::BarrierWorkspace ws_;
   VectorXd cached_x_;
   int cached_order_ = -1;
 };
