@@ -10,7 +10,9 @@
 // factor: same signs of eigenvalues). The unknowns are the n(n+1)/2 entries of P̃, the
 // normalization is trace(P̃) = 1, and the answer is mapped back as P = T^-T P̃ T^-1.
 //
-// Thread safety: every function is reentrant (no mutable globals). Ipopt 3.11's MUMPS
+// Thread safety: every function is reentrant. The one mutable state is per thread: the phase-1
+// deep point of the last problem (lmi_barrier.cpp deep_start), a pure function of the problem,
+// so a solve's result does not depend on what ran before it. Ipopt 3.11's MUMPS
 // linear solver is not reentrant, so the Ipopt solve itself is serialised by one mutex;
 // everything else (phase 1, bisection, NLopt, certificates) runs concurrently.
 #pragma once
