@@ -40,23 +40,21 @@ std::uint64_t integer_or_fail(const char* option, const std::string& text, std::
   return v;
 }
 
+// A duration in seconds: finite and > 0.
+double positive_seconds(const char* option, const std::string& text) {
+  const std::string rule = "must be a finite number of seconds > 0";
+  const double v = real_or_fail(option, text, rule);
+  if (!(v > 0.0)) throw ConfigError(option, quoted(text), rule);
+  return v;
+}
+
 }  // namespace
 
 namespace cli_input {
 
-double t_end_s(const std::string& text) {
-  const std::string rule = "must be a finite number of seconds > 0";
-  const double v = real_or_fail("--t-end", text, rule);
-  if (!(v > 0.0)) throw ConfigError("--t-end", quoted(text), rule);
-  return v;
-}
+double t_end_s(const std::string& text) { return positive_seconds("--t-end", text); }
 
-double output_period_s(const std::string& text) {
-  const std::string rule = "must be a finite number of seconds > 0";
-  const double v = real_or_fail("--output-period", text, rule);
-  if (!(v > 0.0)) throw ConfigError("--output-period", quoted(text), rule);
-  return v;
-}
+double output_period_s(const std::string& text) { return positive_seconds("--output-period", text); }
 
 unsigned seed(const std::string& text) {
   return static_cast<unsigned>(

@@ -177,16 +177,22 @@ bool add_block(const AffineBlocks& blocks, size_t j, int d_runtime, const Vector
   return true;
 }
 
+// Both evaluators' start: out cleared for `order` (value, then gradient, then Hessian of K
+// unknowns) and not in the domain; false when y is not finite.
+bool begin_evaluation(int K, const VectorXd& y, int order, BarrierEval& out) {
+  out.in_domain = false;
+  out.value = 0.0;
+  if (order >= 1) out.gradient.setZero(K);
+  if (order >= 2) out.hessian.setZero(K, K);
+  return y.allFinite();
+}
+
 }  // namespace
 
 bool evaluate_barrier(const AffineBlocks& blocks, const VectorXd& y, int order, BarrierEval& out,
                       BarrierWorkspace& ws) {
   const int K = blocks.num_vars;
-  out.in_domain = false;
-  out.value = 0.0;
-  if (order >= 1) out.gradient.setZero(K);
-  if (order >= 2) out.hessian.setZero(K, K);
-  if (!y.allFinite()) return false;
+  if (!begin_evaluation(K, y, order, out)) return false;
   if (ws.Wm.size() != static_cast<size_t>(K)) ws.Wm.resize(static_cast<size_t>(K));
   for (size_t j = 0; j < blocks.constant.size(); ++j) {
     const std::vector<MatrixXd>& Fk = blocks.coefficient[j];
@@ -228,11 +234,7 @@ bool evaluate_barrier(const AffineBlocks& blocks, const VectorXd& y, int order, 
 bool evaluate_barrier_unrolled(const AffineBlocks& blocks, const VectorXd& y, int order, BarrierEval& out,
                                BarrierWorkspace& ws) {
   const int K = blocks.num_vars;
-  out.in_domain = false;
-  out.value = 0.0;
-  if (order >= 1) out.gradient.setZero(K);
-  if (order >= 2) out.hessian.setZero(K, K);
-  if (!y.allFinite()) return false;
+  if (!begin_evaluation(K, y, order, out)) return false;
   for (size_t j = 0; j < blocks.constant.size(); ++j) {
     const int d = static_cast<int>(blocks.constant[j].rows());
     const bool ok = d == 2   ? add_block<2>(blocks, j, d, y, order, out, ws)

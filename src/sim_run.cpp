@@ -1,6 +1,5 @@
 // simulate(): run setup, the C++ reference controller in the loop, CSV output.
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <ostream>
@@ -123,10 +122,10 @@ void check_simulation_bounds(const Design& design, const Scenario& sc, const Sim
                           " steps per run (raise Ts or shorten the run)");
   if (!csv) return;
   if (options.output_period_s != 0.0) check_output_period(design, sc, options);
-  const double rows = options.output_period_s > 0.0 ? t_end / options.output_period_s
-                                                    : steps / static_cast<double>(effective_decimation(design, sc, options));
+  const bool by_period = options.output_period_s > 0.0;
+  const double rows = by_period ? t_end / options.output_period_s
+                                : steps / static_cast<double>(effective_decimation(design, sc, options));
   if (!(rows <= sim_limits::kMaxCsvRows)) {
-    const bool by_period = options.output_period_s > 0.0;
     throw ConfigError(by_period ? "--output-period" : "--decimation",
                       by_period ? format_number(options.output_period_s)
                                 : std::to_string(effective_decimation(design, sc, options)),
@@ -280,10 +279,11 @@ CsvWriter::CsvWriter(std::ostream& out, bool pv_battery) : out_(&out), pv_batter
 
 void CsvWriter::put(int column, double value, char*& at) {
   Column& c = columns_[column];
+  static_assert(sizeof c.text >= kNumberChars, "a column holds write_number's longest text");
   std::uint64_t bits = 0;
   std::memcpy(&bits, &value, sizeof bits);
-  if (!c.valid || bits != c.bits) {  // format_number's text: std::to_chars, shortest round trip
-    c.length = static_cast<unsigned char>(std::to_chars(c.text, c.text + sizeof c.text, value).ptr - c.text);
+  if (!c.valid || bits != c.bits) {  // format_number's text
+    c.length = static_cast<unsigned char>(write_number(c.text, value) - c.text);
     c.bits = bits;
     c.valid = true;
   }

@@ -226,10 +226,13 @@ ParsedQuantity parse_quantity(std::string_view text, Unit unit) {
   return q;
 }
 
+char* write_number(char* first, double value) {
+  return std::to_chars(first, first + kNumberChars, value).ptr;  // shortest round trip: 24 at most
+}
+
 std::string format_number(double value) {
-  std::array<char, 64> buf{};
-  const auto result = std::to_chars(buf.data(), buf.data() + buf.size(), value);
-  return std::string(buf.data(), result.ptr);
+  std::array<char, kNumberChars> buf{};
+  return std::string(buf.data(), write_number(buf.data(), value));
 }
 
 }  // namespace boostdesign

@@ -39,5 +39,8 @@ ParsedQuantity parse_quantity(std::string_view text, Unit unit);
 
 // Shortest text that reads back to the same double ("0.001", "5e-08", "450").
 std::string format_number(double value);
+// The same text written at first (at most kNumberChars characters); returns its end.
+inline constexpr int kNumberChars = 32;
+char* write_number(char* first, double value);
 
 }  // namespace boostdesign
