@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -910,6 +911,22 @@ SimResult run_exact(SwitchingController& ctrl, const Design& design, const Scena
 
 }  // namespace
 
+namespace {
+
+// Every instant inside (0, t_end) at which the scenario changes the run: its events and its
+// profiles' points.
+template <class F>
+void for_each_change(const Scenario& sc, double t_end, F&& f) {
+  for (double e : sc.events_s)
+    if (e > 0.0 && e < t_end) f(e, "scenario " + sc.name + "'s event");
+  for (const ProfilePoint& pt : sc.vin.points)
+    if (pt.t_s > 0.0 && pt.t_s < t_end) f(pt.t_s, std::string("a vin profile point"));
+  for (const ProfilePoint& pt : sc.iload.points)
+    if (pt.t_s > 0.0 && pt.t_s < t_end) f(pt.t_s, std::string("an iload profile point"));
+}
+
+}  // namespace
+
 void check_exact_engine(const Design& design, const Scenario& sc, const SimOptions& options) {
   const SimulationSettings& ss = design.config.simulation;
   const bool noise_on = options.noise.value_or(true) && ss.noise.power > 0.0 && ss.noise.seen_by != NoiseSeenBy::None;
@@ -923,38 +940,31 @@ void check_exact_engine(const Design& design, const Scenario& sc, const SimOptio
     refuse("a measurement section with the continuous comparator",
            "ADCs, sample phase and delays belong to the sampled loop: give a control rate (firmware.f_ctrl), or use "
            "engine \"event-located\"");
-  if (design.config.measurement.given) {
-    // The sampled controller steps from period start to period start: the chain must sample there
-    // and apply decisions there, as the fixed-step engine's chain at the config's Ts does.
-    const int every = static_cast<int>(std::lround(ss.controller_period_s / ss.Ts_s));
-    const MeasurementChain mc = measurement_chain(design.config, every, ss.Ts_s);
-    const MeasurementSettings& m = design.config.measurement;
-    if (mc.sample_offset != 0)
-      refuse("measurement.sample_phase = " + format_number(m.sample_phase) + " (the sample " +
-                 std::to_string(mc.sample_offset) + " steps of simulation.Ts into the control period)",
-             "the exact engine's sampled controller samples at the period start: sample_phase 0, or use engine "
-             "\"fixed-step\"");
-    if (mc.delay_steps % every != 0)
-      refuse("measurement.delay = " + format_number(m.delay_s) + " s",
-             "the exact engine's sampled controller applies decisions at period starts: a whole number of control "
-             "periods (" + format_number(ss.controller_period_s) + " s), or use engine \"fixed-step\"");
-  }
   if (design.config.firmware.slow_divider > 1 && !ss.sampled_controller)
     refuse("firmware.slow_divider > 1", "the multi-rate controller samples its comparator: give a control rate");
   (void)step_profile(sc.vin, "vin");
   (void)step_profile(sc.iload, "iload");
-  if (ss.sampled_controller) {  // one step a control period: every change on a sample instant
-    auto on_grid = [&](double t_s, const std::string& what) {
-      const double n = t_s / ss.controller_period_s;
+  if (ss.sampled_controller) {  // the loop steps on the simulation.Ts grid (exact_sampled_stride)
+    const double t_end = options.t_end_s > 0 ? options.t_end_s : sc.t_end_s;
+    for_each_change(sc, t_end, [&](double t_s, const std::string& what) {
+      const double n = t_s / ss.Ts_s;
       if (std::fabs(n - std::round(n)) > 1e-9 * std::max(1.0, n))
         refuse(what + " at t = " + format_number(t_s) + " s",
-               "the exact engine's sampled controller steps one control period (" +
-                   format_number(ss.controller_period_s) + " s) at a time: put it on a sample instant");
-    };
-    for (double e : sc.events_s) on_grid(e, "scenario " + sc.name + "'s event");
-    for (const ProfilePoint& pt : sc.vin.points) on_grid(pt.t_s, "a vin profile point");
-    for (const ProfilePoint& pt : sc.iload.points) on_grid(pt.t_s, "an iload profile point");
+               "the exact engine's sampled controller steps on the simulation.Ts grid (" + format_number(ss.Ts_s) +
+                   " s): put it on a multiple of Ts");
+    });
   }
+}
+
+int exact_sampled_stride(const Design& design, const Scenario& sc, const SimOptions& options) {
+  const SimulationSettings& ss = design.config.simulation;
+  const int every = static_cast<int>(std::lround(ss.controller_period_s / ss.Ts_s));
+  const MeasurementChain mc = measurement_chain(design.config, every, ss.Ts_s);
+  long stride = std::gcd(std::gcd(static_cast<long>(every), static_cast<long>(mc.sample_offset)),
+                         static_cast<long>(mc.delay_steps));
+  const double t_end = options.t_end_s > 0 ? options.t_end_s : sc.t_end_s;
+  for_each_change(sc, t_end, [&](double t_s, const std::string&) { stride = std::gcd(stride, std::lround(t_s / ss.Ts_s)); });
+  return static_cast<int>(stride);
 }
 
 bool exact_engine_covers(const Design& design, const Scenario& scenario, const SimOptions& options) {

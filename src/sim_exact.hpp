@@ -7,9 +7,15 @@
 
 namespace boostdesign {
 
-// Throws ConfigError (key simulation.engine) for a run the exact engine does not cover: S3, noise,
-// a measurement chain, a sampled control rate, the multi-rate split, ramps in the profiles.
+// Throws ConfigError (key simulation.engine) for a run the exact engine does not cover: S3, noise
+// or a measurement chain or the multi-rate split with the continuous comparator, ramps in the
+// profiles, and with a sampled controller a scenario change off the simulation.Ts grid.
 void check_exact_engine(const Design& design, const Scenario& scenario, const SimOptions& options);
+
+// The exact sampled loop's step in steps of simulation.Ts (docs/simulator.md "Sampled controller"):
+// the control period's, or the largest divisor of it that holds the chain's sample and decision
+// instants and the scenario's changes inside the horizon (on the Ts grid: check_exact_engine).
+int exact_sampled_stride(const Design& design, const Scenario& scenario, const SimOptions& options);
 
 // Whether the exact engine runs this scenario with these options (check_exact_engine would not
 // throw): validation takes it for its noise-free runs of a continuous-comparator design.

@@ -1163,6 +1163,7 @@ struct RunSetup {
   std::uint64_t seed = 0;
   double noise_power = 0, noise_highpass_Hz = 0;
   double noise_Ts_s = 0;  // the noise sequence's step: simulation.Ts (also for the exact sampled loop)
+  int exact_stride = 1;   // the exact sampled loop's step in steps of simulation.Ts (exact_sampled_stride)
   std::vector<long> boundaries;  // segment start steps
   Eigen::Vector3d x0 = Eigen::Vector3d::Zero();  // [iL, vo, vin]
   double plant_Ro_ohm = 0;  // the plant's load resistance, Ω (SimOptions::plant_Ro_ohm or Ro.nominal)

@@ -19,7 +19,12 @@ long steps_for(double t_s, double Ts) { return std::lround(t_s / Ts); }
 // as unit deviates (white, no high-pass) scaled per channel by measurement_chain.
 void set_measurement_chain(const Config& cfg, RunSetup& st) {
   LoopSettings& ls = st.loop;
-  ls.meas = measurement_chain(cfg, ls.ctrl_every, ls.Ts_s);
+  // On the config's grid; the exact sampled loop's steps are stride steps of it, on which the
+  // sample and the decision delay lie (exact_sampled_stride).
+  const int every = static_cast<int>(std::lround(cfg.simulation.controller_period_s / cfg.simulation.Ts_s));
+  ls.meas = measurement_chain(cfg, every, cfg.simulation.Ts_s);
+  ls.meas.sample_offset /= st.exact_stride;
+  ls.meas.delay_steps /= st.exact_stride;
   const NoiseSettings& nz = cfg.simulation.noise;
   if (ls.meas.noise_per_channel) {
     st.noise_power = st.noise_Ts_s;  // unit deviates: σ² = power / Ts = 1 at the noise sequence's step
@@ -62,10 +67,13 @@ MeasurementChain measurement_chain(const Config& cfg, int ctrl_every, double Ts_
   return mc;
 }
 
-double output_grid_s(const Design& design, const SimOptions& options) {
+double output_grid_s(const Design& design, const Scenario& scenario, const SimOptions& options) {
   const SimulationSettings& ss = design.config.simulation;
   if (effective_engine(design, options) != SimEngine::Exact) return ss.Ts_s;
-  return ss.sampled_controller ? ss.controller_period_s : 0.0;
+  if (!ss.sampled_controller) return 0.0;
+  const int stride = exact_sampled_stride(design, scenario, options);
+  const int every = static_cast<int>(std::lround(ss.controller_period_s / ss.Ts_s));
+  return stride == every ? ss.controller_period_s : stride * ss.Ts_s;
 }
 
 long effective_decimation(const Design& design, const Scenario& scenario, const SimOptions& options) {
@@ -93,14 +101,15 @@ void check_output_period(const Design& design, const Scenario& sc, const SimOpti
   const double t_end = options.t_end_s > 0 ? options.t_end_s : sc.t_end_s;
   if (period > t_end)
     throw ConfigError("--output-period", value, "must be at most the horizon, " + format_number(t_end) + " s");
-  const double grid = output_grid_s(design, options);
+  const double grid = output_grid_s(design, sc, options);
   if (grid > 0.0) {
     const double n = period / grid;
     const bool exact = effective_engine(design, options) == SimEngine::Exact;
     if (!(n >= 1.0 - 1e-9) || std::fabs(n - std::round(n)) > 1e-9 * n)
       throw ConfigError("--output-period", value,
-                        exact ? "the exact engine's sampled controller writes rows at its control period of " +
-                                    format_number(grid) + " s: give a whole multiple of it"
+                        exact ? "the exact engine's sampled controller writes rows at its steps of " + format_number(grid) +
+                                    " s (the control period, or the part of it that the measurement chain and the "
+                                    "scenario's changes need): give a whole multiple of it"
                               : "the " + std::string(to_string(effective_engine(design, options))) +
                                     " engine writes rows at its steps of simulation.Ts = " + format_number(grid) +
                                     " s: give a whole multiple of it, or --engine exact (rows at any period; the "
@@ -156,14 +165,16 @@ RunSetup make_run_setup(const Design& design, const Scenario& sc, const SimOptio
   st.plant_Ro_ohm = options.plant_Ro_ohm > 0.0 ? options.plant_Ro_ohm : cfg.circuit.Ro_ohm.nominal;
   ls.event_located = effective_engine(design, options) != SimEngine::FixedStep;
   // The exact engine's sampled controller (docs/simulator.md "Sampled controller"): one exact step a
-  // control period, the sampled comparator, the noise sequence of the config's Ts at the samples,
-  // the CSV decimation in whole control periods.
+  // control period, or a step of exact_stride steps of Ts where the chain or the scenario needs
+  // instants inside the period; the sampled comparator, the noise sequence of the config's Ts at
+  // the samples, the CSV decimation in whole steps.
   if (effective_engine(design, options) == SimEngine::Exact && ss.sampled_controller) {
+    st.exact_stride = exact_sampled_stride(design, sc, options);
     ls.event_located = false;
     ls.exact_integrals = true;
-    ls.noise_draws_per_step = ls.ctrl_every;
-    ls.Ts_s = ss.controller_period_s;
-    ls.ctrl_every = 1;
+    ls.noise_draws_per_step = st.exact_stride;
+    ls.Ts_s = st.exact_stride == ls.ctrl_every ? ss.controller_period_s : st.exact_stride * ss.Ts_s;
+    ls.ctrl_every /= st.exact_stride;
     ls.n_steps = std::max(1L, steps_for(st.t_end_s, ls.Ts_s));
     ls.decimation = std::max(1L, std::lround(static_cast<double>(ls.decimation) * ss.Ts_s / ls.Ts_s));
   }

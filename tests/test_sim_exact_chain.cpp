@@ -3,8 +3,8 @@
 // against the fixed-step engine at the same control period and Ts = period/10: both propagate the
 // plant exactly, sample at the period start and draw the same noise sequence, so the controller
 // sees the same codes and takes the same decisions (docs/simulator.md "Sampled controller").
-// And the chains the exact engine refuses: a sample inside the period, a delay that is not whole
-// periods, a chain with the continuous comparator.
+// A sample inside the period and a delay of part of a period run on steps of part of the period;
+// a chain with the continuous comparator is refused.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -134,32 +134,36 @@ TEST(SimExactChain, MultiRateControllerAgreesWithFixedStep) {
   expect_agree(e, run(d, bd::SimEngine::FixedStep, 1, 0.12, false), 1e-7, "slow_divider 4, Ts = period");
 }
 
-// At Ts = period/10 the fixed-step engine samples 5 steps into the period at sample_phase 0.5,
-// and applies a delay of 1.5 periods 15 steps after the sample: off the exact engine's period
-// starts. (At Ts = the period both round to the period grid, sample_phase to 0 and the delay to
-// whole periods, and the exact engine runs them as the fixed-step engine does.)
-TEST(SimExactChain, ChainsOffThePeriodStartAreRefused) {
+// At Ts = period/10 the fixed-step engine samples 5 steps into the period at sample_phase 0.5, and
+// applies a delay of 1.5 periods 15 steps after the sample. The exact engine then steps half
+// periods (exact_sampled_stride: the largest part of the period holding both instants), each an
+// exact map, and takes the same decisions.
+TEST(SimExactChain, SampleInsideThePeriodAndFractionalDelayAgreeWithFixedStep) {
   const bd::Design adcs = paper_at_50fs(with_adcs);
-  bd::Design d = adcs;  // the run's settings are read from the config when it starts
-  d.config.simulation.Ts_s = d.config.simulation.controller_period_s / 10;
-  d.config.measurement.sample_phase = 0.5;
-  const std::string phase = refusal(d);
-  EXPECT_NE(phase.find("measurement.sample_phase = 0.5 (the sample 5 steps"), std::string::npos) << phase;
-  EXPECT_NE(phase.find("period start"), std::string::npos) << phase;
+  const double T = adcs.config.simulation.controller_period_s;
+  bd::Design phase = adcs;
+  phase.config.measurement.sample_phase = 0.5;
+  const bd::SimResult e = run(phase, bd::SimEngine::Exact, 10, 0.06, false);
+  EXPECT_EQ(e.steps, 2 * std::lround(0.06 / T));  // two exact steps a period
+  expect_agree(e, run(phase, bd::SimEngine::FixedStep, 10, 0.06, false), 5e-9, "ADCs, sample_phase 0.5");
 
-  d.config.measurement.sample_phase = 0.0;
-  d.config.measurement.delay_s = 1.5 * d.config.simulation.controller_period_s;
-  const std::string delay = refusal(d);
-  EXPECT_NE(delay.find("measurement.delay = 1.5e-07 s"), std::string::npos) << delay;
-  EXPECT_NE(delay.find("whole number of control periods"), std::string::npos) << delay;
+  bd::Design delay = adcs;
+  delay.config.measurement.delay_s = 1.5 * T;
+  const bd::SimResult ed = run(delay, bd::SimEngine::Exact, 10, 0.06, false);
+  EXPECT_EQ(ed.steps, 2 * std::lround(0.06 / T));
+  expect_agree(ed, run(delay, bd::SimEngine::FixedStep, 10, 0.06, false), 5e-9, "ADCs, delay 1.5 periods");
+  // The instants matter: the half-period delay changes the run.
+  EXPECT_NE(ed.segments[0].switch_count, run(adcs, bd::SimEngine::Exact, 10, 0.06, false).segments[0].switch_count);
 
-  d.config.measurement.delay_s = 2.0 * d.config.simulation.controller_period_s;  // whole: runs
-  bd::SimOptions o;
-  o.engine = bd::SimEngine::Exact;
-  o.noise = false;
-  o.t_end_s = 1e-3;
-  EXPECT_EQ(bd::simulate(d, bd::scenario_s2(d.config.circuit), o).status, bd::SimStatus::Completed);
+  // A whole delay needs no step inside the period.
+  bd::Design whole = adcs;
+  whole.config.measurement.delay_s = 2.0 * T;
+  EXPECT_EQ(run(whole, bd::SimEngine::Exact, 10, 0.06, false).steps, std::lround(0.06 / T));
+}
 
+// A chain with the continuous comparator stays refused: ADCs and delays belong to the sampled loop.
+TEST(SimExactChain, ChainWithTheContinuousComparatorIsRefused) {
+  const bd::Design adcs = paper_at_50fs(with_adcs);
   bd::Design continuous = adcs;
   continuous.config.simulation.sampled_controller = false;
   continuous.config.simulation.event_located = true;

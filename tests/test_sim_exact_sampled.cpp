@@ -235,7 +235,7 @@ TEST(SimExactSampled, CsvRowsAtTheSampleInstants) {
 }
 
 // What the sampled exact engine still does not run is refused before the first step, naming
-// simulation.engine: S3, a ramp, a scenario change off the sample grid; and the continuous
+// simulation.engine: S3, a ramp, a scenario change off the simulation.Ts grid; and the continuous
 // controller with noise (no samples to take it at). (The measurement chain and the multi-rate
 // split run: tests/test_sim_exact_chain.cpp.)
 TEST(SimExactSampled, RefusesWhatItDoesNotRun) {
@@ -260,8 +260,35 @@ TEST(SimExactSampled, RefusesWhatItDoesNotRun) {
   bd::Scenario off_grid = s2;
   off_grid.iload.points.push_back({0.35 + 0.3 * d.config.simulation.controller_period_s, 1.0, false});
   off_grid.events_s.push_back(off_grid.iload.points.back().t_s);
-  refused(d, off_grid, false, "sample instant");
+  refused(d, off_grid, false, "simulation.Ts grid");
   bd::Design continuous = d;
   continuous.config.simulation.sampled_controller = false;
   refused(continuous, s2, true, "noise");
+}
+
+// A load step half a control period after a period start, on the Ts grid at Ts = period/10: the
+// exact engine steps half periods (exact_sampled_stride) and applies it where the fixed-step
+// engine does. Measured: counts and fs equal, means within 2e-9.
+TEST(SimExactSampled, ChangeInsideAPeriodAgreesWithFixedStep) {
+  const bd::Design d = at_ratio(paper_sampled(), 10);
+  const double T = d.config.simulation.controller_period_s;
+  bd::Scenario sc = bd::scenario_s2(d.config.circuit);
+  const double t_step = 0.02 + 0.5 * T;
+  sc.vin.points = {{0.0, 350.0, false}};
+  sc.iload.points = {{0.0, 0.0, false}, {t_step, 5.0, false}};
+  // No segment boundary at the step: the steady window (the last 20 % of 0.04 s) starts on the
+  // period grid, where both engines' steps put it.
+  sc.events_s.clear();
+  const bd::SimResult e = run(d, sc, bd::SimEngine::Exact, 0.04);
+  EXPECT_EQ(e.steps, 2 * std::lround(0.04 / T));
+  const Agreement a = compare(e, run(d, sc, bd::SimEngine::FixedStep, 0.04), "load step at half a period");
+  EXPECT_EQ(a.count, 0);
+  EXPECT_LE(a.mean, 5e-9);
+  EXPECT_EQ(a.fs, 0.0);
+  ASSERT_EQ(e.segments.size(), 1u);
+  EXPECT_NEAR(e.segments[0].iload_mean, 5.0, 1e-12);
+  // The step's instant matters: half a period later it runs differently.
+  bd::Scenario later = sc;
+  later.iload.points.back().t_s = t_step + 0.5 * T;
+  EXPECT_NE(run(d, later, bd::SimEngine::Exact, 0.04).segments[0].vo_mean, e.segments[0].vo_mean);
 }

@@ -138,9 +138,11 @@ SimResult simulate(const Design& design, const Scenario& scenario, const SimOpti
 
 // Decimation actually used: simulation.decimation, or automatic (about 20000 rows per run).
 long effective_decimation(const Design& design, const Scenario& scenario, const SimOptions& options);
-// The grid a run's CSV rows lie on, s: simulation.Ts for the step engines, the control period for
-// the exact engine's sampled controller, 0 for the exact engine's continuous loop (rows anywhere).
-double output_grid_s(const Design& design, const SimOptions& options);
+// The grid a run's CSV rows lie on, s: simulation.Ts for the step engines, the exact sampled
+// controller's step (the control period, or a divisor of it where the measurement chain or the
+// scenario's changes need instants inside the period), 0 for the exact engine's continuous loop
+// (rows anywhere).
+double output_grid_s(const Design& design, const Scenario& scenario, const SimOptions& options);
 
 // CSV output: a header row, then one row per sample, numbers in shortest round-trip form.
 // Columns: t,iL,vo,vin,iload,sigma,p1_hat,p2_hat,s,h and, for S3 (pv_battery),
