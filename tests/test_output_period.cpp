@@ -153,6 +153,25 @@ TEST(OutputPeriod, OnTheGridItIsTheDecimation) {
   EXPECT_EQ(a.rows.size(), static_cast<size_t>(std::ceil(1e-3 / (7 * sampled.config.simulation.controller_period_s) - 1e-9)));
 }
 
+// With the sample half a control period in (Ts = T/10), the exact sampled loop steps half periods
+// (exact_sampled_stride): rows at any whole number of its steps, 1.5 periods here, which a loop of
+// whole periods refuses.
+TEST(OutputPeriod, ExactSampledRowsFollowItsSteps) {
+  bd::Design d = design_of("paper.json", 50.0);
+  const double T = d.config.simulation.controller_period_s;
+  d.config.simulation.Ts_s = T / 10;
+  d.config.measurement.given = true;
+  d.config.measurement.delay_s = T;
+  d.config.measurement.sample_phase = 0.5;
+  EXPECT_NEAR(bd::output_grid_s(d, bd::scenario_s1(d.config.circuit), exact_options(1.5 * T, 1e-4)), 0.5 * T, 1e-20);
+  const Csv c = csv_of(d, bd::scenario_s1(d.config.circuit), exact_options(1.5 * T, 1e-4));
+  ASSERT_EQ(c.rows.size(), static_cast<size_t>(std::ceil(1e-4 / (1.5 * T) - 1e-9)));
+  for (size_t k = 0; k < c.rows.size(); ++k) EXPECT_NEAR(c.rows[k][0], 1.5 * T * static_cast<double>(k), 1e-12 * T) << k;
+  d.config.measurement.sample_phase = 0.0;
+  EXPECT_NE(refusal(d, bd::scenario_s1(d.config.circuit), exact_options(1.5 * T, 1e-4)).find("sampled controller"),
+            std::string::npos);
+}
+
 TEST(OutputPeriod, RefusalsNameTheOptionAndTheRule) {
   const bd::Design& d = paper_exact();
   const bd::Scenario s1 = bd::scenario_s1(d.config.circuit);
