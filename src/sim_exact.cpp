@@ -109,31 +109,46 @@ double series_slope(const double* c, int J, double tau) {
   return v;
 }
 
-// Piecewise-constant profile (ramps refused before the run): the value right of t.
-struct StepProfile {
-  std::vector<double> t, v;
-  double value_at(double t_s) const {
+// A profile as the exact engine runs it: on [t_i, t_{i+1}) the value v_i + slope_i (t - t_i), a
+// ramp to the next point or (slope 0) held; Profile::value's pieces, right-continuous at steps.
+struct AffineProfile {
+  std::vector<double> t, v, slope;
+  size_t piece(double t_s) const {
     size_t i = 0;
     while (i + 1 < t.size() && t[i + 1] <= t_s) ++i;
-    return v[i];
+    return i;
   }
+  double value_at(double t_s) const {
+    const size_t i = piece(t_s);
+    return slope[i] == 0.0 ? v[i] : v[i] + slope[i] * (t_s - t[i]);
+  }
+  double slope_at(double t_s) const { return slope[piece(t_s)]; }
 };
-StepProfile step_profile(const Profile& p, const std::string& channel) {
-  StepProfile s;
-  for (const ProfilePoint& pt : p.points) {
-    if (pt.ramp)
-      refuse("a ramp in the " + channel + " profile at t = " + format_number(pt.t_s) + " s",
-             "the exact engine runs piecewise-constant profiles (use engine \"event-located\")");
-    if (s.t.empty() && pt.t_s > 0.0) {
+// refuse_ramps: the sampled controller's path, which steps the profile one control period at a time.
+AffineProfile affine_profile(const Profile& p, const std::string& channel, bool refuse_ramps) {
+  AffineProfile s;
+  const std::vector<ProfilePoint>& pts = p.points;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    const ProfilePoint& pt = pts[i];
+    if (refuse_ramps && pt.ramp && i > 0)
+      refuse("a ramp in the " + channel + " profile (to t = " + format_number(pt.t_s) + " s) with a control rate",
+             "the exact engine's sampled controller runs piecewise-constant profiles (one exact map a control "
+             "period); ramps run on its continuous loop (no firmware.f_ctrl or simulation.controller_period), or "
+             "use engine \"event-located\"");
+    if (s.t.empty() && pt.t_s > 0.0) {  // held at the first value from t = 0 (Profile::value)
       s.t.push_back(0.0);
       s.v.push_back(pt.value);
+      s.slope.push_back(0.0);
     }
     s.t.push_back(pt.t_s);
     s.v.push_back(pt.value);
+    const bool ramp_next = i + 1 < pts.size() && pts[i + 1].ramp;
+    s.slope.push_back(ramp_next ? (pts[i + 1].value - pt.value) / (pts[i + 1].t_s - pt.t_s) : 0.0);
   }
   if (s.t.empty()) {
     s.t.push_back(0.0);
     s.v.push_back(0.0);
+    s.slope.push_back(0.0);
   }
   return s;
 }
@@ -330,6 +345,7 @@ class ExactEngine {
     Eigen::Matrix2d Jp = Eigen::Matrix2d::Zero();
     Eigen::Vector2d jp = Eigen::Vector2d::Zero();
     Eigen::Vector2d dvo = Eigen::Vector2d::Zero();  // vo = dvo·x + (terms in u): the output equation's slope
+    Eigen::Vector2d dvo_du = Eigen::Vector2d::Zero();  // and its slope in u (ESR: -ρ r_C on iLoad)
     double norm = 0;  // balanced ∞-norm of A, 1/s
     double max_span = HUGE_VAL;  // the longest piece of kMaxTerms - 10 terms, s
     // A's blocks as the recursion reads them: the plant's rows see the plant alone, A_m.
@@ -361,8 +377,32 @@ class ExactEngine {
   // Series of w(τ) from w with the constant drive c = B u + f: d_0 = w, d_1 = A w + c,
   // d_j = A d_{j-1} / j, exact to rounding for τ ≤ span; and its projection on (iL, vC, p̂).
   void series(const Key& k, const VecW& w, const Eigen::Vector2d& u, double span) {
+    ramp_ = false;
+    series_terms_of(k, w, u, span);
+  }
+  // The same on a ramp, u(τ) = u + du τ: w' = A w + B u + f + B du τ adds B du to 2 d_2, so
+  // d_2 = (A d_1 + B du) / 2 and the terms after it follow from d_2 as before (at least 2 terms).
+  void series(const Key& k, const VecW& w, const Eigen::Vector2d& u, const Eigen::Vector2d& du, double span) {
+    ramp_ = true;
+    if (&k != slope_key_ || du != slope_du_) {
+      half_slope_drive_ = (k.B * du) * 0.5;
+      slope_x_ = k.B.template topRows<2>() * du;
+      slope_key_ = &k;
+      slope_du_ = du;
+    }
+    series_terms_of(k, w, u, span);
+  }
+  // d(iL, vC)/dt at the plant state x at τ into the piece: A_m x + B_m u(τ) + f_m of the last series.
+  Eigen::Vector2d plant_slope(const Key& k, const Eigen::Vector2d& x, double tau) const {
+    if (!ramp_) return k.Ax * x + drive_x_;
+    return k.Ax * x + drive_x_ + slope_x_ * tau;
+  }
+
+ private:
+  void series_terms_of(const Key& k, const VecW& w, const Eigen::Vector2d& u, double span) {
     int& hint = J_hint_[&k - keys_];  // per mode and σ: the two phases need different counts
     J_ = hint = terms_.terms_from(k.norm * span, hint);
+    if (ramp_) J_ = std::max(J_, 2);
     if (&k != drive_key_ || u != drive_u_) {  // the drive changes with the mode and the profile only
       drive_ = k.B * u + k.f;
       drive_x_ = k.B.template topRows<2>() * u + k.f.template head<2>();
@@ -385,6 +425,7 @@ class ExactEngine {
       for (int j = 2; j <= J_; ++j) {
         d_[j].template head<2>().noalias() = (k.Ax * d_[j - 1].template head<2>()) * inv_[j];
         d_[j].template tail<4>().noalias() = (k.Ae * d_[j - 1]) * inv_[j];
+        if (j == 2 && ramp_) d_[2] += half_slope_drive_;
       }
     } else {
       d_[1].noalias() = k.A * w;
@@ -393,10 +434,13 @@ class ExactEngine {
       for (int j = 2; j <= J_; ++j) {
         d_[j].noalias() = k.A * d_[j - 1];
         d_[j] *= inv_[j];
+        if (j == 2 && ramp_) d_[2] += half_slope_drive_;
       }
     }
     project(k, u);
   }
+
+ public:
   // The projection's terms are read in place where they are w's first components: the plant
   // alone, or the constant model with p̂ = (ξ_0, ξ_1) = (w_2, w_3).
   void project(const Key& k, const Eigen::Vector2d& u) {
@@ -421,6 +465,7 @@ class ExactEngine {
           proj_[j].template tail<2>().noalias() = k.Hp * d_[j];
         }
         proj_[0].template tail<2>() += k.Jp * u + k.jp;
+        if (ramp_) proj_[1].template tail<2>() += k.Jp * slope_du_;
       }
       proj_at(proj_[0].data(), kProj);
     }
@@ -451,15 +496,16 @@ class ExactEngine {
       out45 = q45;
     };
     next(w.data(), d_[1].data(), 1.0, c.data());
-    for (int j = 2; j <= J_; ++j) next(d_[j - 1].data(), d_[j].data(), inv_[j], nullptr);
+    for (int j = 2; j <= J_; ++j) {
+      next(d_[j - 1].data(), d_[j].data(), inv_[j], nullptr);
+      if (j == 2 && ramp_) d_[2] += half_slope_drive_;
+    }
   }
   // The projection's term j (iL, vC and, with an estimator, p̂), its terms S doubles apart.
   template <int S = 0>
   Eigen::Map<const Proj, Eigen::Aligned16> term(int j) const {
     return Eigen::Map<const Proj, Eigen::Aligned16>(proj_base_ + j * (S > 0 ? S : proj_stride_));
   }
-  // d(iL, vC)/dt at the plant state x: A_m x + B_m u + f_m of the last series.
-  Eigen::Vector2d plant_slope(const Key& k, const Eigen::Vector2d& x) const { return k.Ax * x + drive_x_; }
   VecW eval(double tau) const {
     VecW v = d_[J_];
     for (int j = J_ - 1; j >= 0; --j) v = d_[j] + tau * v;
@@ -522,6 +568,7 @@ class ExactEngine {
     const Eigen::Vector2d z = Eigen::Vector2d::Zero();
     const double vo0 = po_.vo(z, mode, z);
     k.dvo << po_.vo(Eigen::Vector2d::Unit(0), mode, z) - vo0, po_.vo(Eigen::Vector2d::Unit(1), mode, z) - vo0;
+    k.dvo_du << po_.vo(z, mode, Eigen::Vector2d::Unit(0)) - vo0, po_.vo(z, mode, Eigen::Vector2d::Unit(1)) - vo0;
     if (n_ > 0) {
       const EstimatorRealization& e = ctrl_.continuous_estimator();
       const bool dcm = mode == kModeDcm && sigma == 0 && e.dcm;
@@ -613,6 +660,12 @@ class ExactEngine {
   Eigen::Vector2d drive_x_ = Eigen::Vector2d::Zero();
   const Key* drive_key_ = nullptr;
   Eigen::Vector2d drive_u_ = Eigen::Vector2d::Constant(NAN);
+  // A ramp piece's drive slope: B du / 2 (added to d_2) and its plant rows B_m du, for that key and du.
+  bool ramp_ = false;
+  VecW half_slope_drive_;
+  Eigen::Vector2d slope_x_ = Eigen::Vector2d::Zero();
+  const Key* slope_key_ = nullptr;
+  Eigen::Vector2d slope_du_ = Eigen::Vector2d::Constant(NAN);
 };
 
 struct RunState {
@@ -638,15 +691,16 @@ SimResult run_exact(SwitchingController& ctrl, const Design& design, const Scena
   Engine eng(ctrl, modes, po, n);
   const int N = eng.dim();
 
-  const StepProfile vin = step_profile(sc.vin, "vin"), iload = step_profile(sc.iload, "iload");
-  std::vector<double> changes;
-  for (const StepProfile* p : {&vin, &iload})
+  const AffineProfile vin = affine_profile(sc.vin, "vin", false), iload = affine_profile(sc.iload, "iload", false);
+  std::vector<double> changes;  // where a step, a ramp's start or a ramp's end changes u or du
+  for (const AffineProfile* p : {&vin, &iload})
     for (double t : p->t)
       if (t > 0.0) changes.push_back(t);
   std::sort(changes.begin(), changes.end());
   changes.erase(std::unique(changes.begin(), changes.end()), changes.end());
   size_t change_i = 0;
   auto u_at = [&](double t) { return Eigen::Vector2d(vin.value_at(t), iload.value_at(t)); };
+  auto du_at = [&](double t) { return Eigen::Vector2d(vin.slope_at(t), iload.slope_at(t)); };
 
   const double t_end = st.t_end_s;
   std::vector<double> bounds = {0.0};
@@ -677,7 +731,10 @@ SimResult run_exact(SwitchingController& ctrl, const Design& design, const Scena
   VecW w = VecW::Zero(N);
   w(0) = st.x0(0);
   w(1) = st.x0(1);
-  Eigen::Vector2d u = u_at(0.0);
+  // u at the piece's start and, on a ramp, its slope du: u(τ) = u + du τ inside the piece.
+  Eigen::Vector2d u = u_at(0.0), du = du_at(0.0);
+  bool ramp = du(0) != 0.0 || du(1) != 0.0;
+  auto u_in = [&](double tau) { return ramp ? Eigen::Vector2d(u + du * tau) : u; };
   rs.mode = po.diode && w(0) <= 0.0 ? kModeDcm : kModeOff;
   ctrl.init(st.loop.p1_guess, st.loop.p2_guess);
   if constexpr (NW != 2) {  // the estimator starts from the first measurement
@@ -742,16 +799,16 @@ SimResult run_exact(SwitchingController& ctrl, const Design& design, const Scena
   double scalar_c[kMaxTerms + 1];  // vo or iL as a scalar series of the piece (its interior extreme)
   metrics.at_boundary(0.0, 0);
 
-  auto emit = [&](const Key& k, const Proj& v, double t) {
+  auto emit = [&](const Key& k, const Proj& v, double t, const Eigen::Vector2d& u_row) {
     const Eigen::Vector2d x = v.template head<2>();
     Eigen::Vector2d p = p_known;
     if constexpr (NW != 2) p = v.template tail<2>();
     Sample s;
     s.t_s = t;
     s.iL_A = x(0);
-    s.vo_V = k.dvo.dot(x) + po.vo(Eigen::Vector2d::Zero(), rs.mode, u);
-    s.vin_V = u(0);
-    s.iload_A = u(1);
+    s.vo_V = k.dvo.dot(x) + po.vo(Eigen::Vector2d::Zero(), rs.mode, u_row);
+    s.vin_V = u_row(0);
+    s.iload_A = u_row(1);
     s.sigma = rs.sigma;
     s.p1_hat_V = p(0);
     s.p2_hat_A = p(1);
@@ -786,15 +843,23 @@ SimResult run_exact(SwitchingController& ctrl, const Design& design, const Scena
         std::max({last_duration[rs.sigma] - elapsed, 0.5 * elapsed, 0.25 * last_duration[rs.sigma], min_probe});
     t_next = std::min(t_next, rs.t + std::min(eng.max_series_span(k), 1.25 * expect));
     const double span = std::max(t_next - rs.t, 0.0);
-    eng.series(k, w, u, span);
+    if (ramp) {
+      u = u_at(rs.t);
+      eng.series(k, w, u, du, span);
+    } else {
+      eng.series(k, w, u, span);
+    }
+    // vo's term in u, vo_u + dvo_u τ on a ramp (ESR: iLoad through r_C).
     const double vo_u = po.vo(Eigen::Vector2d::Zero(), rs.mode, u);
+    const double dvo_u = ramp ? k.dvo_du.dot(du) : 0.0;
+    auto vo_u_at = [&](double tau) { return ramp ? vo_u + dvo_u * tau : vo_u; };
     // State events inside the piece: the comparator leaving σ, a diode changing state
     // (first_event; a crossing that enters and leaves the band within one probe interval is not seen).
-    auto g = [&](double tau) { return condition(k, eng.eval_proj(tau), rs.sigma, vo_u); };
+    auto g = [&](double tau) { return condition(k, eng.eval_proj(tau), rs.sigma, vo_u_at(tau)); };
     const bool diode_events = po.events && rs.mode != kModeOn;
     auto e_diode = [&](double tau) {
       const Proj v = eng.eval_proj(tau);
-      return po.diode_event(Eigen::Vector2d(v.template head<2>()), rs.mode, u);
+      return po.diode_event(Eigen::Vector2d(v.template head<2>()), rs.mode, u_in(tau));
     };
     const double d0 = diode_events ? po.diode_event(Eigen::Vector2d(eng.start().template head<2>()), rs.mode, u) : -1.0;
     const PieceEvent ev = first_event(g, e_diode, condition(k, eng.start(), rs.sigma, vo_u), d0, diode_events, span, expect);
@@ -805,7 +870,8 @@ SimResult run_exact(SwitchingController& ctrl, const Design& design, const Scena
     if (sink)
       while (out_k < n_out && static_cast<double>(out_k) * out_period < t_piece_end) {
         const double t_row = static_cast<double>(out_k) * out_period;
-        emit(k, eng.eval_proj(std::max(t_row - rs.t, 0.0)), t_row);
+        const double tau_row = std::max(t_row - rs.t, 0.0);
+        emit(k, eng.eval_proj(tau_row), t_row, u_in(tau_row));
         ++out_k;
       }
     // Metrics over [0, τ]: exact means; extremes of vo and iL at the ends or where their
@@ -817,34 +883,37 @@ SimResult run_exact(SwitchingController& ctrl, const Design& design, const Scena
       const int J = eng.J_;
       const Eigen::Vector2d x1 = w.template head<2>();
       const Eigen::Vector2d x0 = eng.term(0).template head<2>();
-      const double vo0 = k.dvo.dot(x0) + vo_u, vo1 = k.dvo.dot(x1) + vo_u;
+      const double vo0 = k.dvo.dot(x0) + vo_u, vo1 = k.dvo.dot(x1) + vo_u_at(tau_event);
       double vo_lo = std::min(vo0, vo1), vo_hi = std::max(vo0, vo1);
       double iL_hi = std::max(std::fabs(x0(0)), std::fabs(x1(0)));
       // The slopes of (iL, vC) at the ends: d_1, and the plant's own rows x' = A_m x + c_m at τ
       // (the plant does not see the estimator).
-      const Eigen::Vector2d dx0 = eng.start_slope(), dx1 = eng.plant_slope(k, x1);
-      // An interior extreme of the component cv·x + offset where its slope changes sign from a
-      // to b: the scalar series, its derivative located to 1e-9 of τ (NaN where none).
-      auto interior = [&](const Eigen::Vector2d& cv, double offset, double a, double b) {
+      const Eigen::Vector2d dx0 = eng.start_slope(), dx1 = eng.plant_slope(k, x1, tau_event);
+      // An interior extreme of the component cv·x + offset + offset_slope τ where its slope
+      // changes sign from a to b: the scalar series, its derivative located to 1e-9 of τ (NaN where none).
+      auto interior = [&](const Eigen::Vector2d& cv, double offset, double offset_slope, double a, double b) {
         if (!((a > 0.0 && b < 0.0) || (a < 0.0 && b > 0.0))) return std::numeric_limits<double>::quiet_NaN();
         for (int j = 0; j <= J; ++j) scalar_c[j] = cv.dot(eng.term(j).template head<2>());
         scalar_c[0] += offset;
+        if (offset_slope != 0.0) scalar_c[1] += offset_slope;
         const double sgn = a < 0.0 ? 1.0 : -1.0;
         const double t_x = locate_root([&](double tt) { return sgn * series_slope(scalar_c, J, tt); }, 0.0,
                                        tau_event, sgn * a, sgn * b, 1e-9 * tau_event);
         return series_value(scalar_c, J, t_x);
       };
-      const double vo_x = interior(k.dvo, vo_u, k.dvo.dot(dx0), k.dvo.dot(dx1));
+      const double vo_x = interior(k.dvo, vo_u, dvo_u, k.dvo.dot(dx0) + dvo_u, k.dvo.dot(dx1) + dvo_u);
       if (vo_x == vo_x) {
         vo_lo = std::min(vo_lo, vo_x);
         vo_hi = std::max(vo_hi, vo_x);
       }
-      const double iL_x = interior(Eigen::Vector2d(1.0, 0.0), 0.0, dx0(0), dx1(0));
+      const double iL_x = interior(Eigen::Vector2d(1.0, 0.0), 0.0, 0.0, dx0(0), dx1(0));
       if (iL_x == iL_x) iL_hi = std::max(iL_hi, std::fabs(iL_x));
-      const double vo_mean = k.dvo.dot(m.template head<2>()) + vo_u;
+      // Means over the piece: the affine terms at its midpoint.
+      const double vo_mean = k.dvo.dot(m.template head<2>()) + vo_u_at(0.5 * tau_event);
       Eigen::Vector2d pm = p_known;
       if constexpr (NW != 2) pm = m.template tail<2>();
-      metrics.add(tau_event, vo_mean, m(0), pm(0), pm(1), u(0), u(1), vo_lo, vo_hi, iL_hi);
+      const Eigen::Vector2d u_mean = u_in(0.5 * tau_event);
+      metrics.add(tau_event, vo_mean, m(0), pm(0), pm(1), u_mean(0), u_mean(1), vo_lo, vo_hi, iL_hi);
       zero_pieces = 0;
     } else if (++zero_pieces > 16) {
       stop(SimStatus::ChatteringGuard, "more than 16 events at one instant t = " + std::to_string(rs.t) + " s");
@@ -884,6 +953,8 @@ SimResult run_exact(SwitchingController& ctrl, const Design& design, const Scena
       if (change_i < changes.size() && rs.t >= changes[change_i]) {
         ++change_i;
         u = u_at(rs.t);
+        du = du_at(rs.t);
+        ramp = du(0) != 0.0 || du(1) != 0.0;
       }
     }
     if (rs.t >= metrics.next_boundary()) metrics.at_boundary(rs.t, rs.switches);
@@ -941,8 +1012,8 @@ void check_exact_engine(const Design& design, const Scenario& sc, const SimOptio
   }
   if (design.config.firmware.slow_divider > 1 && !ss.sampled_controller)
     refuse("firmware.slow_divider > 1", "the multi-rate controller samples its comparator: give a control rate");
-  (void)step_profile(sc.vin, "vin");
-  (void)step_profile(sc.iload, "iload");
+  (void)affine_profile(sc.vin, "vin", ss.sampled_controller);
+  (void)affine_profile(sc.iload, "iload", ss.sampled_controller);
   if (ss.sampled_controller) {  // one step a control period: every change on a sample instant
     auto on_grid = [&](double t_s, const std::string& what) {
       const double n = t_s / ss.controller_period_s;

@@ -17,69 +17,16 @@
 #include "boostdesign/scenario.hpp"
 #include "boostdesign/simulate.hpp"
 #include "calibration.hpp"
+#include "exact_agreement.hpp"
 
 namespace bd = boostdesign;
+using bd::testing::at_step;
+using bd::testing::continuous_design;
+using bd::testing::expect_agreement;
+using bd::testing::rel;
+using bd::testing::run_on;
 
 namespace {
-
-std::string config_path(const std::string& name) { return std::string(BOOSTDESIGN_SOURCE_DIR) + "/configs/" + name; }
-
-// A config's design for the continuous comparator without noise: the loop the exact engine runs.
-bd::Design continuous_design(const std::string& name, const std::function<void(bd::Config&)>& edit = {}) {
-  bd::Config cfg = bd::load_config(config_path(name));
-  cfg.simulation.event_located = true;
-  cfg.simulation.engine = bd::SimEngine::EventLocated;
-  cfg.simulation.noise.power = 0.0;
-  if (edit) edit(cfg);
-  const bd::DesignResult r = bd::synthesize(cfg);
-  EXPECT_EQ(r.status, bd::DesignStatus::Done) << r.message;
-  return r.design;
-}
-
-// The same design simulated at another step (and control period) Ts: the reference runs.
-bd::Design at_step(bd::Design d, double Ts_s) {
-  d.config.simulation.Ts_s = Ts_s;
-  d.config.simulation.controller_period_s = Ts_s;
-  return d;
-}
-
-bd::SimResult run(const bd::Design& d, const bd::Scenario& sc, bd::SimEngine engine, double t_end = 0.0) {
-  bd::SimOptions o;
-  o.engine = engine;
-  o.noise = false;
-  o.t_end_s = t_end;
-  return bd::simulate(d, sc, o);
-}
-
-double rel(double a, double b) { return std::fabs(a - b) / std::max(std::fabs(b), 1e-300); }
-
-// Per segment: switch count within ±count_tol, vo and iL means within mean_tol relative, fs within
-// fs_tol relative (equal when both are 0: a stalled segment).
-void expect_agreement(const bd::SimResult& exact, const bd::SimResult& ref, long count_tol, double mean_tol,
-                      double fs_tol, const std::string& what) {
-  ASSERT_EQ(exact.status, bd::SimStatus::Completed) << what << ": " << exact.message;
-  ASSERT_EQ(ref.status, bd::SimStatus::Completed) << what << ": " << ref.message;
-  ASSERT_EQ(exact.segments.size(), ref.segments.size()) << what;
-  long worst_count = 0;
-  double worst_mean = 0.0, worst_fs = 0.0;
-  for (size_t i = 0; i < ref.segments.size(); ++i) {
-    const bd::SegmentMetrics &e = exact.segments[i], &r = ref.segments[i];
-    worst_count = std::max(worst_count, std::labs(e.switch_count - r.switch_count));
-    worst_mean = std::max({worst_mean, rel(e.vo_mean, r.vo_mean), rel(e.iL_mean, r.iL_mean)});
-    if (r.fs_avg > 0.0) worst_fs = std::max(worst_fs, rel(e.fs_avg, r.fs_avg));
-  }
-  std::printf("[ measured ] %s: switch counts within %ld, means within %.2g, fs within %.2g\n", what.c_str(),
-              worst_count, worst_mean, worst_fs);
-  for (size_t i = 0; i < ref.segments.size(); ++i) {
-    const bd::SegmentMetrics &e = exact.segments[i], &r = ref.segments[i];
-    SCOPED_TRACE(what + " segment " + std::to_string(i));
-    EXPECT_LE(std::labs(e.switch_count - r.switch_count), count_tol) << e.switch_count << " vs " << r.switch_count;
-    EXPECT_LE(rel(e.vo_mean, r.vo_mean), mean_tol) << e.vo_mean << " vs " << r.vo_mean;
-    EXPECT_LE(rel(e.iL_mean, r.iL_mean), mean_tol) << e.iL_mean << " vs " << r.iL_mean;
-    if (r.fs_avg == 0.0) EXPECT_EQ(e.fs_avg, 0.0);
-    else EXPECT_LE(rel(e.fs_avg, r.fs_avg), fs_tol) << e.fs_avg << " vs " << r.fs_avg;
-  }
-}
 
 const bd::Design& paper_continuous() {
   static const bd::Design d = continuous_design("paper.json");
@@ -96,8 +43,8 @@ TEST(SimExact, PaperS1AndS2AgreeWithEventLocatedAtFiveNanoseconds) {
   const bd::Design& d = paper_continuous();
   const bd::Design ref = at_step(d, 5e-9);
   for (const bd::Scenario& sc : {bd::scenario_s1(d.config.circuit), bd::scenario_s2(d.config.circuit)}) {
-    const bd::SimResult e = run(d, sc, bd::SimEngine::Exact);
-    const bd::SimResult r = run(ref, sc, bd::SimEngine::EventLocated);
+    const bd::SimResult e = run_on(d, sc, bd::SimEngine::Exact);
+    const bd::SimResult r = run_on(ref, sc, bd::SimEngine::EventLocated);
     EXPECT_EQ(e.engine, bd::SimEngine::Exact);
     EXPECT_EQ(r.engine, bd::SimEngine::EventLocated);
     expect_agreement(e, r, 2, 1e-6, 1e-5, sc.name);
@@ -120,7 +67,7 @@ TEST(SimExact, PaperSteadyStateIsThePeriodicOrbit) {
   const double h = d.schedule.lookup(p(0), p(1)), offset = d.schedule.offset(p(0), p(1));
   const bd::SteadyState orbit = bd::steady_state(d, L, p, h, offset);
   ASSERT_TRUE(orbit.ok) << orbit.why;
-  const bd::SimResult e = run(d, bd::scenario_s1(c), bd::SimEngine::Exact, 0.1);
+  const bd::SimResult e = run_on(d, bd::scenario_s1(c), bd::SimEngine::Exact, 0.1);
   ASSERT_EQ(e.status, bd::SimStatus::Completed) << e.message;
   const bd::SegmentMetrics& s = e.segments.front();
   const double window = s.t_end - s.t_window_start;
@@ -154,8 +101,8 @@ TEST(SimExact, PlantModesAgreeWithEventLocated) {
     });
     const bd::Design ref = at_step(d, 9.7e-9);
     const bd::Scenario sc = bd::scenario_s1(d.config.circuit);
-    const bd::SimResult e = run(d, sc, bd::SimEngine::Exact, 0.05);
-    const bd::SimResult r = run(ref, sc, bd::SimEngine::EventLocated, 0.05);
+    const bd::SimResult e = run_on(d, sc, bd::SimEngine::Exact, 0.05);
+    const bd::SimResult r = run_on(ref, sc, bd::SimEngine::EventLocated, 0.05);
     expect_agreement(e, r, 2, 1e-6, 1e-5, k.config);
   }
 }
@@ -169,8 +116,8 @@ TEST(SimExact, PolynomialEstimatorRunsOnTheDynamicPath) {
   const bd::Design d = continuous_design("polynomial.json");
   ASSERT_EQ(d.config.estimator.model, bd::ExoModelKind::Polynomial);
   const bd::Scenario sc = bd::scenario_s2(d.config.circuit);
-  const bd::SimResult e = run(d, sc, bd::SimEngine::Exact);
-  const bd::SimResult r = run(at_step(d, 1e-8), sc, bd::SimEngine::EventLocated);
+  const bd::SimResult e = run_on(d, sc, bd::SimEngine::Exact);
+  const bd::SimResult r = run_on(at_step(d, 1e-8), sc, bd::SimEngine::EventLocated);
   expect_agreement(e, r, 2, 1e-6, 1e-5, "polynomial S2");
   for (const bd::SegmentMetrics& s : e.segments) {
     EXPECT_LE(std::fabs(s.p1_hat_error), 1e-9);
@@ -183,7 +130,7 @@ TEST(SimExact, PolynomialEstimatorRunsOnTheDynamicPath) {
 // estimator keeps a bias of a few mV there, docs/plant.md §3).
 TEST(SimExact, ContinuousEstimatorIsUnbiasedInDiscontinuousConduction) {
   const bd::Design d = continuous_design("asbuilt_light_12to24.json");
-  const bd::SimResult e = run(d, bd::scenario_s2(d.config.circuit), bd::SimEngine::Exact, 0.1);
+  const bd::SimResult e = run_on(d, bd::scenario_s2(d.config.circuit), bd::SimEngine::Exact, 0.1);
   ASSERT_EQ(e.status, bd::SimStatus::Completed) << e.message;
   const bd::SegmentMetrics& s = e.segments.front();
   EXPECT_GT(s.iL_peak, 2.0 * s.iL_mean);  // the plant is in DCM
@@ -192,8 +139,8 @@ TEST(SimExact, ContinuousEstimatorIsUnbiasedInDiscontinuousConduction) {
 }
 
 // What the exact engine does not run is refused before the first step, naming simulation.engine
-// and the reason: noise, S3, a measurement chain, a ramp (a sampled control rate runs:
-// tests/test_sim_exact_sampled.cpp).
+// and the reason: noise, S3 (ramps run: tests/test_sim_exact_ramp.cpp; a sampled control rate
+// runs: tests/test_sim_exact_sampled.cpp).
 TEST(SimExact, RefusesWhatItDoesNotRun) {
   const bd::Design& d = paper_continuous();
   auto refused = [&](const bd::Design& dd, const bd::Scenario& sc, bd::SimOptions o, const std::string& needle) {
@@ -213,9 +160,6 @@ TEST(SimExact, RefusesWhatItDoesNotRun) {
   bd::SimOptions quiet;
   quiet.noise = false;
   refused(d, bd::scenario_s3(d.config.circuit), quiet, "S3");
-  bd::Scenario ramp = bd::scenario_s2(d.config.circuit);
-  ramp.vin.points.push_back({0.35, 320.0, true});
-  refused(d, ramp, quiet, "ramp");
 }
 
 // Same input, same bytes: two runs write identical CSV and metrics.
