@@ -377,32 +377,32 @@ class ExactEngine {
   // Series of w(τ) from w with the constant drive c = B u + f: d_0 = w, d_1 = A w + c,
   // d_j = A d_{j-1} / j, exact to rounding for τ ≤ span; and its projection on (iL, vC, p̂).
   void series(const Key& k, const VecW& w, const Eigen::Vector2d& u, double span) {
-    ramp_ = false;
-    series_terms_of(k, w, u, span);
+    series_terms_of<false>(k, w, u, span);
   }
   // The same on a ramp, u(τ) = u + du τ: w' = A w + B u + f + B du τ adds B du to 2 d_2, so
   // d_2 = (A d_1 + B du) / 2 and the terms after it follow from d_2 as before (at least 2 terms).
   void series(const Key& k, const VecW& w, const Eigen::Vector2d& u, const Eigen::Vector2d& du, double span) {
-    ramp_ = true;
     if (&k != slope_key_ || du != slope_du_) {
       half_slope_drive_ = (k.B * du) * 0.5;
       slope_x_ = k.B.template topRows<2>() * du;
       slope_key_ = &k;
       slope_du_ = du;
     }
-    series_terms_of(k, w, u, span);
+    series_terms_of<true>(k, w, u, span);
   }
-  // d(iL, vC)/dt at the plant state x at τ into the piece: A_m x + B_m u(τ) + f_m of the last series.
+  // d(iL, vC)/dt at the plant state x: A_m x + B_m u + f_m of the last series; on a ramp at τ into
+  // the piece, + B_m du τ.
+  Eigen::Vector2d plant_slope(const Key& k, const Eigen::Vector2d& x) const { return k.Ax * x + drive_x_; }
   Eigen::Vector2d plant_slope(const Key& k, const Eigen::Vector2d& x, double tau) const {
-    if (!ramp_) return k.Ax * x + drive_x_;
     return k.Ax * x + drive_x_ + slope_x_ * tau;
   }
 
  private:
+  template <bool kRamp>
   void series_terms_of(const Key& k, const VecW& w, const Eigen::Vector2d& u, double span) {
     int& hint = J_hint_[&k - keys_];  // per mode and σ: the two phases need different counts
     J_ = hint = terms_.terms_from(k.norm * span, hint);
-    if (ramp_) J_ = std::max(J_, 2);
+    if constexpr (kRamp) J_ = std::max(J_, 2);
     if (&k != drive_key_ || u != drive_u_) {  // the drive changes with the mode and the profile only
       drive_ = k.B * u + k.f;
       drive_x_ = k.B.template topRows<2>() * u + k.f.template head<2>();
@@ -412,8 +412,8 @@ class ExactEngine {
     d_[0] = w;
     if constexpr (NW == 6) {
       if (k.paired) {
-        series_paired(k, w);
-        project(k, u);
+        series_paired<kRamp>(k, w);
+        project<kRamp>(k, u);
         return;
       }
       // A = [[A_m, 0], [B_σ C_y, F]]: the plant's rows need only its own 2×2 block.
@@ -425,7 +425,8 @@ class ExactEngine {
       for (int j = 2; j <= J_; ++j) {
         d_[j].template head<2>().noalias() = (k.Ax * d_[j - 1].template head<2>()) * inv_[j];
         d_[j].template tail<4>().noalias() = (k.Ae * d_[j - 1]) * inv_[j];
-        if (j == 2 && ramp_) d_[2] += half_slope_drive_;
+        if constexpr (kRamp)
+          if (j == 2) d_[2] += half_slope_drive_;
       }
     } else {
       d_[1].noalias() = k.A * w;
@@ -434,15 +435,17 @@ class ExactEngine {
       for (int j = 2; j <= J_; ++j) {
         d_[j].noalias() = k.A * d_[j - 1];
         d_[j] *= inv_[j];
-        if (j == 2 && ramp_) d_[2] += half_slope_drive_;
+        if constexpr (kRamp)
+          if (j == 2) d_[2] += half_slope_drive_;
       }
     }
-    project(k, u);
+    project<kRamp>(k, u);
   }
 
  public:
   // The projection's terms are read in place where they are w's first components: the plant
   // alone, or the constant model with p̂ = (ξ_0, ξ_1) = (w_2, w_3).
+  template <bool kRamp>
   void project(const Key& k, const Eigen::Vector2d& u) {
     if constexpr (NW == 2) {
       proj_at(d_[0].data(), NW);
@@ -465,7 +468,7 @@ class ExactEngine {
           proj_[j].template tail<2>().noalias() = k.Hp * d_[j];
         }
         proj_[0].template tail<2>() += k.Jp * u + k.jp;
-        if (ramp_) proj_[1].template tail<2>() += k.Jp * slope_du_;
+        if constexpr (kRamp) proj_[1].template tail<2>() += k.Jp * slope_du_;
       }
       proj_at(proj_[0].data(), kProj);
     }
@@ -473,6 +476,7 @@ class ExactEngine {
   // The constant model's recursion on its sparsity (Key::paired): w's components in pairs
   // (iL, vC), (ξ_0, ξ_1), (ξ_2, ξ_3), each pair a product of coefficient pairs with a pair of d_{j-1}
   // (7 products of pairs a term instead of the dense 28 products).
+  template <bool kRamp>
   void series_paired(const Key& k, const VecW& w) {
     using P2 = Eigen::Array2d;
     const VecW& c = drive_;
@@ -498,7 +502,8 @@ class ExactEngine {
     next(w.data(), d_[1].data(), 1.0, c.data());
     for (int j = 2; j <= J_; ++j) {
       next(d_[j - 1].data(), d_[j].data(), inv_[j], nullptr);
-      if (j == 2 && ramp_) d_[2] += half_slope_drive_;
+      if constexpr (kRamp)
+        if (j == 2) d_[2] += half_slope_drive_;
     }
   }
   // The projection's term j (iL, vC and, with an estimator, p̂), its terms S doubles apart.
@@ -661,7 +666,6 @@ class ExactEngine {
   const Key* drive_key_ = nullptr;
   Eigen::Vector2d drive_u_ = Eigen::Vector2d::Constant(NAN);
   // A ramp piece's drive slope: B du / 2 (added to d_2) and its plant rows B_m du, for that key and du.
-  bool ramp_ = false;
   VecW half_slope_drive_;
   Eigen::Vector2d slope_x_ = Eigen::Vector2d::Zero();
   const Key* slope_key_ = nullptr;
@@ -843,16 +847,18 @@ SimResult run_exact(SwitchingController& ctrl, const Design& design, const Scena
         std::max({last_duration[rs.sigma] - elapsed, 0.5 * elapsed, 0.25 * last_duration[rs.sigma], min_probe});
     t_next = std::min(t_next, rs.t + std::min(eng.max_series_span(k), 1.25 * expect));
     const double span = std::max(t_next - rs.t, 0.0);
+    // vo's term in u, vo_u + dvo_u τ (ESR: iLoad through r_C); dvo_u = 0 with u held, where the
+    // sum is vo_u itself (vo_u is never -0).
+    double dvo_u = 0.0;
     if (ramp) {
       u = u_at(rs.t);
       eng.series(k, w, u, du, span);
+      dvo_u = k.dvo_du.dot(du);
     } else {
       eng.series(k, w, u, span);
     }
-    // vo's term in u, vo_u + dvo_u τ on a ramp (ESR: iLoad through r_C).
     const double vo_u = po.vo(Eigen::Vector2d::Zero(), rs.mode, u);
-    const double dvo_u = ramp ? k.dvo_du.dot(du) : 0.0;
-    auto vo_u_at = [&](double tau) { return ramp ? vo_u + dvo_u * tau : vo_u; };
+    auto vo_u_at = [&](double tau) { return vo_u + dvo_u * tau; };
     // State events inside the piece: the comparator leaving σ, a diode changing state
     // (first_event; a crossing that enters and leaves the band within one probe interval is not seen).
     auto g = [&](double tau) { return condition(k, eng.eval_proj(tau), rs.sigma, vo_u_at(tau)); };
@@ -888,7 +894,8 @@ SimResult run_exact(SwitchingController& ctrl, const Design& design, const Scena
       double iL_hi = std::max(std::fabs(x0(0)), std::fabs(x1(0)));
       // The slopes of (iL, vC) at the ends: d_1, and the plant's own rows x' = A_m x + c_m at τ
       // (the plant does not see the estimator).
-      const Eigen::Vector2d dx0 = eng.start_slope(), dx1 = eng.plant_slope(k, x1, tau_event);
+      const Eigen::Vector2d dx0 = eng.start_slope();
+      const Eigen::Vector2d dx1 = ramp ? eng.plant_slope(k, x1, tau_event) : eng.plant_slope(k, x1);
       // An interior extreme of the component cv·x + offset + offset_slope τ where its slope
       // changes sign from a to b: the scalar series, its derivative located to 1e-9 of τ (NaN where none).
       auto interior = [&](const Eigen::Vector2d& cv, double offset, double offset_slope, double a, double b) {
