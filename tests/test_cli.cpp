@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
+#include <sstream>
+#include <string>
 #include <vector>
 #include <utility>
 #include <cmath>
@@ -235,6 +237,45 @@ TEST(Cli, SimulateEngineOption) {
   EXPECT_NE(off_grid.err.find("--output-period = 1.234e-05: the fixed-step engine writes rows at its steps"), std::string::npos) << off_grid.err;
   EXPECT_EQ(std::count(off_grid.err.begin(), off_grid.err.end(), '\n'), 1) << "one message: " << off_grid.err;
   EXPECT_FALSE(fs::exists(dir + "/grid_out"));
+}
+
+// A ramp in a custom scenario runs on the exact engine's continuous loop (the CSV's vin follows
+// it inside the pieces); with a control rate it is exit 2, one message naming the ramp, nothing written.
+TEST(Cli, SimulateExactEngineRunsRamps) {
+  const std::string dir = fresh_dir("cli_exact_ramp");
+  nlohmann::json j = nlohmann::json::parse(slurp(source_dir() + "/configs/paper_exact.json"));
+  j["scenarios"] = {{"ramp_down",
+                     {{"t_end", 0.01},
+                      {"vin", {{{"t", 0}, {"value", 350}}, {{"t", 0.008}, {"value", 320}, {"ramp", true}}}}}}};
+  const std::string config = dir + "/ramp.json";
+  std::ofstream(config) << j.dump(2);
+  const CliRun ok = run_cli("simulate '" + config + "' -s ramp_down --engine exact --output-period 1e-3 -q -o out", dir);
+  ASSERT_EQ(ok.exit_code, 0) << ok.err;
+  const nlohmann::json m = nlohmann::json::parse(slurp(dir + "/out/ramp_down_metrics.json"));
+  EXPECT_EQ(m["engine"], "exact");
+  EXPECT_EQ(m["status"], "completed");
+  const std::string csv = slurp(dir + "/out/ramp_down.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 10);  // header, t = k ms < 10 ms
+  const size_t row = csv.find("\n0.004,");
+  ASSERT_NE(row, std::string::npos) << csv;
+  const std::string line = csv.substr(row + 1, csv.find('\n', row + 1) - row - 1);
+  std::vector<double> fields;
+  std::istringstream in(line);
+  for (std::string f; std::getline(in, f, ',');) fields.push_back(std::stod(f));
+  ASSERT_GE(fields.size(), 4u) << line;
+  EXPECT_NEAR(fields[3], 350.0 - 30.0 * 0.004 / 0.008, 1e-9) << line;  // vin on the ramp at 4 ms
+
+  const double f_ctrl = 50.0 * 200e3;
+  j["firmware"] = {{"f_ctrl", f_ctrl}};
+  j["simulation"]["Ts"] = 1.0 / f_ctrl;
+  std::ofstream(config) << j.dump(2);
+  const CliRun refused = run_cli("simulate '" + config + "' -s ramp_down --engine exact -q -o sampled_out", dir);
+  EXPECT_EQ(refused.exit_code, 2);
+  EXPECT_NE(refused.err.find("simulation.engine"), std::string::npos) << refused.err;
+  EXPECT_NE(refused.err.find("a ramp in the vin profile (to t = 0.008 s) with a control rate"), std::string::npos)
+      << refused.err;
+  EXPECT_EQ(std::count(refused.err.begin(), refused.err.end(), '\n'), 1) << "one message: " << refused.err;
+  EXPECT_FALSE(fs::exists(dir + "/sampled_out"));
 }
 
 // simulate --plot draws the paper's figure set (scripts/plot.py, matplotlib): one PNG per run whose
