@@ -98,8 +98,9 @@ Rows csv_rows(const bd::Design& d, const bd::Scenario& sc, double period_s, doub
 // engine at Ts = 5 ns (6 M steps): the bar, switch counts within ±2 per segment, means of vo
 // and iL within 1e-6, fs within 1e-5. Measured: counts equal, means within 2.3e-7 (the reference's
 // error: 4.7e-7 at 10 ns, 1.2e-7 at 2.5 ns, first order in its step, as its sampled estimator's
-// lag on the ramp), fs within 4e-14. The segment means of vin and iLoad are the profile's exact
-// means over the window (the ramps' midpoint values per piece), to 1e-12.
+// lag on the ramp), fs within 4e-14; without B du in d_2 (checked) the iL means are 4.1e-5 off.
+// The segment means of vin and iLoad are the profile's exact means over the window (the ramps'
+// midpoint values per piece), to 1e-12 (checked: the pieces' start values fail).
 TEST(SimExactRamp, PaperExactRampsAgreeWithEventLocatedAtFiveNanoseconds) {
   const bd::Design& d = paper_exact();
   ASSERT_EQ(d.config.estimator.model, bd::ExoModelKind::Constant);
@@ -128,9 +129,10 @@ TEST(SimExactRamp, PaperExactRampsAgreeWithEventLocatedAtFiveNanoseconds) {
 //   vo(t) = ρ (vC - r_C i̇ t),   ρ = Ro / (Ro + r_C),
 // the exact integrals of the ramps (r_C = 0 and with ESR, where vo's output equation reads iLoad(τ)).
 // Rows at 1.234e-5 s (inside the pieces) must match them to 1e-12 relative; the rows' vin and
-// iLoad columns are the profile. Dropping B du from d_2 makes iL wrong by v̇ t² / (2L), 3e-5 of
-// it at the on-phase's end (checked: the iL rows fail); reading vo's iLoad term at the piece's
-// start makes the ESR case's vo rows wrong by ρ r_C i̇ τ (checked: they fail).
+// iLoad columns are the profile. Dropping B du from d_2 holds u within each piece (it is re-read
+// at the next): iL then drifts by about v̇ t τ_piece / (2L), 4e-5 A (1e-5 of iL) at the first row
+// (checked: the iL and vo rows fail); the rows' vin, iLoad and vo read at the piece's start
+// instead of τ fail the same way (checked).
 TEST(SimExactRamp, OnPhaseFromRestIsTheClosedFormOfTheRamps) {
   for (const double r_C : {0.0, 0.1}) {
     SCOPED_TRACE("r_C = " + std::to_string(r_C));
