@@ -1036,13 +1036,18 @@ void check_exact_engine(const Design& design, const Scenario& sc, const SimOptio
 
 int exact_sampled_stride(const Design& design, const Scenario& sc, const SimOptions& options) {
   const SimulationSettings& ss = design.config.simulation;
-  const int every = static_cast<int>(std::lround(ss.controller_period_s / ss.Ts_s));
+  const double ratio = ss.controller_period_s / ss.Ts_s;
+  if (!(ratio >= 1.0 && ratio < 1e9)) return 1;  // not a run make_run_setup accepts
+  const int every = static_cast<int>(std::lround(ratio));
   const MeasurementChain mc = measurement_chain(design.config, every, ss.Ts_s);
   long stride = std::gcd(std::gcd(static_cast<long>(every), static_cast<long>(mc.sample_offset)),
                          static_cast<long>(mc.delay_steps));
   const double t_end = options.t_end_s > 0 ? options.t_end_s : sc.t_end_s;
-  for_each_change(sc, t_end, [&](double t_s, const std::string&) { stride = std::gcd(stride, std::lround(t_s / ss.Ts_s)); });
-  return static_cast<int>(stride);
+  for_each_change(sc, t_end, [&](double t_s, const std::string&) {
+    const double n = std::round(t_s / ss.Ts_s);  // beyond 2^53 steps the run is refused by its bound
+    stride = n < 0x1p53 ? std::gcd(stride, static_cast<long>(n)) : 1;
+  });
+  return static_cast<int>(std::max(stride, 1L));
 }
 
 bool exact_engine_covers(const Design& design, const Scenario& scenario, const SimOptions& options) {
