@@ -15,6 +15,13 @@ namespace {
 
 long steps_for(double t_s, double Ts) { return std::lround(t_s / Ts); }
 
+// The exact sampled loop's step, s, for a stride of simulation.Ts steps (exact_sampled_stride): the
+// control period itself when the stride is the whole period.
+double exact_sampled_step_s(const SimulationSettings& ss, int stride) {
+  const long every = std::lround(ss.controller_period_s / ss.Ts_s);
+  return stride == every ? ss.controller_period_s : stride * ss.Ts_s;
+}
+
 // The measurement chain's noise settings (docs/plant.md "Measurement chain"): the density form
 // as unit deviates (white, no high-pass) scaled per channel by measurement_chain.
 void set_measurement_chain(const Config& cfg, RunSetup& st) {
@@ -71,9 +78,7 @@ double output_grid_s(const Design& design, const Scenario& scenario, const SimOp
   const SimulationSettings& ss = design.config.simulation;
   if (effective_engine(design, options) != SimEngine::Exact) return ss.Ts_s;
   if (!ss.sampled_controller) return 0.0;
-  const int stride = exact_sampled_stride(design, scenario, options);
-  const int every = static_cast<int>(std::lround(ss.controller_period_s / ss.Ts_s));
-  return stride == every ? ss.controller_period_s : stride * ss.Ts_s;
+  return exact_sampled_step_s(ss, exact_sampled_stride(design, scenario, options));
 }
 
 long effective_decimation(const Design& design, const Scenario& scenario, const SimOptions& options) {
@@ -173,7 +178,7 @@ RunSetup make_run_setup(const Design& design, const Scenario& sc, const SimOptio
     ls.event_located = false;
     ls.exact_integrals = true;
     ls.noise_draws_per_step = st.exact_stride;
-    ls.Ts_s = st.exact_stride == ls.ctrl_every ? ss.controller_period_s : st.exact_stride * ss.Ts_s;
+    ls.Ts_s = exact_sampled_step_s(ss, st.exact_stride);
     ls.ctrl_every /= st.exact_stride;
     ls.n_steps = std::max(1L, steps_for(st.t_end_s, ls.Ts_s));
     ls.decimation = std::max(1L, std::lround(static_cast<double>(ls.decimation) * ss.Ts_s / ls.Ts_s));

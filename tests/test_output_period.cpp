@@ -17,6 +17,7 @@
 #include "boostdesign/scenario.hpp"
 #include "boostdesign/simulate.hpp"
 #include "io.hpp"
+#include "csv_rows.hpp"
 #include "units.hpp"
 
 namespace bd = boostdesign;
@@ -50,16 +51,7 @@ Csv csv_of(const bd::Design& d, const bd::Scenario& sc, const bd::SimOptions& o)
   EXPECT_EQ(r.status, bd::SimStatus::Completed) << r.message;
   Csv c;
   c.text = out.str();
-  std::istringstream in(c.text);
-  std::string line;
-  std::getline(in, line);  // header
-  while (std::getline(in, line)) {
-    std::vector<double> row;
-    std::istringstream fields(line);
-    std::string f;
-    while (std::getline(fields, f, ',')) row.push_back(std::stod(f));
-    c.rows.push_back(row);
-  }
+  c.rows = bd::testing::parse_csv_rows(c.text).rows;
   return c;
 }
 

@@ -17,6 +17,7 @@
 #include "boostdesign/errors.hpp"
 #include "boostdesign/scenario.hpp"
 #include "boostdesign/simulate.hpp"
+#include "csv_rows.hpp"
 #include "exact_agreement.hpp"
 #include "io.hpp"
 
@@ -64,10 +65,7 @@ const bd::Design& paper_exact() {
   return d;
 }
 
-struct Rows {
-  std::vector<std::vector<double>> rows;  // t, iL, vo, vin, iload, sigma, ...
-};
-Rows csv_rows(const bd::Design& d, const bd::Scenario& sc, double period_s, double t_end_s) {
+bd::testing::CsvRows csv_rows(const bd::Design& d, const bd::Scenario& sc, double period_s, double t_end_s) {
   bd::SimOptions o;
   o.engine = bd::SimEngine::Exact;
   o.noise = false;
@@ -76,18 +74,8 @@ Rows csv_rows(const bd::Design& d, const bd::Scenario& sc, double period_s, doub
   std::ostringstream out;
   const bd::SimResult r = bd::simulate_to_csv(d, sc, out, o);
   EXPECT_EQ(r.status, bd::SimStatus::Completed) << r.message;
-  Rows c;
-  std::istringstream in(out.str());
-  std::string line;
-  std::getline(in, line);  // header
-  EXPECT_EQ(line.rfind("t,iL,vo,vin,iload,sigma", 0), 0u) << line;
-  while (std::getline(in, line)) {
-    std::vector<double> row;
-    std::istringstream fields(line);
-    std::string f;
-    while (std::getline(fields, f, ',')) row.push_back(std::stod(f));
-    c.rows.push_back(row);
-  }
+  bd::testing::CsvRows c = bd::testing::parse_csv_rows(out.str());
+  EXPECT_EQ(c.header.rfind("t,iL,vo,vin,iload,sigma", 0), 0u) << c.header;
   return c;
 }
 
@@ -149,7 +137,7 @@ TEST(SimExactRamp, OnPhaseFromRestIsTheClosedFormOfTheRamps) {
     const double vin0 = 350.0, vin_slope = -50.0 / 0.02, il_slope = 10.0 / 0.01;
     const double Ro = c.Ro_ohm.nominal, T = (Ro + r_C) * c.C_F, rho = Ro / (Ro + r_C);
     const double period = 1.234e-5;
-    const Rows csv = csv_rows(d, sc, period, sc.t_end_s);
+    const bd::testing::CsvRows csv = csv_rows(d, sc, period, sc.t_end_s);
     ASSERT_EQ(csv.rows.size(), static_cast<size_t>(std::ceil(sc.t_end_s / period)));
     int checked = 0;
     for (const std::vector<double>& row : csv.rows) {
